@@ -1,0 +1,133 @@
+//! Exact GPS time.
+
+use core::fmt;
+use core::ops::{Add, Sub};
+
+use crate::Error;
+use crate::math;
+
+/// Nanoseconds in one GPS week.
+pub const NS_PER_WEEK: i64 = 604_800 * 1_000_000_000;
+
+/// A GPS time: integer nanoseconds since the GPS epoch (1980-01-06 00:00:00 UTC), in the GPS time scale
+/// (no leap seconds).
+///
+/// Integer nanoseconds keep the full precision over the whole GPS era (an `f64` count of seconds since 1980
+/// has only about 0.2 µs resolution today). Differences of two times come back as `f64` seconds through
+/// [`GpsTime::seconds_since`], which is exact to the nanosecond for any interval under about 100 days.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
+pub struct GpsTime {
+    ns: i64,
+}
+
+impl GpsTime {
+    /// The GPS epoch itself.
+    pub const EPOCH: GpsTime = GpsTime { ns: 0 };
+
+    /// From integer nanoseconds since the GPS epoch.
+    pub const fn from_nanos(ns: i64) -> Self {
+        Self { ns }
+    }
+
+    /// Integer nanoseconds since the GPS epoch.
+    pub const fn as_nanos(self) -> i64 {
+        self.ns
+    }
+
+    /// From a GPS week number (full, not modulo 1024) and seconds of week.
+    ///
+    /// The seconds of week are rounded to the nearest nanosecond; values outside `[0, 604800)` are allowed
+    /// and roll into the neighbouring weeks.
+    pub fn from_week_sow(week: u32, sow_s: f64) -> Result<Self, Error> {
+        if !sow_s.is_finite() {
+            return Err(Error::NonFinite { quantity: "seconds of week", value: sow_s });
+        }
+        if sow_s.abs() > 1.0e9 {
+            return Err(Error::OutOfRange { quantity: "seconds of week", value: sow_s });
+        }
+        // Split into whole and fractional seconds before scaling so no precision is lost.
+        let whole = math::floor(sow_s);
+        let frac_ns = math::round((sow_s - whole) * 1e9) as i64;
+        Ok(Self { ns: week as i64 * NS_PER_WEEK + whole as i64 * 1_000_000_000 + frac_ns })
+    }
+
+    /// GPS week number (full).
+    pub fn week(self) -> i64 {
+        self.ns.div_euclid(NS_PER_WEEK)
+    }
+
+    /// Seconds of the GPS week, `[0, 604800)`.
+    pub fn sow_s(self) -> f64 {
+        let r = self.ns.rem_euclid(NS_PER_WEEK);
+        (r / 1_000_000_000) as f64 + (r % 1_000_000_000) as f64 * 1e-9
+    }
+
+    /// `self - earlier` in seconds.
+    pub fn seconds_since(self, earlier: GpsTime) -> f64 {
+        let d = self.ns - earlier.ns;
+        (d / 1_000_000_000) as f64 + (d % 1_000_000_000) as f64 * 1e-9
+    }
+
+    /// This time shifted by `dt_s` seconds (rounded to the nearest nanosecond).
+    pub fn add_seconds(self, dt_s: f64) -> Self {
+        Self { ns: self.ns + math::round(dt_s * 1e9) as i64 }
+    }
+
+    /// The time shifted by whole nanoseconds.
+    pub const fn add_nanos(self, dns: i64) -> Self {
+        Self { ns: self.ns + dns }
+    }
+
+    /// The whole GPS second at or before this time.
+    pub fn floor_second(self) -> Self {
+        Self { ns: self.ns.div_euclid(1_000_000_000) * 1_000_000_000 }
+    }
+}
+
+impl Sub for GpsTime {
+    type Output = f64;
+    /// Difference in seconds (see [`GpsTime::seconds_since`]).
+    fn sub(self, rhs: GpsTime) -> f64 {
+        self.seconds_since(rhs)
+    }
+}
+
+impl Add<f64> for GpsTime {
+    type Output = GpsTime;
+    /// Shift by seconds.
+    fn add(self, dt_s: f64) -> GpsTime {
+        self.add_seconds(dt_s)
+    }
+}
+
+impl fmt::Display for GpsTime {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let r = self.ns.rem_euclid(NS_PER_WEEK);
+        write!(f, "{}:{}.{:09}", self.week(), r / 1_000_000_000, r % 1_000_000_000)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn week_sow_round_trip_keeps_nanoseconds() {
+        let t = GpsTime::from_week_sow(2374, 243261.854_000_001).unwrap();
+        assert_eq!(t.week(), 2374);
+        assert_eq!(t.as_nanos() % 1_000_000_000, 854_000_001);
+        let dt = t.add_nanos(10_000_000) - t;
+        assert!((dt - 0.01).abs() < 1e-15);
+    }
+
+    #[test]
+    fn non_finite_sow_is_an_error() {
+        assert!(matches!(GpsTime::from_week_sow(1, f64::NAN), Err(Error::NonFinite { .. })));
+    }
+
+    #[test]
+    fn display_is_week_colon_sow() {
+        let t = GpsTime::from_week_sow(1485, 152143.5).unwrap();
+        assert_eq!(t.to_string(), "1485:152143.500000000");
+    }
+}

@@ -1,0 +1,2 @@
+//! gins: the integrated navigator (skeleton).
+#![deny(missing_docs)]

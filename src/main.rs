@@ -1,0 +1,2 @@
+//! The `gins` command.
+fn main() {}
