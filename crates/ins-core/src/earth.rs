@@ -76,11 +76,7 @@ pub fn geodetic_to_ecef(g: &Geodetic) -> Vector3<f64> {
     let (sl, cl) = (math::sin(g.lat_rad), math::cos(g.lat_rad));
     let (so, co) = (math::sin(g.lon_rad), math::cos(g.lon_rad));
     let re = transverse_radius_m(g.lat_rad);
-    Vector3::new(
-        (re + g.height_m) * cl * co,
-        (re + g.height_m) * cl * so,
-        (re * (1.0 - E2) + g.height_m) * sl,
-    )
+    Vector3::new((re + g.height_m) * cl * co, (re + g.height_m) * cl * so, (re * (1.0 - E2) + g.height_m) * sl)
 }
 
 /// ECEF to geodetic.

@@ -37,7 +37,12 @@ impl ImuSample {
 
     /// From rate-type data (rad/s and m/s^2) held constant over the interval: `dtheta = w * dt`,
     /// `dv = f * dt`. Rate outputs are usually averages over the interval, for which this is exact.
-    pub fn from_rates(t_end: GpsTime, dt_s: f64, omega_radps: Vector3<f64>, f_mps2: Vector3<f64>) -> Result<Self, Error> {
+    pub fn from_rates(
+        t_end: GpsTime,
+        dt_s: f64,
+        omega_radps: Vector3<f64>,
+        f_mps2: Vector3<f64>,
+    ) -> Result<Self, Error> {
         Self::new(t_end, dt_s, omega_radps * dt_s, f_mps2 * dt_s)
     }
 
@@ -195,10 +200,7 @@ mod tests {
         assert!(matches!(ImuSample::new(t(1.0), f64::NAN, z, z), Err(Error::NonFinite { .. })));
         let nan = Vector3::new(0.0, f64::INFINITY, 0.0);
         assert!(matches!(ImuSample::new(t(1.0), 0.01, nan, z), Err(Error::NonFinite { .. })));
-        assert!(matches!(
-            ImuSample::new(t(1.0), 0.01, Vector3::new(5.0, 0.0, 0.0), z),
-            Err(Error::OutOfRange { .. })
-        ));
+        assert!(matches!(ImuSample::new(t(1.0), 0.01, Vector3::new(5.0, 0.0, 0.0), z), Err(Error::OutOfRange { .. })));
     }
 
     #[test]

@@ -46,7 +46,12 @@ impl TruthPoint {
 /// Exact increments `(dtheta [rad], dv [m/s])` over `[t0_s, t0_s + dt_s]`, by Simpson's rule on `n_sub`
 /// sub-intervals (rounded up to even). With smooth trajectories 8 sub-steps at 100 Hz are exact to
 /// better than 1e-15 relative.
-pub fn exact_increments<T: Trajectory + ?Sized>(traj: &T, t0_s: f64, dt_s: f64, n_sub: usize) -> (Vector3<f64>, Vector3<f64>) {
+pub fn exact_increments<T: Trajectory + ?Sized>(
+    traj: &T,
+    t0_s: f64,
+    dt_s: f64,
+    n_sub: usize,
+) -> (Vector3<f64>, Vector3<f64>) {
     let n = n_sub.max(2).next_multiple_of(2);
     let h = dt_s / n as f64;
     let mut sw = Vector3::zeros();
