@@ -40,14 +40,16 @@ pub enum BlockId {
 
 /// A linearised measurement, as the measurement models of gnss-obs produce it.
 ///
-/// `innovation = z_measured - h(x_hat)`; the Jacobian `H = d h / d(error state)` is given block by block
-/// (each matrix has `innovation.len()` rows and the block's dimension as columns). Blocks not listed have
-/// zero columns.
+/// Sign convention (follows from errors being *estimate minus truth*): the innovation is **predicted minus
+/// measured**, `dz = h(x_hat) - z`, and the Jacobian is `H = d h / d(dx)` evaluated by perturbing the
+/// estimate (`x_hat = x + dx`), so that `dz = H dx - v` with `v ~ N(0, R)`. The filter estimates
+/// `dx_hat = K dz` and the closed loop subtracts it. The Jacobian is given block by block (each matrix has
+/// `innovation.len()` rows and the block's dimension as columns); blocks not listed have zero columns.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Measurement {
     /// What this is, for reports ("gnss-pos", "dd", "wheel" ...).
     pub label: &'static str,
-    /// Innovation `z - h(x_hat)`.
+    /// Innovation, predicted minus measured: `h(x_hat) - z`.
     pub innovation: DVector<f64>,
     /// Jacobian blocks.
     pub jacobian: Vec<(BlockId, DMatrix<f64>)>,
