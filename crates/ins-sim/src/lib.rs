@@ -1,2 +1,5 @@
-//! ins_sim: skeleton, filled by its own issue.
+//! ins_sim (in progress)
 #![deny(missing_docs)]
+mod error;
+pub mod trajectory;
+pub use error::Error;
