@@ -1,2 +1,5 @@
-//! gins: the integrated navigator (skeleton).
+//! gins: the integrated navigator (being assembled).
 #![deny(missing_docs)]
+
+pub mod metrics;
+pub mod stats;

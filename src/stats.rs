@@ -1,0 +1,143 @@
+//! Summary statistics of outage sweeps and solution comparisons (`../shared/bench/SWEEP-PROTOCOL.md`).
+
+/// One outage of a sweep: end error, drift and the navigator's own sigma, all north/east/up in metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OutageResult {
+    /// Outage start, seconds of GPS week.
+    pub start_sow_s: f64,
+    /// End error `p_nav(t_k + L) - p_ref(t_k + L)`, north/east/up, m.
+    pub end_error_neu_m: [f64; 3],
+    /// Drift `e_k - (p_nav(t_k) - p_ref(t_k))`, north/east/up, m.
+    pub drift_neu_m: [f64; 3],
+    /// The navigator's 1-sigma north/east/up position uncertainty at the outage end, m.
+    pub sigma_neu_m: [f64; 3],
+}
+
+/// The protocol's summary row for one data set and variant.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct SweepSummary {
+    /// Outages used.
+    pub count: usize,
+    /// Outages skipped (no reference at the end epoch, navigator not ready, ...).
+    pub skipped: usize,
+    /// RMS north, east, up, m.
+    pub rms_neu_m: [f64; 3],
+    /// RMS horizontal, `sqrt(mean(eN^2 + eE^2))`, m.
+    pub rms_horizontal_m: f64,
+    /// 95th percentile of the horizontal error, m.
+    pub p95_horizontal_m: f64,
+    /// Largest horizontal error, m.
+    pub max_horizontal_m: f64,
+    /// Share of outages with `|e| <= sigma`, per axis (0..1).
+    pub within_sigma: [f64; 3],
+}
+
+/// Which error of an outage a summary is computed from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ErrorKind {
+    /// End error against the reference.
+    EndError,
+    /// Growth over the outage alone (for metre-level GNSS).
+    Drift,
+}
+
+impl SweepSummary {
+    /// Summarise outages by end error or by drift. The sigma share compares the same quantity with the
+    /// navigator's sigma at the outage end.
+    pub fn from_outages(outages: &[OutageResult], skipped: usize, kind: ErrorKind) -> Self {
+        let n = outages.len();
+        if n == 0 {
+            return Self { skipped, ..Self::default() };
+        }
+        let pick = |o: &OutageResult| match kind {
+            ErrorKind::EndError => o.end_error_neu_m,
+            ErrorKind::Drift => o.drift_neu_m,
+        };
+        let mut sq = [0.0; 3];
+        let mut within = [0usize; 3];
+        let mut horiz: Vec<f64> = Vec::with_capacity(n);
+        for o in outages {
+            let e = pick(o);
+            for i in 0..3 {
+                sq[i] += e[i] * e[i];
+                if e[i].abs() <= o.sigma_neu_m[i] {
+                    within[i] += 1;
+                }
+            }
+            horiz.push((e[0] * e[0] + e[1] * e[1]).sqrt());
+        }
+        horiz.sort_by(f64::total_cmp);
+        let nf = n as f64;
+        Self {
+            count: n,
+            skipped,
+            rms_neu_m: [(sq[0] / nf).sqrt(), (sq[1] / nf).sqrt(), (sq[2] / nf).sqrt()],
+            rms_horizontal_m: ((sq[0] + sq[1]) / nf).sqrt(),
+            p95_horizontal_m: percentile_sorted(&horiz, 0.95),
+            max_horizontal_m: *horiz.last().unwrap_or(&0.0),
+            within_sigma: [within[0] as f64 / nf, within[1] as f64 / nf, within[2] as f64 / nf],
+        }
+    }
+}
+
+/// Percentile of sorted data by linear interpolation between closest ranks; `q` in [0, 1].
+pub fn percentile_sorted(sorted: &[f64], q: f64) -> f64 {
+    match sorted.len() {
+        0 => f64::NAN,
+        1 => sorted[0],
+        n => {
+            let pos = q.clamp(0.0, 1.0) * (n - 1) as f64;
+            let lo = pos.floor() as usize;
+            let hi = pos.ceil() as usize;
+            sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
+        }
+    }
+}
+
+/// Mean and (population) standard deviation.
+pub fn mean_std(x: &[f64]) -> (f64, f64) {
+    if x.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let n = x.len() as f64;
+    let m = x.iter().sum::<f64>() / n;
+    let v = x.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / n;
+    (m, v.sqrt())
+}
+
+/// Root mean square.
+pub fn rms(x: &[f64]) -> f64 {
+    if x.is_empty() {
+        return f64::NAN;
+    }
+    (x.iter().map(|a| a * a).sum::<f64>() / x.len() as f64).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn o(e: [f64; 3], s: [f64; 3]) -> OutageResult {
+        OutageResult { start_sow_s: 0.0, end_error_neu_m: e, drift_neu_m: [0.0; 3], sigma_neu_m: s }
+    }
+
+    #[test]
+    fn summary_matches_hand_computation() {
+        let v = [o([3.0, 4.0, 1.0], [1.0, 5.0, 2.0]), o([0.0, 0.0, -1.0], [1.0, 1.0, 0.5])];
+        let s = SweepSummary::from_outages(&v, 3, ErrorKind::EndError);
+        assert_eq!(s.count, 2);
+        assert_eq!(s.skipped, 3);
+        assert!((s.rms_neu_m[0] - (4.5f64).sqrt()).abs() < 1e-12);
+        assert!((s.rms_horizontal_m - (25.0f64 / 2.0).sqrt()).abs() < 1e-12);
+        assert!((s.max_horizontal_m - 5.0).abs() < 1e-12);
+        assert_eq!(s.within_sigma, [0.5, 1.0, 0.5]);
+        // p95 of [0, 5] by linear interpolation.
+        assert!((s.p95_horizontal_m - 4.75).abs() < 1e-12);
+    }
+
+    #[test]
+    fn empty_sweep_is_all_zero_counts() {
+        let s = SweepSummary::from_outages(&[], 7, ErrorKind::Drift);
+        assert_eq!((s.count, s.skipped), (0, 7));
+    }
+}
