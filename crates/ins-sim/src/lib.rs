@@ -1,5 +1,6 @@
 //! ins_sim (in progress)
 #![deny(missing_docs)]
 mod error;
+pub mod imu;
 pub mod trajectory;
 pub use error::Error;
