@@ -1,7 +1,117 @@
-//! # ins-kf: error-state Kalman filter for the ECEF strapdown INS (skeleton: the API contract)
+//! # ins-kf: error-state Kalman filter for the ECEF strapdown INS
 //!
-//! The types here are the contract gnss-obs and gins build against; the ins-kf issue fills in the filter.
+//! The paper's INS Kalman filter task: an error-state filter for the ECEF mechanization of ins-core, whose
+//! state set is assembled from blocks ([`StateBlock`]) and can change while it runs.
+//!
+//! ## Conventions (identical in every gins crate; see ins-core)
+//! - SI units; ECEF (`e`), NED (`n`), body FRD (`b`); `att_be` = `C_b^e`.
+//! - **Errors are estimate minus truth.** `dr = r_hat - r`, `dv = v_hat - v` (ECEF); attitude
+//!   `C_hat_b^e = (I + [psi x]) C_b^e` with `psi` resolved in ECEF (Groves 2nd ed. §14.2). Sensor states are
+//!   the errors left in the *compensated* IMU output: `w_hat - w = db_g + dM_g w`, `f_hat - f = db_a + dM_a f`.
+//! - **Corrections are subtracted** (`r = r_hat - dr`, `C = (I - [psi x]) C_hat`), and the IMU compensation
+//!   absorbs sensor errors (`b_g += db_g`, `M_g += dM_g`). Parameters (lever arm, odometer scale, time offset)
+//!   are estimates in [`AuxParams`]; their errors are estimate minus truth and are subtracted.
+//! - **Measurements** ([`Measurement`]): innovation `dz = h(x_hat) - z` (predicted minus measured),
+//!   `H = dh/d(dx)`, so `dz = H dx - v`; the filter estimates `dx_hat = K dz`.
+//!
+//! ## The error dynamics (Groves 2nd ed. §14.2.4, in this sign convention)
+//! ```text
+//! dpsi' = -Omega_ie psi                              + C_b^e dw
+//! dv'   = -[(C_b^e f) x] psi - 2 Omega_ie dv + G dr  + C_b^e df
+//! dr'   = dv
+//! ```
+//! `dw`, `df` are the sensor errors of the enabled coupled blocks ([`Coupling`]): bias (`db`), gyro z column
+//! (`[M_g(0,2) M_g(1,2) M_g(2,2)] w_z`), matrix elements (`dM_ij w_j`), user blocks through
+//! [`StateBlock::sensor_jacobian`]. `G` is the gravity gradient ([`gravity_gradient`]). Every state also has
+//! its own first-order Gauss-Markov / random-constant / random-walk dynamics.
+//!
+//! ## How the filter runs
+//! - [`ErrorStateFilter::accumulate`] at every IMU step (navigation state at the step's start, compensated
+//!   sample): the step's `C_b^e`, `f^e dt` and sensor couplings are summed; every
+//!   [`FilterConfig::dynamics_substep_s`] (default 0.1 s) the averaged `F` advances the transition of the
+//!   dynamic core (9 navigation states + coupled sensor states) with a second-order Heun step.
+//! - [`ErrorStateFilter::propagate_covariance`] (automatically per [`FilterConfig::propagation`], and before
+//!   every update or layout change) applies `P <- Phi P Phi^T + Q_d`.
+//! - [`ErrorStateFilter::update`]: Joseph form, Cholesky of `S`, NIS and an optional chi-square [`Gate`];
+//!   returns an [`UpdateReport`].
+//! - [`ErrorStateFilter::expand`] / [`ErrorStateFilter::reduce`] / [`ErrorStateFilter::clone_position`] /
+//!   [`ErrorStateFilter::drop_block`] change the layout, keeping the covariance of the states that stay.
+//! - [`ErrorStateFilter::apply_correction`]: closed loop and reset.
+//!
+//! Bad input (non-finite numbers, non-positive sigmas, unknown blocks, non-positive-definite `R` or `S`)
+//! gives an [`Error`] and leaves the filter untouched.
+//!
+//! ## Example: 15 states, one second of IMU data at rest, a position fix, closed loop
+//! ```
+//! use ins_core::{truth::{self, Static, Trajectory}, Euler, Geodetic, GpsTime, ImuCompensation, ImuSample,
+//!                Mechanizer, NavState};
+//! use ins_kf::{AuxParams, BlockId, ErrorModel, ErrorStateFilter, FilterConfig, Gate, LayoutConfig,
+//!              Measurement, StateLayout, StateSet};
+//! use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
+//!
+//! let here = Geodetic::from_degrees(51.0, -114.0, 1100.0);
+//! let truth_path = Static { position: here, att_bn: UnitQuaternion::identity() };
+//! let t0 = GpsTime::from_week_sow(1485, 152143.0)?;
+//! let mut ins = Mechanizer::new(NavState::from_geodetic(t0, &here, &Vector3::zeros(), &Euler::default()))?;
+//! let mut imu = ImuCompensation::default();
+//! let mut aux = AuxParams::default();
+//!
+//! let deg = std::f64::consts::PI / 180.0;
+//! let cfg = LayoutConfig {
+//!     position_sigma_m: 10.0,
+//!     velocity_sigma_mps: 1.0,
+//!     attitude_sigma_rad: Vector3::new(1.0, 1.0, 5.0) * deg,
+//!     arw_psd_rad2ps: (0.3 * deg / 60.0).powi(2),          // 0.3 deg/sqrt(h)
+//!     vrw_psd_m2ps3: (0.05 / 60.0f64).powi(2),              // 0.05 m/s/sqrt(h)
+//!     gyro_bias: ErrorModel::gauss_markov(100.0 * deg / 3600.0, 3600.0),  // 100 deg/h, 1 h
+//!     accel_bias: ErrorModel::random_constant(0.01),        // 1 mg
+//!     gyro_z_column: ErrorModel::random_constant(1e-3),
+//! };
+//! let layout = StateLayout::standard(StateSet::Bias15, &cfg)?;
+//! let mut kf = ErrorStateFilter::new(layout, FilterConfig::default())?;
+//!
+//! for k in 0..100 {
+//!     let (dth, dv) = truth::exact_increments(&truth_path, k as f64 * 0.01, 0.01, 2);
+//!     let raw = ImuSample::new(t0.add_nanos((k + 1) * 10_000_000), 0.01, dth, dv)?;
+//!     let sample = imu.apply(&raw);
+//!     kf.accumulate(ins.state(), &sample)?;   // state at the step's start
+//!     ins.step(&sample)?;
+//! }
+//! // A GNSS position fix 2 m north of where the INS is: dz = h(x_hat) - z = r_ins - r_gnss.
+//! let r_gnss = truth_path.at(1.0).pos_e_m;
+//! let fix = Measurement {
+//!     label: "gnss-pos",
+//!     innovation: DVector::from_column_slice((ins.state().pos_e_m - r_gnss).as_slice()),
+//!     jacobian: vec![(BlockId::Position, DMatrix::identity(3, 3))],
+//!     noise_cov: DMatrix::identity(3, 3) * 0.02f64.powi(2),
+//! };
+//! let report = kf.update(&fix, Gate::ChiSquare(0.999))?;
+//! assert!(!report.rejected);
+//! let mut nav = *ins.state();
+//! kf.apply_correction(&mut nav, &mut imu, &mut aux)?;
+//! ins.correct(nav)?;
+//! assert!((ins.state().pos_e_m - r_gnss).norm() < 0.05);
+//! assert!(kf.error_state().iter().all(|x| *x == 0.0));
+//! // Later: 18 states (the z column of the gyro matrix joins with its prior), then back to 15.
+//! kf.expand(cfg.blocks(StateSet::ZColumn18)?.split_off(5))?;
+//! assert_eq!(kf.dim(), 18);
+//! kf.reduce(&[BlockId::GyroZColumn])?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 #![deny(missing_docs)]
+
+mod blocks;
+mod chi2;
+mod error;
+mod filter;
+
+pub use blocks::{
+    AuxParams, BiasBlock, CorrectionTarget, Coupling, ErrorModel, LayoutConfig, MatrixBlock, NAV_STATES, NavBlock,
+    ParamBlock, Sensor, Slot, StateBlock, StateLayout, StateSet,
+};
+pub use chi2::{chi_square_cdf, chi_square_quantile};
+pub use error::Error;
+pub use filter::{ErrorStateFilter, FilterConfig, Gate, PropagationInterval, UpdateReport, gravity_gradient};
 
 use nalgebra::{DMatrix, DVector};
 

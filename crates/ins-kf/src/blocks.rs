@@ -1,0 +1,612 @@
+//! State blocks: the pluggable pieces of the error state, and the layout they form.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::sync::Arc;
+
+use ins_core::{ImuCompensation, NavState};
+use nalgebra::{Matrix3, Vector3};
+
+use crate::{BlockId, Error};
+
+/// How a block's states enter the INS error equations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Coupling {
+    /// Not at all (lever arm, odometer scale, time offset, clones, most user blocks): the block only has
+    /// its own dynamics and appears in measurements.
+    None,
+    /// Through the error of the compensated gyro output `dw` (rad/s, body): `dpsi' += C_b^e dw`.
+    Gyro,
+    /// Through the error of the compensated accelerometer output `df` (m/s^2, body): `dv' += C_b^e df`.
+    Accel,
+}
+
+/// The estimated parameters a closed-loop correction may change besides the INS state and the IMU
+/// compensation. Every value here is an *estimate*; its error state is *estimate minus truth*, so a
+/// correction subtracts.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AuxParams {
+    /// Odometer scale-factor error estimate `k_hat` (measured speed = `(1 + k)` true speed).
+    pub odometer_scale: f64,
+    /// GNSS antenna lever arm estimate, body frame, m.
+    pub lever_arm_b_m: Vector3<f64>,
+    /// IMU time offset against GNSS time estimate, s.
+    pub time_offset_s: f64,
+    /// Values of user blocks, by the block's name (the `&'static str` of [`BlockId::User`]).
+    pub user: BTreeMap<&'static str, Vec<f64>>,
+}
+
+/// What a closed-loop correction acts on.
+#[derive(Debug)]
+pub struct CorrectionTarget<'a> {
+    /// The INS navigation solution.
+    pub nav: &'a mut NavState,
+    /// The IMU compensation (biases, scale, misalignment).
+    pub imu: &'a mut ImuCompensation,
+    /// Other estimated parameters.
+    pub aux: &'a mut AuxParams,
+}
+
+/// One block of the error state. Implement it to add a block from outside this crate (use
+/// [`BlockId::User`] for its id).
+///
+/// Dynamics of each element `x_i`: `x_i' = -x_i / tau + w_i` with white noise of PSD `q_i`
+/// ([`StateBlock::noise_psd`]); `tau = None` makes it a random constant (`q = 0`) or a random walk.
+/// A block with [`Coupling::Gyro`] or [`Coupling::Accel`] feeds the INS error equations through
+/// [`StateBlock::sensor_jacobian`].
+pub trait StateBlock: fmt::Debug + Send + Sync {
+    /// The block's identity (unique in a layout).
+    fn id(&self) -> BlockId;
+    /// Number of states.
+    fn dim(&self) -> usize;
+    /// Prior standard deviations, one per state, in the state's unit; all finite and positive.
+    fn prior_sigma(&self) -> Vec<f64>;
+    /// First-order Gauss-Markov correlation time, s (`None`: no decay).
+    fn correlation_time_s(&self) -> Option<f64> {
+        None
+    }
+    /// Driving white-noise power spectral density per state (unit^2 / s); zeros by default.
+    fn noise_psd(&self) -> Vec<f64> {
+        vec![0.0; self.dim()]
+    }
+    /// How the block enters the INS error equations.
+    fn coupling(&self) -> Coupling {
+        Coupling::None
+    }
+    /// For coupled blocks: column `j` of `out` is `d(dw)/d(x_j)` (gyro) or `d(df)/d(x_j)` (accel) in body
+    /// axes, given the compensated body rate (`input` = `w_ib^b`, rad/s) or specific force (`f^b`, m/s^2).
+    /// `out.len() == dim()`. Called at IMU rate: keep it cheap.
+    fn sensor_jacobian(&self, input: &Vector3<f64>, out: &mut [Vector3<f64>]) {
+        let _ = input;
+        out.iter_mut().for_each(|c| *c = Vector3::zeros());
+    }
+    /// Subtract the estimated error `dx` (length `dim()`) from whatever the block estimates (for sensor
+    /// blocks: let the compensation absorb it). Do not call `imu.refresh()`; the filter does.
+    fn apply_correction(&self, dx: &[f64], target: &mut CorrectionTarget<'_>) -> Result<(), Error>;
+}
+
+fn check_sigmas(what: &'static str, s: &[f64]) -> Result<(), Error> {
+    for &v in s {
+        if !v.is_finite() {
+            return Err(Error::NonFinite { quantity: what, value: v });
+        }
+        if v <= 0.0 {
+            return Err(Error::NonPositive { quantity: what, value: v });
+        }
+    }
+    Ok(())
+}
+
+fn check_psd(what: &'static str, s: &[f64]) -> Result<(), Error> {
+    for &v in s {
+        if !v.is_finite() {
+            return Err(Error::NonFinite { quantity: what, value: v });
+        }
+        if v < 0.0 {
+            return Err(Error::NonPositive { quantity: what, value: v });
+        }
+    }
+    Ok(())
+}
+
+fn check_tau(tau: Option<f64>) -> Result<(), Error> {
+    if let Some(t) = tau {
+        if !t.is_finite() {
+            return Err(Error::NonFinite { quantity: "correlation time [s]", value: t });
+        }
+        if t <= 0.0 {
+            return Err(Error::NonPositive { quantity: "correlation time [s]", value: t });
+        }
+    }
+    Ok(())
+}
+
+/// The stochastic model of one error source: prior sigma, correlation time and driving-noise PSD.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ErrorModel {
+    /// Prior (initial) standard deviation per element, in the state's unit.
+    pub sigma: f64,
+    /// Gauss-Markov correlation time, s; `None` for a random constant / random walk.
+    pub tau_s: Option<f64>,
+    /// Driving white-noise PSD per element, unit^2/s (0 for a random constant).
+    pub psd: f64,
+}
+
+impl ErrorModel {
+    /// A random constant: `x' = 0`.
+    pub fn random_constant(sigma: f64) -> Self {
+        Self { sigma, tau_s: None, psd: 0.0 }
+    }
+    /// A first-order Gauss-Markov process with steady-state standard deviation `sigma` and correlation time
+    /// `tau_s`: driving PSD `2 sigma^2 / tau` (Maybeck vol. 1 §4.11). The prior is `sigma`.
+    pub fn gauss_markov(sigma: f64, tau_s: f64) -> Self {
+        Self { sigma, tau_s: Some(tau_s), psd: 2.0 * sigma * sigma / tau_s }
+    }
+    /// A random walk with the given PSD and prior sigma.
+    pub fn random_walk(sigma: f64, psd: f64) -> Self {
+        Self { sigma, tau_s: None, psd }
+    }
+    fn validate(&self) -> Result<(), Error> {
+        check_sigmas("prior sigma", &[self.sigma])?;
+        check_tau(self.tau_s)?;
+        check_psd("noise PSD", &[self.psd])
+    }
+}
+
+/// Which navigation block.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum NavKind {
+    Position,
+    Velocity,
+    Attitude,
+}
+
+/// Position, velocity or attitude error (3 states each). Their dynamics are the INS error equations,
+/// built into the filter; velocity and attitude carry the accelerometer and gyro white noise.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NavBlock {
+    kind: NavKind,
+    sigma: Vector3<f64>,
+    psd: f64,
+}
+
+impl NavBlock {
+    /// Position error block, prior sigma per ECEF axis (m). No process noise.
+    pub fn position(sigma_m: Vector3<f64>) -> Result<Self, Error> {
+        check_sigmas("position prior sigma [m]", sigma_m.as_slice())?;
+        Ok(Self { kind: NavKind::Position, sigma: sigma_m, psd: 0.0 })
+    }
+    /// Velocity error block: prior sigma per ECEF axis (m/s) and the accelerometer velocity random walk PSD
+    /// (m^2/s^3, isotropic: the same on the three axes, so the body-to-ECEF rotation leaves it unchanged).
+    pub fn velocity(sigma_mps: Vector3<f64>, vrw_psd_m2ps3: f64) -> Result<Self, Error> {
+        check_sigmas("velocity prior sigma [m/s]", sigma_mps.as_slice())?;
+        check_psd("velocity random walk PSD [m^2/s^3]", &[vrw_psd_m2ps3])?;
+        Ok(Self { kind: NavKind::Velocity, sigma: sigma_mps, psd: vrw_psd_m2ps3 })
+    }
+    /// Attitude error block: prior sigma per ECEF axis (rad) and the gyro angle random walk PSD (rad^2/s,
+    /// isotropic).
+    pub fn attitude(sigma_rad: Vector3<f64>, arw_psd_rad2ps: f64) -> Result<Self, Error> {
+        check_sigmas("attitude prior sigma [rad]", sigma_rad.as_slice())?;
+        check_psd("angle random walk PSD [rad^2/s]", &[arw_psd_rad2ps])?;
+        Ok(Self { kind: NavKind::Attitude, sigma: sigma_rad, psd: arw_psd_rad2ps })
+    }
+}
+
+impl StateBlock for NavBlock {
+    fn id(&self) -> BlockId {
+        match self.kind {
+            NavKind::Position => BlockId::Position,
+            NavKind::Velocity => BlockId::Velocity,
+            NavKind::Attitude => BlockId::Attitude,
+        }
+    }
+    fn dim(&self) -> usize {
+        3
+    }
+    fn prior_sigma(&self) -> Vec<f64> {
+        self.sigma.as_slice().to_vec()
+    }
+    fn noise_psd(&self) -> Vec<f64> {
+        vec![self.psd; 3]
+    }
+    fn apply_correction(&self, dx: &[f64], t: &mut CorrectionTarget<'_>) -> Result<(), Error> {
+        let d = Vector3::new(dx[0], dx[1], dx[2]);
+        match self.kind {
+            NavKind::Position => t.nav.pos_e_m -= d,
+            NavKind::Velocity => t.nav.vel_e_mps -= d,
+            // C = (I - [psi x]) C_hat, done as an exact rotation so the quaternion stays unit.
+            NavKind::Attitude => t.nav.att_be = ins_core::attitude::rotation_from_vector(&(-d)) * t.nav.att_be,
+        }
+        Ok(())
+    }
+}
+
+/// Which sensor triad a block models.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sensor {
+    /// The gyros.
+    Gyro,
+    /// The accelerometers.
+    Accel,
+}
+
+/// Residual bias of a sensor triad (3 states, rad/s or m/s^2, body): `dw = db_g` or `df = db_a`.
+/// The closed loop adds the estimate to the compensation's bias (`b_g += db_g`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BiasBlock {
+    sensor: Sensor,
+    model: ErrorModel,
+}
+
+impl BiasBlock {
+    /// A bias block with the same model on the three axes.
+    pub fn new(sensor: Sensor, model: ErrorModel) -> Result<Self, Error> {
+        model.validate()?;
+        Ok(Self { sensor, model })
+    }
+}
+
+impl StateBlock for BiasBlock {
+    fn id(&self) -> BlockId {
+        match self.sensor {
+            Sensor::Gyro => BlockId::GyroBias,
+            Sensor::Accel => BlockId::AccelBias,
+        }
+    }
+    fn dim(&self) -> usize {
+        3
+    }
+    fn prior_sigma(&self) -> Vec<f64> {
+        vec![self.model.sigma; 3]
+    }
+    fn correlation_time_s(&self) -> Option<f64> {
+        self.model.tau_s
+    }
+    fn noise_psd(&self) -> Vec<f64> {
+        vec![self.model.psd; 3]
+    }
+    fn coupling(&self) -> Coupling {
+        match self.sensor {
+            Sensor::Gyro => Coupling::Gyro,
+            Sensor::Accel => Coupling::Accel,
+        }
+    }
+    fn sensor_jacobian(&self, _input: &Vector3<f64>, out: &mut [Vector3<f64>]) {
+        out[0] = Vector3::x();
+        out[1] = Vector3::y();
+        out[2] = Vector3::z();
+    }
+    fn apply_correction(&self, dx: &[f64], t: &mut CorrectionTarget<'_>) -> Result<(), Error> {
+        let d = Vector3::new(dx[0], dx[1], dx[2]);
+        match self.sensor {
+            Sensor::Gyro => t.imu.gyro_bias_radps += d,
+            Sensor::Accel => t.imu.accel_bias_mps2 += d,
+        }
+        Ok(())
+    }
+}
+
+/// Selected elements of a sensor's scale/misalignment matrix `M` (dimensionless): `dw = dM_g w` or
+/// `df = dM_a f`. Element `(i, j)` is axis `i`'s sensitivity to motion about (along) axis `j`. The states are
+/// the selected elements in row-major order. The closed loop adds the estimate to the compensation's matrix
+/// (`M += dM`), first-order exact (the residual is `(I + M_hat)^-1 dM w`, and `M_hat` is small).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MatrixBlock {
+    id: BlockId,
+    sensor: Sensor,
+    elements: Vec<(usize, usize)>,
+    model: ErrorModel,
+}
+
+impl MatrixBlock {
+    /// A block of the elements where `mask[i][j]` is true (at least one), all with the same model.
+    /// `id` is usually [`BlockId::GyroMatrix`] or [`BlockId::AccelMatrix`].
+    pub fn new(id: BlockId, sensor: Sensor, mask: [[bool; 3]; 3], model: ErrorModel) -> Result<Self, Error> {
+        model.validate()?;
+        let elements: Vec<_> = (0..3).flat_map(|i| (0..3).map(move |j| (i, j))).filter(|&(i, j)| mask[i][j]).collect();
+        if elements.is_empty() {
+            return Err(Error::Dimension { quantity: "matrix block mask (selected elements)", expected: 1, found: 0 });
+        }
+        Ok(Self { id, sensor, elements, model })
+    }
+    /// The 18-state model's block: the z column of the gyro matrix, `[M_g(0,2), M_g(1,2), M_g(2,2)]`
+    /// (x and y gyro sensitivity to rotation about z, z gyro scale factor), id [`BlockId::GyroZColumn`].
+    pub fn gyro_z_column(model: ErrorModel) -> Result<Self, Error> {
+        let mut mask = [[false; 3]; 3];
+        for row in &mut mask {
+            row[2] = true;
+        }
+        Self::new(BlockId::GyroZColumn, Sensor::Gyro, mask, model)
+    }
+    /// The selected `(row, column)` elements, in state order.
+    pub fn elements(&self) -> &[(usize, usize)] {
+        &self.elements
+    }
+}
+
+impl StateBlock for MatrixBlock {
+    fn id(&self) -> BlockId {
+        self.id
+    }
+    fn dim(&self) -> usize {
+        self.elements.len()
+    }
+    fn prior_sigma(&self) -> Vec<f64> {
+        vec![self.model.sigma; self.elements.len()]
+    }
+    fn correlation_time_s(&self) -> Option<f64> {
+        self.model.tau_s
+    }
+    fn noise_psd(&self) -> Vec<f64> {
+        vec![self.model.psd; self.elements.len()]
+    }
+    fn coupling(&self) -> Coupling {
+        match self.sensor {
+            Sensor::Gyro => Coupling::Gyro,
+            Sensor::Accel => Coupling::Accel,
+        }
+    }
+    fn sensor_jacobian(&self, input: &Vector3<f64>, out: &mut [Vector3<f64>]) {
+        for (o, &(i, j)) in out.iter_mut().zip(&self.elements) {
+            let mut c = Vector3::zeros();
+            c[i] = input[j];
+            *o = c;
+        }
+    }
+    fn apply_correction(&self, dx: &[f64], t: &mut CorrectionTarget<'_>) -> Result<(), Error> {
+        let m: &mut Matrix3<f64> = match self.sensor {
+            Sensor::Gyro => &mut t.imu.gyro_matrix,
+            Sensor::Accel => &mut t.imu.accel_matrix,
+        };
+        for (d, &(i, j)) in dx.iter().zip(&self.elements) {
+            m[(i, j)] += d;
+        }
+        Ok(())
+    }
+}
+
+/// Which parameter a [`ParamBlock`] estimates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ParamKind {
+    Odometer,
+    LeverArm,
+    TimeOffset,
+}
+
+/// A parameter that does not enter the INS error equations but appears in measurement models: the odometer
+/// scale factor (1 state), the GNSS lever arm (3, body, m), the IMU time offset (1, s). Error = estimate minus
+/// truth; the correction subtracts it from [`AuxParams`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamBlock {
+    kind: ParamKind,
+    model: ErrorModel,
+}
+
+impl ParamBlock {
+    /// Odometer scale-factor error, [`BlockId::OdometerScale`].
+    pub fn odometer_scale(model: ErrorModel) -> Result<Self, Error> {
+        model.validate()?;
+        Ok(Self { kind: ParamKind::Odometer, model })
+    }
+    /// GNSS antenna lever arm, [`BlockId::LeverArm`] (model in m, per axis).
+    pub fn lever_arm(model: ErrorModel) -> Result<Self, Error> {
+        model.validate()?;
+        Ok(Self { kind: ParamKind::LeverArm, model })
+    }
+    /// IMU time offset against GNSS, [`BlockId::TimeOffset`] (model in s).
+    pub fn time_offset(model: ErrorModel) -> Result<Self, Error> {
+        model.validate()?;
+        Ok(Self { kind: ParamKind::TimeOffset, model })
+    }
+}
+
+impl StateBlock for ParamBlock {
+    fn id(&self) -> BlockId {
+        match self.kind {
+            ParamKind::Odometer => BlockId::OdometerScale,
+            ParamKind::LeverArm => BlockId::LeverArm,
+            ParamKind::TimeOffset => BlockId::TimeOffset,
+        }
+    }
+    fn dim(&self) -> usize {
+        if self.kind == ParamKind::LeverArm { 3 } else { 1 }
+    }
+    fn prior_sigma(&self) -> Vec<f64> {
+        vec![self.model.sigma; self.dim()]
+    }
+    fn correlation_time_s(&self) -> Option<f64> {
+        self.model.tau_s
+    }
+    fn noise_psd(&self) -> Vec<f64> {
+        vec![self.model.psd; self.dim()]
+    }
+    fn apply_correction(&self, dx: &[f64], t: &mut CorrectionTarget<'_>) -> Result<(), Error> {
+        match self.kind {
+            ParamKind::Odometer => t.aux.odometer_scale -= dx[0],
+            ParamKind::TimeOffset => t.aux.time_offset_s -= dx[0],
+            ParamKind::LeverArm => t.aux.lever_arm_b_m -= Vector3::new(dx[0], dx[1], dx[2]),
+        }
+        Ok(())
+    }
+}
+
+/// A delayed-state clone of the position error (3, m): constant between epochs, no noise; made by
+/// [`crate::ErrorStateFilter::clone_position`]. Its correction does nothing (the epoch it copies is past);
+/// the reset zeroes it like every other state.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct CloneBlock {
+    pub(crate) tag: u32,
+}
+
+impl StateBlock for CloneBlock {
+    fn id(&self) -> BlockId {
+        BlockId::PositionClone(self.tag)
+    }
+    fn dim(&self) -> usize {
+        3
+    }
+    fn prior_sigma(&self) -> Vec<f64> {
+        vec![1.0; 3]
+    }
+    fn apply_correction(&self, _dx: &[f64], _t: &mut CorrectionTarget<'_>) -> Result<(), Error> {
+        Ok(())
+    }
+}
+
+/// The first nine states always: position (0..3), velocity (3..6), attitude (6..9).
+pub const NAV_STATES: usize = 9;
+
+/// The 9 / 15 / 18-state sets of the paper.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StateSet {
+    /// Position, velocity, attitude.
+    Nav9,
+    /// Plus gyro and accelerometer biases.
+    Bias15,
+    /// Plus the z column of the gyro matrix.
+    ZColumn18,
+}
+
+/// Configuration of the standard layouts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LayoutConfig {
+    /// Prior position sigma per ECEF axis, m.
+    pub position_sigma_m: f64,
+    /// Prior velocity sigma per ECEF axis, m/s.
+    pub velocity_sigma_mps: f64,
+    /// Prior attitude sigma per ECEF axis, rad.
+    pub attitude_sigma_rad: Vector3<f64>,
+    /// Gyro angle random walk PSD, rad^2/s (e.g. `(0.3 deg/sqrt(h))^2 = (0.3 * PI/180 / 60)^2`).
+    pub arw_psd_rad2ps: f64,
+    /// Accelerometer velocity random walk PSD, m^2/s^3.
+    pub vrw_psd_m2ps3: f64,
+    /// Gyro bias model, rad/s.
+    pub gyro_bias: ErrorModel,
+    /// Accelerometer bias model, m/s^2.
+    pub accel_bias: ErrorModel,
+    /// Gyro z-column model (dimensionless).
+    pub gyro_z_column: ErrorModel,
+}
+
+impl LayoutConfig {
+    /// The blocks of a standard set (use them to build a layout or to expand a running filter).
+    pub fn blocks(&self, set: StateSet) -> Result<Vec<Arc<dyn StateBlock>>, Error> {
+        let mut b: Vec<Arc<dyn StateBlock>> = vec![
+            Arc::new(NavBlock::position(Vector3::repeat(self.position_sigma_m))?),
+            Arc::new(NavBlock::velocity(Vector3::repeat(self.velocity_sigma_mps), self.vrw_psd_m2ps3)?),
+            Arc::new(NavBlock::attitude(self.attitude_sigma_rad, self.arw_psd_rad2ps)?),
+        ];
+        if set != StateSet::Nav9 {
+            b.push(Arc::new(BiasBlock::new(Sensor::Gyro, self.gyro_bias)?));
+            b.push(Arc::new(BiasBlock::new(Sensor::Accel, self.accel_bias)?));
+        }
+        if set == StateSet::ZColumn18 {
+            b.push(Arc::new(MatrixBlock::gyro_z_column(self.gyro_z_column)?));
+        }
+        Ok(b)
+    }
+}
+
+/// One block placed in the layout.
+#[derive(Clone, Debug)]
+pub struct Slot {
+    /// The block.
+    pub block: Arc<dyn StateBlock>,
+    /// Index of its first state.
+    pub offset: usize,
+}
+
+/// The ordered blocks of the error state. Position, velocity, attitude come first (states 0..9).
+#[derive(Clone, Debug)]
+pub struct StateLayout {
+    slots: Vec<Slot>,
+    dim: usize,
+}
+
+impl StateLayout {
+    /// A layout of these blocks, in this order; the first three must be position, velocity, attitude (each
+    /// of dimension 3), no id may repeat, every prior sigma must be finite and positive, every PSD finite and
+    /// non-negative, every correlation time finite and positive.
+    pub fn new(blocks: Vec<Arc<dyn StateBlock>>) -> Result<Self, Error> {
+        let mut l = Self { slots: Vec::new(), dim: 0 };
+        for (k, want) in [BlockId::Position, BlockId::Velocity, BlockId::Attitude].into_iter().enumerate() {
+            match blocks.get(k) {
+                Some(b) if b.id() == want && b.dim() == 3 => {}
+                Some(b) => return Err(Error::NavigationBlock { block: b.id() }),
+                None => return Err(Error::NavigationBlock { block: want }),
+            }
+        }
+        for b in blocks {
+            l.push(b)?;
+        }
+        Ok(l)
+    }
+
+    /// A standard 9/15/18-state layout.
+    pub fn standard(set: StateSet, cfg: &LayoutConfig) -> Result<Self, Error> {
+        Self::new(cfg.blocks(set)?)
+    }
+
+    pub(crate) fn check_block(&self, b: &dyn StateBlock) -> Result<(), Error> {
+        if self.slot(b.id()).is_some() {
+            return Err(Error::DuplicateBlock { block: b.id() });
+        }
+        if b.dim() == 0 {
+            return Err(Error::Dimension { quantity: "block dimension", expected: 1, found: 0 });
+        }
+        let s = b.prior_sigma();
+        if s.len() != b.dim() {
+            return Err(Error::Dimension { quantity: "prior sigma length", expected: b.dim(), found: s.len() });
+        }
+        check_sigmas("prior sigma", &s)?;
+        let q = b.noise_psd();
+        if q.len() != b.dim() {
+            return Err(Error::Dimension { quantity: "noise PSD length", expected: b.dim(), found: q.len() });
+        }
+        check_psd("noise PSD", &q)?;
+        check_tau(b.correlation_time_s())
+    }
+
+    pub(crate) fn push(&mut self, b: Arc<dyn StateBlock>) -> Result<(), Error> {
+        self.check_block(b.as_ref())?;
+        let d = b.dim();
+        self.slots.push(Slot { block: b, offset: self.dim });
+        self.dim += d;
+        Ok(())
+    }
+
+    pub(crate) fn remove(&mut self, ids: &[BlockId]) {
+        self.slots.retain(|s| !ids.contains(&s.block.id()));
+        let mut o = 0;
+        for s in &mut self.slots {
+            s.offset = o;
+            o += s.block.dim();
+        }
+        self.dim = o;
+    }
+
+    /// Total number of states.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// The blocks with their offsets, in order.
+    pub fn slots(&self) -> &[Slot] {
+        &self.slots
+    }
+
+    /// The slot of a block, if present.
+    pub fn slot(&self, id: BlockId) -> Option<&Slot> {
+        self.slots.iter().find(|s| s.block.id() == id)
+    }
+
+    /// `(offset, dim)` of a block, if present.
+    pub fn range(&self, id: BlockId) -> Option<(usize, usize)> {
+        self.slot(id).map(|s| (s.offset, s.block.dim()))
+    }
+
+    /// Whether the layout holds this block.
+    pub fn contains(&self, id: BlockId) -> bool {
+        self.slot(id).is_some()
+    }
+}

@@ -1,0 +1,683 @@
+//! The error-state filter: transition accumulation, covariance propagation, update, layout changes, closed
+//! loop.
+
+use std::sync::Arc;
+
+use ins_core::{ImuCompensation, ImuSample, NavState, earth, skew};
+use nalgebra::{Cholesky, DMatrix, DVector, Matrix3, SVector, Vector3};
+
+use crate::blocks::{AuxParams, CloneBlock, CorrectionTarget, Coupling, NAV_STATES, StateBlock, StateLayout};
+use crate::chi2::chi_square_quantile;
+use crate::{BlockId, Error, Measurement};
+
+/// When [`ErrorStateFilter::accumulate`] propagates the covariance by itself.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PropagationInterval {
+    /// After every IMU step (most accurate, most expensive).
+    EveryStep,
+    /// Once at least this many seconds have been accumulated.
+    Seconds(f64),
+    /// Only when asked ([`ErrorStateFilter::propagate_covariance`]) or before an update / layout change.
+    Manual,
+}
+
+/// Filter settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FilterConfig {
+    /// When the covariance is propagated (default: every 1 s; an update always propagates first).
+    pub propagation: PropagationInterval,
+    /// Length of the sub-steps, s, over which the IMU-rate dynamics are averaged before they are applied to
+    /// the transition with a second-order (Heun) step (default 0.1 s; 0 = every IMU step).
+    pub dynamics_substep_s: f64,
+}
+
+impl Default for FilterConfig {
+    fn default() -> Self {
+        Self { propagation: PropagationInterval::Seconds(1.0), dynamics_substep_s: 0.1 }
+    }
+}
+
+impl FilterConfig {
+    fn validate(&self) -> Result<(), Error> {
+        let s = self.dynamics_substep_s;
+        if !s.is_finite() {
+            return Err(Error::NonFinite { quantity: "dynamics sub-step [s]", value: s });
+        }
+        if s < 0.0 {
+            return Err(Error::NonPositive { quantity: "dynamics sub-step [s]", value: s });
+        }
+        if let PropagationInterval::Seconds(t) = self.propagation {
+            if !t.is_finite() {
+                return Err(Error::NonFinite { quantity: "propagation interval [s]", value: t });
+            }
+            if t <= 0.0 {
+                return Err(Error::NonPositive { quantity: "propagation interval [s]", value: t });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Chi-square innovation gate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Gate {
+    /// Accept every measurement.
+    None,
+    /// Reject when the NIS exceeds the chi-square quantile of this probability (e.g. 0.999) with as many
+    /// degrees of freedom as the measurement has rows.
+    ChiSquare(f64),
+}
+
+/// What one update did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UpdateReport {
+    /// The measurement's label.
+    pub label: &'static str,
+    /// Innovation used, `dz - H dx` (predicted minus measured, less what the filter already predicted).
+    pub innovation: DVector<f64>,
+    /// Innovation covariance `S = H P H^T + R`.
+    #[doc(alias = "S")]
+    pub innovation_cov: DMatrix<f64>,
+    /// Normalised innovation squared, `r^T S^-1 r`.
+    pub nis: f64,
+    /// The gate's threshold (infinite without a gate).
+    pub threshold: f64,
+    /// Whether the gate rejected the measurement (then nothing changed).
+    pub rejected: bool,
+    /// The change of the error-state estimate, `K r` (zeros if rejected).
+    pub dx: DVector<f64>,
+}
+
+/// One coupled sensor state of the transition's dynamic core.
+#[derive(Clone, Debug)]
+struct SensorState {
+    /// Index in the full state.
+    index: usize,
+    coupling: Coupling,
+    decay_per_s: f64,
+}
+
+/// The transition of the dynamic core (9 navigation states + the coupled sensor states) accumulated since
+/// the last covariance propagation, plus the running sums of the current sub-step.
+#[derive(Clone, Debug)]
+struct Accumulator {
+    sensors: Vec<SensorState>,
+    /// Which (block slot, first core sensor column) pairs are coupled, to call `sensor_jacobian`.
+    coupled_blocks: Vec<(Arc<dyn StateBlock>, usize)>,
+    /// Columns of Phi's nine navigation rows over the core columns (9 nav + sensors).
+    nav_rows: Vec<SVector<f64, 9>>,
+    /// Diagonal of Phi over the sensor states.
+    sensor_diag: Vec<f64>,
+    elapsed_s: f64,
+    // Current sub-step sums.
+    sub_dt: f64,
+    sub_fe: Vector3<f64>,
+    sub_b: Vec<Vector3<f64>>,
+    sub_pos: Vector3<f64>,
+    scratch: Vec<Vector3<f64>>,
+}
+
+impl Accumulator {
+    fn new(layout: &StateLayout) -> Self {
+        let mut sensors = Vec::new();
+        let mut coupled_blocks = Vec::new();
+        let mut maxd = 0;
+        for s in layout.slots() {
+            let c = s.block.coupling();
+            if c == Coupling::None {
+                continue;
+            }
+            coupled_blocks.push((s.block.clone(), sensors.len()));
+            let decay = s.block.correlation_time_s().map_or(0.0, |t| 1.0 / t);
+            maxd = maxd.max(s.block.dim());
+            for k in 0..s.block.dim() {
+                sensors.push(SensorState { index: s.offset + k, coupling: c, decay_per_s: decay });
+            }
+        }
+        let m = sensors.len();
+        let mut a = Self {
+            sensors,
+            coupled_blocks,
+            nav_rows: vec![SVector::zeros(); NAV_STATES + m],
+            sensor_diag: vec![1.0; m],
+            elapsed_s: 0.0,
+            sub_dt: 0.0,
+            sub_fe: Vector3::zeros(),
+            sub_b: vec![Vector3::zeros(); m],
+            sub_pos: Vector3::zeros(),
+            scratch: vec![Vector3::zeros(); maxd],
+        };
+        a.restart();
+        a
+    }
+
+    fn restart(&mut self) {
+        for (k, c) in self.nav_rows.iter_mut().enumerate() {
+            *c = SVector::zeros();
+            if k < NAV_STATES {
+                c[k] = 1.0;
+            }
+        }
+        self.sensor_diag.iter_mut().for_each(|d| *d = 1.0);
+        self.elapsed_s = 0.0;
+    }
+
+    fn add(&mut self, nav: &NavState, s: &ImuSample) {
+        let dt = s.dt_s;
+        let c = nav.att_be.to_rotation_matrix().into_inner();
+        if self.sub_dt == 0.0 {
+            self.sub_pos = nav.pos_e_m;
+        }
+        self.sub_dt += dt;
+        // f^e dt = C_b^e dv (the increment is already the integral of f over the step).
+        self.sub_fe += c * s.dv_mps;
+        let w = s.dtheta_rad / dt;
+        let f = s.dv_mps / dt;
+        for (blk, first) in &self.coupled_blocks {
+            let d = blk.dim();
+            let input = if blk.coupling() == Coupling::Gyro { &w } else { &f };
+            blk.sensor_jacobian(input, &mut self.scratch[..d]);
+            for k in 0..d {
+                self.sub_b[first + k] += c * (self.scratch[k] * dt);
+            }
+        }
+    }
+
+    /// Apply the averaged dynamics of the current sub-step to the accumulated transition with Heun's
+    /// method (second order in the sub-step: `Phi <- (I + F h + F^2 h^2 / 2) Phi`), F per Groves 2nd ed.
+    /// §14.2.4 in our sign convention:
+    /// `dpsi' = -Omega_ie psi + C_b^e dw`, `dv' = -[f^e x] psi - 2 Omega_ie dv + G dr + C_b^e df`, `dr' = dv`.
+    fn flush_substep(&mut self) {
+        let h = self.sub_dt;
+        if h <= 0.0 {
+            return;
+        }
+        let fe = self.sub_fe / h;
+        let g = gravity_gradient(&self.sub_pos);
+        let w = earth::OMEGA_IE_RADPS;
+        let om = |v: &Vector3<f64>| Vector3::new(-w * v.y, w * v.x, 0.0);
+        let deriv = |x: &SVector<f64, 9>, forcing: (Coupling, Vector3<f64>)| -> SVector<f64, 9> {
+            let dr = x.fixed_rows::<3>(0).into_owned();
+            let dv = x.fixed_rows::<3>(3).into_owned();
+            let psi = x.fixed_rows::<3>(6).into_owned();
+            let mut ddv = psi.cross(&fe) - 2.0 * om(&dv) + g * dr;
+            let mut dpsi = -om(&psi);
+            match forcing.0 {
+                Coupling::Gyro => dpsi += forcing.1,
+                Coupling::Accel => ddv += forcing.1,
+                Coupling::None => {}
+            }
+            let mut out = SVector::<f64, 9>::zeros();
+            out.fixed_rows_mut::<3>(0).copy_from(&dv);
+            out.fixed_rows_mut::<3>(3).copy_from(&ddv);
+            out.fixed_rows_mut::<3>(6).copy_from(&dpsi);
+            out
+        };
+        for col in 0..self.nav_rows.len() {
+            let x = self.nav_rows[col];
+            let (k1, k2) = if col < NAV_STATES {
+                let k1 = deriv(&x, (Coupling::None, Vector3::zeros()));
+                let k2 = deriv(&(x + k1 * h), (Coupling::None, Vector3::zeros()));
+                (k1, k2)
+            } else {
+                let j = col - NAV_STATES;
+                let st = &self.sensors[j];
+                let b = self.sub_b[j] / h;
+                let s0 = self.sensor_diag[j];
+                let s1 = s0 * (1.0 - h * st.decay_per_s);
+                let k1 = deriv(&x, (st.coupling, b * s0));
+                let k2 = deriv(&(x + k1 * h), (st.coupling, b * s1));
+                (k1, k2)
+            };
+            self.nav_rows[col] = x + (k1 + k2) * (0.5 * h);
+        }
+        for (d, st) in self.sensor_diag.iter_mut().zip(&self.sensors) {
+            *d *= (-h * st.decay_per_s).exp();
+        }
+        self.elapsed_s += h;
+        self.sub_dt = 0.0;
+        self.sub_fe = Vector3::zeros();
+        self.sub_b.iter_mut().for_each(|b| *b = Vector3::zeros());
+    }
+}
+
+/// Gravity gradient `G = d g / d r` in ECEF: point mass plus centrifugal term (the J2 part
+/// of ins-core's gravity changes G by ~1e-3 relative, below what the filter can see).
+pub fn gravity_gradient(r_e_m: &Vector3<f64>) -> Matrix3<f64> {
+    let r2 = r_e_m.norm_squared();
+    let r = r2.sqrt();
+    let u = r_e_m / r;
+    let w2 = earth::OMEGA_IE_RADPS * earth::OMEGA_IE_RADPS;
+    -earth::GM_M3PS2 / (r2 * r) * (Matrix3::identity() - 3.0 * u * u.transpose())
+        + Matrix3::from_diagonal(&Vector3::new(w2, w2, 0.0))
+}
+
+/// The error-state Kalman filter.
+#[derive(Clone, Debug)]
+pub struct ErrorStateFilter {
+    layout: StateLayout,
+    config: FilterConfig,
+    p: DMatrix<f64>,
+    dx: DVector<f64>,
+    acc: Accumulator,
+    // Work buffers for the propagation.
+    phi: DMatrix<f64>,
+    tmp: DMatrix<f64>,
+    phi_t: DMatrix<f64>,
+}
+
+fn check_finite_slice(what: &'static str, v: &[f64]) -> Result<(), Error> {
+    match v.iter().find(|x| !x.is_finite()) {
+        Some(&x) => Err(Error::NonFinite { quantity: what, value: x }),
+        None => Ok(()),
+    }
+}
+
+impl ErrorStateFilter {
+    /// A filter on this layout, with the blocks' priors as a diagonal covariance and a zero error estimate.
+    pub fn new(layout: StateLayout, config: FilterConfig) -> Result<Self, Error> {
+        config.validate()?;
+        let n = layout.dim();
+        let mut p = DMatrix::zeros(n, n);
+        for s in layout.slots() {
+            for (k, sig) in s.block.prior_sigma().into_iter().enumerate() {
+                p[(s.offset + k, s.offset + k)] = sig * sig;
+            }
+        }
+        let acc = Accumulator::new(&layout);
+        Ok(Self {
+            layout,
+            config,
+            p,
+            dx: DVector::zeros(n),
+            acc,
+            phi: DMatrix::zeros(n, n),
+            tmp: DMatrix::zeros(n, n),
+            phi_t: DMatrix::zeros(n, n),
+        })
+    }
+
+    /// The layout.
+    pub fn layout(&self) -> &StateLayout {
+        &self.layout
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &FilterConfig {
+        &self.config
+    }
+
+    /// The error covariance (as of the last propagation; see [`ErrorStateFilter::pending_s`]).
+    #[doc(alias = "P")]
+    pub fn covariance(&self) -> &DMatrix<f64> {
+        &self.p
+    }
+
+    /// The error-state estimate (zero after every closed-loop reset).
+    #[doc(alias = "dx")]
+    pub fn error_state(&self) -> &DVector<f64> {
+        &self.dx
+    }
+
+    /// Number of states.
+    pub fn dim(&self) -> usize {
+        self.layout.dim()
+    }
+
+    /// The covariance block of one layout block.
+    pub fn block_covariance(&self, id: BlockId) -> Result<DMatrix<f64>, Error> {
+        let (o, d) = self.layout.range(id).ok_or(Error::UnknownBlock { block: id })?;
+        Ok(self.p.view((o, o), (d, d)).into_owned())
+    }
+
+    /// The standard deviations of one block's states.
+    pub fn block_sigma(&self, id: BlockId) -> Result<Vec<f64>, Error> {
+        let (o, d) = self.layout.range(id).ok_or(Error::UnknownBlock { block: id })?;
+        Ok((o..o + d).map(|i| self.p[(i, i)].max(0.0).sqrt()).collect())
+    }
+
+    /// Seconds of dynamics accumulated but not yet applied to the covariance.
+    pub fn pending_s(&self) -> f64 {
+        self.acc.elapsed_s + self.acc.sub_dt
+    }
+
+    /// Replace the covariance (e.g. after an alignment), which must be `dim x dim`, finite and symmetric;
+    /// it is symmetrised exactly. Positive semi-definiteness is the caller's responsibility.
+    pub fn set_covariance(&mut self, p: DMatrix<f64>) -> Result<(), Error> {
+        let n = self.dim();
+        if p.nrows() != n || p.ncols() != n {
+            return Err(Error::Dimension { quantity: "covariance size", expected: n, found: p.nrows() });
+        }
+        check_finite_slice("covariance", p.as_slice())?;
+        self.p = (&p + p.transpose()) * 0.5;
+        Ok(())
+    }
+
+    /// Accumulate one IMU step into the transition: `nav` is the navigation state at the *start* of the step
+    /// and `sample` the *compensated* increments over it (what the mechanizer integrates). Cheap (a few
+    /// tens of ns); the covariance is propagated per [`FilterConfig::propagation`].
+    pub fn accumulate(&mut self, nav: &NavState, sample: &ImuSample) -> Result<(), Error> {
+        sample.validate()?;
+        nav.validate()?;
+        self.acc.add(nav, sample);
+        if self.acc.sub_dt >= self.config.dynamics_substep_s {
+            self.acc.flush_substep();
+        }
+        match self.config.propagation {
+            PropagationInterval::EveryStep => self.propagate_covariance(),
+            PropagationInterval::Seconds(t) if self.pending_s() >= t - 1e-9 => self.propagate_covariance(),
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// Apply the accumulated transition to the covariance and the error estimate:
+    /// `P <- Phi P Phi^T + Q_d`, `dx <- Phi dx`, with the discrete process noise by the trapezoidal rule
+    /// `Q_d = (Phi Q_c Phi^T + Q_c) T / 2` (Groves 2nd ed. §3.2.4; exact in its `Q_c T` and `F Q_c T^2` terms,
+    /// see the crate docs for what the interval costs).
+    pub fn propagate_covariance(&mut self) {
+        self.acc.flush_substep();
+        let t = self.acc.elapsed_s;
+        if t <= 0.0 {
+            return;
+        }
+        let n = self.dim();
+        self.phi.fill(0.0);
+        self.phi.fill_diagonal(1.0);
+        // Decoupled blocks: exp(-T / tau) on the diagonal.
+        for s in self.layout.slots() {
+            if s.block.coupling() == Coupling::None {
+                if let Some(tau) = s.block.correlation_time_s() {
+                    let e = (-t / tau).exp();
+                    for k in 0..s.block.dim() {
+                        self.phi[(s.offset + k, s.offset + k)] = e;
+                    }
+                }
+            }
+        }
+        // The dynamic core.
+        for (col, v) in self.acc.nav_rows.iter().enumerate() {
+            let j = if col < NAV_STATES { col } else { self.acc.sensors[col - NAV_STATES].index };
+            for r in 0..NAV_STATES {
+                self.phi[(r, j)] = v[r];
+            }
+        }
+        for (st, d) in self.acc.sensors.iter().zip(&self.acc.sensor_diag) {
+            self.phi[(st.index, st.index)] = *d;
+        }
+        // Q_c diagonal.
+        let mut qc = DVector::zeros(n);
+        for s in self.layout.slots() {
+            for (k, q) in s.block.noise_psd().into_iter().enumerate() {
+                qc[s.offset + k] = q;
+            }
+        }
+        // P <- Phi P Phi^T.
+        self.tmp.gemm(1.0, &self.phi, &self.p, 0.0);
+        self.phi.transpose_to(&mut self.phi_t);
+        self.p.gemm(1.0, &self.tmp, &self.phi_t, 0.0);
+        // + (Phi Q_c Phi^T + Q_c) T/2: Phi diag(q) Phi^T, summing only over the noisy states.
+        for k in 0..n {
+            let q = qc[k];
+            if q == 0.0 {
+                continue;
+            }
+            let c = self.phi.column(k);
+            for j in 0..n {
+                let cj = c[j] * q * 0.5 * t;
+                if cj == 0.0 {
+                    continue;
+                }
+                for i in 0..n {
+                    self.p[(i, j)] += c[i] * cj;
+                }
+            }
+            self.p[(k, k)] += 0.5 * t * q;
+        }
+        symmetrize(&mut self.p);
+        self.dx = &self.phi * &self.dx;
+        self.acc.restart();
+    }
+
+    /// Build the full `H` and check the measurement. Returns `H`.
+    fn jacobian(&self, m: &Measurement) -> Result<DMatrix<f64>, Error> {
+        let rows = m.innovation.len();
+        if rows == 0 {
+            return Err(Error::Dimension { quantity: "measurement rows", expected: 1, found: 0 });
+        }
+        check_finite_slice("innovation", m.innovation.as_slice())?;
+        if m.noise_cov.nrows() != rows || m.noise_cov.ncols() != rows {
+            return Err(Error::Dimension {
+                quantity: "measurement noise covariance size",
+                expected: rows,
+                found: m.noise_cov.nrows(),
+            });
+        }
+        check_finite_slice("measurement noise covariance", m.noise_cov.as_slice())?;
+        for i in 0..rows {
+            let v = m.noise_cov[(i, i)];
+            if v <= 0.0 {
+                return Err(Error::NonPositive { quantity: "measurement noise variance", value: v });
+            }
+            for j in 0..i {
+                let (a, b) = (m.noise_cov[(i, j)], m.noise_cov[(j, i)]);
+                if (a - b).abs() > 1e-9 * (m.noise_cov[(i, i)] * m.noise_cov[(j, j)]).sqrt() {
+                    return Err(Error::NotPositiveDefinite { quantity: "measurement noise covariance (asymmetric)" });
+                }
+            }
+        }
+        if Cholesky::new(m.noise_cov.clone()).is_none() {
+            return Err(Error::NotPositiveDefinite { quantity: "measurement noise covariance" });
+        }
+        let mut h = DMatrix::zeros(rows, self.dim());
+        for (id, blk) in &m.jacobian {
+            let (o, d) = self.layout.range(*id).ok_or(Error::UnknownBlock { block: *id })?;
+            if blk.nrows() != rows {
+                return Err(Error::Dimension { quantity: "jacobian block rows", expected: rows, found: blk.nrows() });
+            }
+            if blk.ncols() != d {
+                return Err(Error::Dimension { quantity: "jacobian block columns", expected: d, found: blk.ncols() });
+            }
+            check_finite_slice("jacobian", blk.as_slice())?;
+            let mut v = h.view_mut((0, o), (rows, d));
+            v += blk;
+        }
+        Ok(h)
+    }
+
+    /// Update with a measurement (all rows at once). The covariance is first propagated to now. Joseph form
+    /// `P <- (I - K H) P (I - K H)^T + K R K^T` (evaluated through the low-rank factors, O(n^2 m)),
+    /// symmetrised; `K = P H^T S^-1` through the Cholesky factor of `S`, never an explicit inverse.
+    ///
+    /// Errors (non-finite values, sizes, unknown blocks, `R` or `S` not positive definite, a bad gate
+    /// probability) leave the filter untouched, except that the pending propagation has been applied.
+    pub fn update(&mut self, m: &Measurement, gate: Gate) -> Result<UpdateReport, Error> {
+        let h = self.jacobian(m)?;
+        let threshold = match gate {
+            Gate::None => f64::INFINITY,
+            Gate::ChiSquare(p) => chi_square_quantile(p, m.innovation.len())?,
+        };
+        self.propagate_covariance();
+        let r = &m.innovation - &h * &self.dx;
+        let pht = &self.p * h.transpose();
+        let mut s = &h * &pht + &m.noise_cov;
+        symmetrize(&mut s);
+        let chol = Cholesky::new(s.clone()).ok_or(Error::NotPositiveDefinite { quantity: "innovation covariance" })?;
+        let nis = r.dot(&chol.solve(&r));
+        if !nis.is_finite() {
+            return Err(Error::NonFinite { quantity: "normalised innovation squared", value: nis });
+        }
+        let n = self.dim();
+        if nis > threshold {
+            return Ok(UpdateReport {
+                label: m.label,
+                innovation: r,
+                innovation_cov: s,
+                nis,
+                threshold,
+                rejected: true,
+                dx: DVector::zeros(n),
+            });
+        }
+        // K^T = S^-1 (P H^T)^T.
+        let k = chol.solve(&pht.transpose()).transpose();
+        let ddx = &k * &r;
+        // Joseph form via low rank: A = I - K H; A P = P - K (H P) = P - K pht^T; (A P) A^T = Y - (Y H^T) K^T.
+        let y = &self.p - &k * pht.transpose();
+        let yht = &y * h.transpose();
+        let mut pn = &y - &yht * k.transpose();
+        let kr = &k * &m.noise_cov;
+        pn += &kr * k.transpose();
+        symmetrize(&mut pn);
+        self.p = pn;
+        self.dx += &ddx;
+        Ok(UpdateReport { label: m.label, innovation: r, innovation_cov: s, nis, threshold, rejected: false, dx: ddx })
+    }
+
+    /// Add blocks at the end of the layout with their priors (from [`StateBlock::prior_sigma`], uncorrelated
+    /// with the rest) and zero error estimates. The covariance of the existing states is kept exactly. The
+    /// pending propagation is applied first. On error nothing changes.
+    pub fn expand(&mut self, blocks: Vec<Arc<dyn StateBlock>>) -> Result<(), Error> {
+        let mut layout = self.layout.clone();
+        for b in &blocks {
+            if matches!(b.id(), BlockId::Position | BlockId::Velocity | BlockId::Attitude) {
+                return Err(Error::NavigationBlock { block: b.id() });
+            }
+            layout.push(b.clone())?;
+        }
+        self.propagate_covariance();
+        let n0 = self.dim();
+        let n = layout.dim();
+        let mut p = DMatrix::zeros(n, n);
+        p.view_mut((0, 0), (n0, n0)).copy_from(&self.p);
+        for s in &layout.slots()[self.layout.slots().len()..] {
+            for (k, sig) in s.block.prior_sigma().into_iter().enumerate() {
+                p[(s.offset + k, s.offset + k)] = sig * sig;
+            }
+        }
+        self.install(layout, p, self.dx.clone().resize_vertically(n, 0.0));
+        Ok(())
+    }
+
+    fn install(&mut self, layout: StateLayout, p: DMatrix<f64>, dx: DVector<f64>) {
+        let n = layout.dim();
+        self.acc = Accumulator::new(&layout);
+        self.layout = layout;
+        self.p = p;
+        self.dx = dx;
+        self.phi = DMatrix::zeros(n, n);
+        self.tmp = DMatrix::zeros(n, n);
+        self.phi_t = DMatrix::zeros(n, n);
+    }
+
+    /// Remove blocks (not the navigation blocks); the covariance among the remaining states is kept
+    /// exactly. The pending propagation is applied first. On error nothing changes.
+    pub fn reduce(&mut self, ids: &[BlockId]) -> Result<(), Error> {
+        for id in ids {
+            if matches!(id, BlockId::Position | BlockId::Velocity | BlockId::Attitude) {
+                return Err(Error::NavigationBlock { block: *id });
+            }
+            if !self.layout.contains(*id) {
+                return Err(Error::UnknownBlock { block: *id });
+            }
+        }
+        self.propagate_covariance();
+        let keep: Vec<usize> = self
+            .layout
+            .slots()
+            .iter()
+            .filter(|s| !ids.contains(&s.block.id()))
+            .flat_map(|s| s.offset..s.offset + s.block.dim())
+            .collect();
+        let p = DMatrix::from_fn(keep.len(), keep.len(), |i, j| self.p[(keep[i], keep[j])]);
+        let dx = DVector::from_fn(keep.len(), |i, _| self.dx[keep[i]]);
+        let mut layout = self.layout.clone();
+        layout.remove(ids);
+        self.install(layout, p, dx);
+        Ok(())
+    }
+
+    /// Remove one block (e.g. a position clone once used).
+    pub fn drop_block(&mut self, id: BlockId) -> Result<(), Error> {
+        self.reduce(&[id])
+    }
+
+    /// Append a delayed-state clone of the position error, [`BlockId::PositionClone`]`(tag)`: its covariance
+    /// and cross-covariances are copies of the position's, so it is fully correlated with the current
+    /// position error and then stays constant while the position error evolves. The pending propagation is
+    /// applied first (the clone is of *now*).
+    pub fn clone_position(&mut self, tag: u32) -> Result<(), Error> {
+        let id = BlockId::PositionClone(tag);
+        if self.layout.contains(id) {
+            return Err(Error::DuplicateBlock { block: id });
+        }
+        self.propagate_covariance();
+        let mut layout = self.layout.clone();
+        layout.push(Arc::new(CloneBlock { tag }))?;
+        let n0 = self.dim();
+        let n = n0 + 3;
+        let src = |i: usize| if i >= n0 { i - n0 } else { i };
+        let p = DMatrix::from_fn(n, n, |i, j| self.p[(src(i), src(j))]);
+        let dx = DVector::from_fn(n, |i, _| self.dx[src(i)]);
+        self.install(layout, p, dx);
+        Ok(())
+    }
+
+    /// Closed loop: feed the error estimate back and reset it. The pending propagation is applied first (so
+    /// the estimate refers to now); then every block subtracts its part of `dx` ([`StateBlock::apply_correction`]:
+    /// `r -= dr`, `v -= dv`, `C <- exp(-[psi x]) C`, `b += db`, `M += dM`, parameters `-= d`), the IMU
+    /// compensation is refreshed, `dx` is set to zero and the covariance transformed with the reset Jacobian:
+    /// identity except `d psi_new / d psi = I - [psi_hat x] / 2` (the second-order term of composing the
+    /// correction rotation with the remaining error). The other states are additive, so their reset Jacobian
+    /// is exactly the identity. On error nothing changes.
+    pub fn apply_correction(
+        &mut self,
+        nav: &mut NavState,
+        imu: &mut ImuCompensation,
+        aux: &mut AuxParams,
+    ) -> Result<(), Error> {
+        check_finite_slice("error estimate", self.dx.as_slice())?;
+        let pending = self.pending_s() > 0.0;
+        let mut probe = self.clone();
+        if pending {
+            probe.propagate_covariance();
+        }
+        let (mut n2, mut i2, mut a2) = (*nav, *imu, aux.clone());
+        {
+            let mut t = CorrectionTarget { nav: &mut n2, imu: &mut i2, aux: &mut a2 };
+            for s in probe.layout.slots() {
+                let d = s.block.dim();
+                s.block.apply_correction(&probe.dx.as_slice()[s.offset..s.offset + d], &mut t)?;
+            }
+        }
+        i2.refresh()?;
+        n2.att_be.renormalize();
+        n2.validate()?;
+        // Reset Jacobian on the attitude rows and columns.
+        let (o, _) = probe.layout.range(BlockId::Attitude).ok_or(Error::UnknownBlock { block: BlockId::Attitude })?;
+        let psi = Vector3::new(probe.dx[o], probe.dx[o + 1], probe.dx[o + 2]);
+        let j = Matrix3::identity() - 0.5 * skew(&psi);
+        let rows = j * probe.p.view((o, 0), (3, probe.dim()));
+        probe.p.view_mut((o, 0), (3, rows.ncols())).copy_from(&rows);
+        let cols = probe.p.view((0, o), (probe.dim(), 3)) * j.transpose();
+        probe.p.view_mut((0, o), (cols.nrows(), 3)).copy_from(&cols);
+        symmetrize(&mut probe.p);
+        probe.dx.fill(0.0);
+        *self = probe;
+        *nav = n2;
+        *imu = i2;
+        *aux = a2;
+        Ok(())
+    }
+}
+
+fn symmetrize(p: &mut DMatrix<f64>) {
+    let n = p.nrows();
+    for i in 0..n {
+        for j in 0..i {
+            let v = 0.5 * (p[(i, j)] + p[(j, i)]);
+            p[(i, j)] = v;
+            p[(j, i)] = v;
+        }
+    }
+}
