@@ -319,7 +319,7 @@ pub fn simulate_carrier(
                 track[j] = None;
                 continue;
             }
-            let (amb, lock) = track[j].get_or_insert_with(|| ((rng.random_range(-2e6..2e6) as f64).round(), t));
+            let (amb, lock) = track[j].get_or_insert_with(|| (rng.random_range(-2e6_f64..2e6).round(), t));
             if cfg.slip_probability > 0.0 && rng.random_bool(cfg.slip_probability) {
                 let k = rng.random_range(1..=5) as f64 * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
                 *amb += k;

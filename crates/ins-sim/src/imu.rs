@@ -530,8 +530,8 @@ mod tests {
         let mut m = ImuErrorModel::new(&spec, 42).unwrap();
         let dt = 0.05;
         let n = 432_000; // 6 h at 20 Hz
-        let mut gx = vec![Vec::with_capacity(n); 3];
-        let mut ax = vec![Vec::with_capacity(n); 3];
+        let mut gx: Vec<Vec<f64>> = (0..3).map(|_| Vec::with_capacity(n)).collect();
+        let mut ax: Vec<Vec<f64>> = (0..3).map(|_| Vec::with_capacity(n)).collect();
         for k in 0..n {
             let s = m.corrupt(&zero_sample(k, dt));
             for i in 0..3 {
