@@ -62,7 +62,10 @@ mod vehicle;
 pub use blocks::{GyroBlocks, LeverArmBlock};
 pub use error::Error;
 pub use gnss::{FixPosition, GnssPosition, GnssVelocity};
-pub use tdcp::{PhaseSign, SatStateEpoch, SvId};
+pub use tdcp::{
+    DoubleDifferences, Exclusion, ExclusionReason, ObsEpoch, PhaseSign, SatObs, SatStateEpoch, SvId, TdcpConfig,
+    double_differences, select_satellites,
+};
 pub use vehicle::{Nhc, OdometerScaleBlock, WheelSpeed, Zaru, Zupt};
 
 /// Speed of light in vacuum, m/s (the GPS value, IS-GPS-200).

@@ -1,4 +1,46 @@
-//! Time-differenced carrier-phase double differences (placeholder, filled next).
+//! Time-differenced carrier-phase double differences: a constraint on the receiver's position change.
+//!
+//! For satellite `j` tracked without a slip over `t1 < t2`, the carrier range `Phi = s * lambda * phase`
+//! (with `s = +1` or `-1` from [`PhaseSign`]) is `rho + c (dt_r - dt_s) + N lambda - I + T + noise`.
+//! Differencing in time removes the ambiguity `N`, differencing the time differences against a reference
+//! satellite `r` removes the receiver clock change `c (dt_r(t2) - dt_r(t1))`:
+//!
+//! ```text
+//! measured:  z_j = dPhi_j - dPhi_r,                                  dPhi = Phi(t2) - Phi(t1)
+//! predicted: h_j = dq_j - dq_r,    dq = [rho(t2) - c dt_s(t2)] - [rho(t1) - c dt_s(t1)]
+//! ```
+//!
+//! `rho(t) = |R3(w_ie tau) s(t - tau) - r_a(t)|`, the range from the satellite at transmit time (Earth
+//! rotation during the light time `tau` applied, "Sagnac") to the antenna `r_a = r + C_b^e l` at receive
+//! time, solved by fixed-point iteration on `tau` to 1e-14 s. The satellite position is given according to
+//! [`SatStateEpoch`]. Ionosphere and troposphere change by millimetres over seconds and are neglected.
+//! `r(t1)` is the delayed-state clone ([`BlockId::PositionClone`]); `r(t2)` the current position.
+//!
+//! Jacobians: `d rho / d r_a = -u^T / (1 - u^T s'/c)` with `u` the unit line of sight and `s' = d s / d tau`
+//! (the light-time dependence on the receiver position, a 1e-5 relative term). The rows on
+//! [`BlockId::Position`] and [`BlockId::PositionClone`] follow, and through the lever arm
+//! `d r_a / d psi = -[(C l) x]` rows on [`BlockId::Attitude`] (the attitude error at `t1` is taken equal
+//! to that at `t2`: it changes by far less than itself over a differencing interval) and, optionally,
+//! [`BlockId::LeverArm`].
+//!
+//! Noise: each phase has `sigma = max(reported sigma * lambda, floor / sin(elevation))`; a time difference
+//! has variance `q_j = sigma_j(t1)^2 + sigma_j(t2)^2`; the double differences `D q` with
+//! `D = [I | -1]` (the reference column) have covariance `D diag(q) D^T = diag(q_j) + q_r 1 1^T`: every
+//! pair of rows is correlated through the common reference.
+//!
+//! Cycle slips: a satellite whose lock time did not grow by the interval (a lock reset) is excluded; then
+//! the single time differences are compared with the INS prediction: their residuals share the receiver
+//! clock change, which the median removes; the satellite farthest from the median is excluded while it is
+//! farther than the threshold (with two satellites left, a disagreement cannot be attributed and both go).
+//! Every exclusion is recorded with its reason ([`Exclusion`]).
+
+use ins_core::{GpsTime, NavState, earth, skew};
+use ins_kf::{BlockId, Measurement};
+use nalgebra::{DMatrix, DVector, Matrix3, RowVector3, Vector3};
+
+use crate::SPEED_OF_LIGHT_MPS as C;
+use crate::blocks::LeverArmBlock;
+use crate::error::{Error, check_nav, finite, finite3, positive};
 
 /// A satellite identifier (PRN for GPS).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -13,23 +55,90 @@ pub enum PhaseSign {
     OppositeToRange,
 }
 
+impl PhaseSign {
+    fn factor(self) -> f64 {
+        match self {
+            PhaseSign::SameAsRange => 1.0,
+            PhaseSign::OppositeToRange => -1.0,
+        }
+    }
+}
+
 /// At which epoch, and in which ECEF frame, satellite positions are given.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SatStateEpoch {
-    /// At signal transmit time, in the ECEF frame of transmit time: the Sagnac rotation is applied here.
+    /// At signal transmit time, in the ECEF frame of transmit time (NovAtel SATXYZ, ephemeris evaluated at
+    /// the transmit time): the Earth rotation over the light time is applied here.
     TransmitTimeTransmitFrame,
-    /// At signal transmit time, already rotated into the ECEF frame of receive time.
+    /// At signal transmit time, already rotated into the ECEF frame of receive time (Sagnac applied by the
+    /// producer; the Kingston 2008 `gps_raw_obs` export, found from its pseudorange residuals).
     TransmitTimeReceiveFrame,
-    /// At receive time (ECEF of receive time): propagated back by the light time with the satellite velocity,
-    /// then rotated.
+    /// At the receive time, ECEF of receive time: moved back by `v tau` (the neglected `a tau^2 / 2` is
+    /// about 1.5 mm and cancels in the time difference to well below 0.1 mm), then rotated.
     ReceiveTime,
+}
+
+/// One satellite's observation at one epoch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SatObs {
+    /// The satellite.
+    pub sv: SvId,
+    /// Carrier phase, cycles, in the receiver's sign convention ([`TdcpConfig::phase_sign`]).
+    pub phase_cycles: f64,
+    /// Reported phase standard deviation, cycles (positive).
+    pub phase_sigma_cycles: f64,
+    /// Carrier wavelength, m (GPS L1: c / 1575.42 MHz = 0.1903 m).
+    pub wavelength_m: f64,
+    /// Carrier-to-noise density, dB-Hz.
+    pub cn0_dbhz: f64,
+    /// Time since the receiver locked on the carrier, s (a reset signals a slip).
+    pub lock_time_s: f64,
+    /// Satellite position, ECEF, m, at the epoch and in the frame [`TdcpConfig::sat_state_epoch`] says.
+    pub sat_pos_e_m: Vector3<f64>,
+    /// Satellite velocity, ECEF, m/s (used with [`SatStateEpoch::ReceiveTime`]).
+    pub sat_vel_e_mps: Vector3<f64>,
+    /// Satellite clock offset (satellite clock minus GPS time, relativistic term included), s, so that the
+    /// pseudorange is `rho + c (dt_r - dt_s)`.
+    pub sat_clock_s: f64,
+}
+
+/// The observations of one epoch.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObsEpoch {
+    /// Receive time (GPS time).
+    pub time: GpsTime,
+    /// Satellites, any order, each once.
+    pub sats: Vec<SatObs>,
 }
 
 /// Why a satellite was left out.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum ExclusionReason {
     /// Not observed at both epochs.
     NotInBothEpochs,
+    /// Not among the satellites chosen by [`TdcpConfig::selected`].
+    NotSelected,
+    /// The lock time did not grow by the interval: the tracking loop lost lock (cycle slip).
+    LockReset {
+        /// Lock time at t1, s.
+        lock1_s: f64,
+        /// Lock time at t2, s.
+        lock2_s: f64,
+    },
+    /// Below the elevation mask at either epoch.
+    BelowMask {
+        /// The lower of the two elevations, rad.
+        elevation_rad: f64,
+    },
+    /// The single time difference is too far from the INS prediction (after removing the median, which
+    /// holds the receiver clock change): a cycle slip, or multipath.
+    Residual {
+        /// Residual (predicted minus measured, median removed), m.
+        residual_m: f64,
+        /// The threshold, m.
+        threshold_m: f64,
+    },
 }
 
 /// A satellite left out and why.
@@ -39,4 +148,386 @@ pub struct Exclusion {
     pub sv: SvId,
     /// Why.
     pub reason: ExclusionReason,
+}
+
+/// Settings of the double-difference model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TdcpConfig {
+    /// The receiver's carrier-phase sign convention.
+    pub phase_sign: PhaseSign,
+    /// Where the satellite positions are given.
+    pub sat_state_epoch: SatStateEpoch,
+    /// Elevation mask, rad (default 10 deg): lower satellites are excluded.
+    pub elevation_mask_rad: f64,
+    /// Phase sigma floor at the zenith, m, scaled by `1 / sin(elevation)` (default 3 mm: receiver-reported
+    /// phase sigmas of 1-2 mm leave out multipath).
+    pub sigma_floor_zenith_m: f64,
+    /// Residual threshold for the cycle-slip test, m (default 0.08 m, below half an L1 cycle, so a one-cycle
+    /// slip of 0.19 m is caught as long as the INS predicts the position change to better than 0.1 m).
+    pub slip_threshold_m: f64,
+    /// Tolerance on the lock-time growth, s (default 0.1 s; NovAtel lock times jitter by 1/32 s).
+    pub lock_tolerance_s: f64,
+    /// The identifier of the clone block holding the position error at t1.
+    pub clone_id: u32,
+    /// Emit lever-arm columns or not.
+    pub lever_arm_block: LeverArmBlock,
+    /// If set, only these satellites are used (a partial-coverage scenario, see [`select_satellites`]).
+    pub selected: Option<Vec<SvId>>,
+}
+
+impl TdcpConfig {
+    /// The defaults above for a receiver's phase sign and satellite-state convention.
+    pub fn new(phase_sign: PhaseSign, sat_state_epoch: SatStateEpoch) -> Self {
+        Self {
+            phase_sign,
+            sat_state_epoch,
+            elevation_mask_rad: 10f64.to_radians(),
+            sigma_floor_zenith_m: 0.003,
+            slip_threshold_m: 0.08,
+            lock_tolerance_s: 0.1,
+            clone_id: 0,
+            lever_arm_block: LeverArmBlock::Fixed,
+            selected: None,
+        }
+    }
+
+    fn validate(&self) -> Result<(), Error> {
+        let m = finite("elevation mask", self.elevation_mask_rad)?;
+        if !(0.0..core::f64::consts::FRAC_PI_2).contains(&m) {
+            return Err(Error::OutOfRange { quantity: "elevation mask", value: m, reason: "0 <= mask < pi/2" });
+        }
+        positive("phase sigma floor", self.sigma_floor_zenith_m)?;
+        positive("slip threshold", self.slip_threshold_m)?;
+        positive("lock tolerance", self.lock_tolerance_s)?;
+        Ok(())
+    }
+}
+
+/// The double differences of one interval, with what went into them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DoubleDifferences {
+    /// The filter measurement (`n - 1` rows).
+    pub measurement: Measurement,
+    /// The reference satellite (highest C/N0 at t2).
+    pub reference: SvId,
+    /// The satellite of each row (row `i` is `rows[i]` minus the reference).
+    pub rows: Vec<SvId>,
+    /// Measured double differences, m.
+    pub measured_m: DVector<f64>,
+    /// Predicted double differences, m.
+    pub predicted_m: DVector<f64>,
+    /// Satellites left out, with reasons.
+    pub excluded: Vec<Exclusion>,
+}
+
+/// A range from a satellite to a receiver, with the derivative used in the Jacobians.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Range {
+    /// Geometric range, m.
+    pub range_m: f64,
+    /// Light time, s.
+    pub light_time_s: f64,
+    /// The satellite at transmit time in the receive-time ECEF frame, m.
+    pub sat_e_m: Vector3<f64>,
+    /// Unit line of sight receiver to satellite, ECEF.
+    pub los_e: Vector3<f64>,
+    /// `d range / d receiver position` (1 x 3, includes the light-time dependence).
+    pub d_range_d_rx: RowVector3<f64>,
+}
+
+/// `R3(theta)`: the ECEF coordinates of a fixed inertial point after the Earth has turned by `theta`.
+fn r3(theta: f64) -> Matrix3<f64> {
+    let (s, c) = theta.sin_cos();
+    Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+fn r3_dot(theta: f64) -> Matrix3<f64> {
+    let (s, c) = theta.sin_cos();
+    Matrix3::new(-s, c, 0.0, -c, -s, 0.0, 0.0, 0.0, 0.0)
+}
+
+/// The geometric range from a satellite (state as `epoch` says) to a receiver at receive time, with the
+/// Earth rotation during the light time.
+pub fn geometric_range(
+    sat_pos_e_m: &Vector3<f64>,
+    sat_vel_e_mps: &Vector3<f64>,
+    rx_e_m: &Vector3<f64>,
+    epoch: SatStateEpoch,
+) -> Range {
+    let w = earth::OMEGA_IE_RADPS;
+    // s(tau) and ds/dtau
+    let sat = |tau: f64| -> (Vector3<f64>, Vector3<f64>) {
+        match epoch {
+            SatStateEpoch::TransmitTimeReceiveFrame => (*sat_pos_e_m, Vector3::zeros()),
+            SatStateEpoch::TransmitTimeTransmitFrame => (r3(w * tau) * sat_pos_e_m, r3_dot(w * tau) * sat_pos_e_m * w),
+            SatStateEpoch::ReceiveTime => {
+                let p = sat_pos_e_m - sat_vel_e_mps * tau;
+                (r3(w * tau) * p, r3_dot(w * tau) * p * w - r3(w * tau) * sat_vel_e_mps)
+            }
+        }
+    };
+    let mut tau = (sat_pos_e_m - rx_e_m).norm() / C;
+    let (mut s, mut sd) = sat(tau);
+    for _ in 0..10 {
+        let t_new = (s - rx_e_m).norm() / C;
+        let done = (t_new - tau).abs() < 1e-14;
+        tau = t_new;
+        (s, sd) = sat(tau);
+        if done {
+            break;
+        }
+    }
+    let d = s - rx_e_m;
+    let rho = d.norm();
+    let u = d / rho;
+    let k = 1.0 / (1.0 - u.dot(&sd) / C);
+    Range { range_m: rho, light_time_s: tau, sat_e_m: s, los_e: u, d_range_d_rx: -u.transpose() * k }
+}
+
+/// Elevation of a point seen from a receiver (above the ellipsoid normal), rad.
+pub fn elevation_rad(rx_e_m: &Vector3<f64>, target_e_m: &Vector3<f64>) -> f64 {
+    let g = earth::ecef_to_geodetic(rx_e_m);
+    let up = -earth::c_ne(g.lat_rad, g.lon_rad).column(2).into_owned();
+    let u = (target_e_m - rx_e_m).normalize();
+    u.dot(&up).clamp(-1.0, 1.0).asin()
+}
+
+/// Whether the lock time grew by the interval (no loss of lock between the epochs).
+pub fn lock_continuous(lock1_s: f64, lock2_s: f64, dt_s: f64, tolerance_s: f64) -> bool {
+    lock2_s + tolerance_s >= lock1_s + dt_s
+}
+
+/// Satellite selection for partial-coverage scenarios: the `k` satellites of highest mean C/N0 that are
+/// present at every epoch of `epochs` with the lock time growing continuously (no slip), best first
+/// (ties broken by the lower identifier). Fewer are returned when fewer qualify.
+pub fn select_satellites(epochs: &[ObsEpoch], k: usize, lock_tolerance_s: f64) -> Vec<SvId> {
+    let Some(first) = epochs.first() else { return Vec::new() };
+    let mut cand: Vec<(SvId, f64)> = Vec::new();
+    'sv: for o in &first.sats {
+        let mut sum = o.cn0_dbhz;
+        let mut prev = (first.time, o.lock_time_s);
+        for e in &epochs[1..] {
+            let Some(p) = e.sats.iter().find(|p| p.sv == o.sv) else { continue 'sv };
+            if !p.cn0_dbhz.is_finite() || !lock_continuous(prev.1, p.lock_time_s, e.time - prev.0, lock_tolerance_s) {
+                continue 'sv;
+            }
+            sum += p.cn0_dbhz;
+            prev = (e.time, p.lock_time_s);
+        }
+        if sum.is_finite() {
+            cand.push((o.sv, sum / epochs.len() as f64));
+        }
+    }
+    cand.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    cand.into_iter().take(k).map(|c| c.0).collect()
+}
+
+fn check_obs(o: &SatObs) -> Result<(), Error> {
+    finite("carrier phase", o.phase_cycles)?;
+    positive("phase sigma", o.phase_sigma_cycles)?;
+    positive("wavelength", o.wavelength_m)?;
+    finite("C/N0", o.cn0_dbhz)?;
+    finite("lock time", o.lock_time_s)?;
+    finite3("satellite position", &o.sat_pos_e_m)?;
+    finite3("satellite velocity", &o.sat_vel_e_mps)?;
+    finite("satellite clock", o.sat_clock_s)?;
+    Ok(())
+}
+
+fn check_epoch(e: &ObsEpoch) -> Result<(), Error> {
+    for (i, o) in e.sats.iter().enumerate() {
+        check_obs(o)?;
+        if e.sats[..i].iter().any(|p| p.sv == o.sv) {
+            return Err(Error::DuplicateSatellite { sv: o.sv });
+        }
+    }
+    Ok(())
+}
+
+fn check_time(nav: &NavState, e: &ObsEpoch) -> Result<(), Error> {
+    if (nav.time - e.time).abs() > 1e-6 {
+        return Err(Error::TimeMismatch { nav_sow_s: nav.time.sow_s(), obs_sow_s: e.time.sow_s() });
+    }
+    Ok(())
+}
+
+/// One satellite's part of the model.
+struct Term {
+    sv: SvId,
+    cn0_dbhz: f64,
+    measured_m: f64,
+    predicted_m: f64,
+    var_m2: f64,
+    g1: RowVector3<f64>,
+    g2: RowVector3<f64>,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+}
+
+/// Form the double differences over `epoch1 -> epoch2` and predict them from the navigation states at the
+/// two epochs (`nav1` carries the clone's position `r_hat(t1)` and the attitude at t1).
+///
+/// `lever_arm_b_m` is the current antenna lever-arm estimate (body, IMU to antenna, m).
+/// Errors (nothing applied): non-finite or non-positive inputs, a duplicated satellite, navigation times
+/// that do not match the epochs, a tracked satellite below the horizon, fewer than two usable satellites.
+pub fn double_differences(
+    epoch1: &ObsEpoch,
+    epoch2: &ObsEpoch,
+    nav1: &NavState,
+    nav2: &NavState,
+    lever_arm_b_m: &Vector3<f64>,
+    cfg: &TdcpConfig,
+) -> Result<DoubleDifferences, Error> {
+    cfg.validate()?;
+    check_nav(nav1)?;
+    check_nav(nav2)?;
+    finite3("lever arm", lever_arm_b_m)?;
+    check_epoch(epoch1)?;
+    check_epoch(epoch2)?;
+    check_time(nav1, epoch1)?;
+    check_time(nav2, epoch2)?;
+    let dt_s = epoch2.time - epoch1.time;
+    if dt_s <= 0.0 {
+        return Err(Error::OutOfRange { quantity: "interval t2 - t1 (s)", value: dt_s, reason: "must be positive" });
+    }
+    let c1 = nav1.att_be.to_rotation_matrix().into_inner();
+    let c2 = nav2.att_be.to_rotation_matrix().into_inner();
+    let ra1 = nav1.pos_e_m + c1 * lever_arm_b_m;
+    let ra2 = nav2.pos_e_m + c2 * lever_arm_b_m;
+    let sign = cfg.phase_sign.factor();
+
+    let mut excluded = Vec::new();
+    for o in &epoch1.sats {
+        if !epoch2.sats.iter().any(|p| p.sv == o.sv) {
+            excluded.push(Exclusion { sv: o.sv, reason: ExclusionReason::NotInBothEpochs });
+        }
+    }
+    let mut terms: Vec<Term> = Vec::new();
+    for o2 in &epoch2.sats {
+        let Some(o1) = epoch1.sats.iter().find(|p| p.sv == o2.sv) else {
+            excluded.push(Exclusion { sv: o2.sv, reason: ExclusionReason::NotInBothEpochs });
+            continue;
+        };
+        if let Some(sel) = &cfg.selected {
+            if !sel.contains(&o2.sv) {
+                excluded.push(Exclusion { sv: o2.sv, reason: ExclusionReason::NotSelected });
+                continue;
+            }
+        }
+        if (o1.wavelength_m - o2.wavelength_m).abs() > 1e-12 * o2.wavelength_m {
+            return Err(Error::OutOfRange {
+                quantity: "wavelength change between epochs (m)",
+                value: o2.wavelength_m - o1.wavelength_m,
+                reason: "a satellite's wavelength must be the same at both epochs",
+            });
+        }
+        if !lock_continuous(o1.lock_time_s, o2.lock_time_s, dt_s, cfg.lock_tolerance_s) {
+            let reason = ExclusionReason::LockReset { lock1_s: o1.lock_time_s, lock2_s: o2.lock_time_s };
+            excluded.push(Exclusion { sv: o2.sv, reason });
+            continue;
+        }
+        let g1 = geometric_range(&o1.sat_pos_e_m, &o1.sat_vel_e_mps, &ra1, cfg.sat_state_epoch);
+        let g2 = geometric_range(&o2.sat_pos_e_m, &o2.sat_vel_e_mps, &ra2, cfg.sat_state_epoch);
+        let el1 = elevation_rad(&ra1, &g1.sat_e_m);
+        let el2 = elevation_rad(&ra2, &g2.sat_e_m);
+        let el = el1.min(el2);
+        if el < 0.0 {
+            return Err(Error::BelowHorizon { sv: o2.sv, elevation_rad: el });
+        }
+        if el < cfg.elevation_mask_rad {
+            excluded.push(Exclusion { sv: o2.sv, reason: ExclusionReason::BelowMask { elevation_rad: el } });
+            continue;
+        }
+        let lam = o2.wavelength_m;
+        let sig = |o: &SatObs, el: f64| (o.phase_sigma_cycles * lam).max(cfg.sigma_floor_zenith_m / el.sin());
+        terms.push(Term {
+            sv: o2.sv,
+            cn0_dbhz: o2.cn0_dbhz,
+            measured_m: sign * lam * (o2.phase_cycles - o1.phase_cycles),
+            predicted_m: (g2.range_m - C * o2.sat_clock_s) - (g1.range_m - C * o1.sat_clock_s),
+            var_m2: sig(o1, el1).powi(2) + sig(o2, el2).powi(2),
+            g1: g1.d_range_d_rx,
+            g2: g2.d_range_d_rx,
+        });
+    }
+
+    // Residual test against the INS prediction; the median holds the receiver clock change.
+    loop {
+        if terms.len() < 2 {
+            break;
+        }
+        let mut res: Vec<f64> = terms.iter().map(|t| t.predicted_m - t.measured_m).collect();
+        let med = median(&mut res.clone());
+        for r in &mut res {
+            *r -= med;
+        }
+        let (worst, dev) = res
+            .iter()
+            .enumerate()
+            .map(|(i, r)| (i, *r))
+            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+            .unwrap_or((0, 0.0));
+        if dev.abs() <= cfg.slip_threshold_m {
+            break;
+        }
+        let thr = cfg.slip_threshold_m;
+        if terms.len() == 2 {
+            for (t, r) in terms.drain(..).zip(res) {
+                excluded.push(Exclusion {
+                    sv: t.sv,
+                    reason: ExclusionReason::Residual { residual_m: r, threshold_m: thr },
+                });
+            }
+            break;
+        }
+        let t = terms.remove(worst);
+        excluded.push(Exclusion { sv: t.sv, reason: ExclusionReason::Residual { residual_m: dev, threshold_m: thr } });
+    }
+    if terms.len() < 2 {
+        return Err(Error::TooFewSatellites { usable: terms.len(), excluded });
+    }
+
+    // Reference: highest C/N0 (ties: lower identifier); rows: the others by identifier.
+    terms.sort_by_key(|t| t.sv);
+    let iref = (0..terms.len())
+        .max_by(|&a, &b| terms[a].cn0_dbhz.total_cmp(&terms[b].cn0_dbhz).then(terms[b].sv.cmp(&terms[a].sv)))
+        .unwrap_or(0);
+    let reference = terms.remove(iref);
+    let n = terms.len();
+    let mut z = DVector::zeros(n);
+    let mut h = DVector::zeros(n);
+    let mut r = DMatrix::from_element(n, n, reference.var_m2);
+    let mut h_pos = DMatrix::zeros(n, 3);
+    let mut h_clone = DMatrix::zeros(n, 3);
+    let mut h_att = DMatrix::zeros(n, 3);
+    let mut h_lever = DMatrix::zeros(n, 3);
+    let (s1, s2) = (-skew(&(c1 * lever_arm_b_m)), -skew(&(c2 * lever_arm_b_m)));
+    for (i, t) in terms.iter().enumerate() {
+        z[i] = t.measured_m - reference.measured_m;
+        h[i] = t.predicted_m - reference.predicted_m;
+        r[(i, i)] += t.var_m2;
+        let d2 = t.g2 - reference.g2;
+        let d1 = t.g1 - reference.g1;
+        h_pos.row_mut(i).copy_from(&d2);
+        h_clone.row_mut(i).copy_from(&(-d1));
+        h_att.row_mut(i).copy_from(&(d2 * s2 - d1 * s1));
+        h_lever.row_mut(i).copy_from(&(d2 * c2 - d1 * c1));
+    }
+    let mut jacobian =
+        vec![(BlockId::Position, h_pos), (BlockId::PositionClone(cfg.clone_id), h_clone), (BlockId::Attitude, h_att)];
+    if cfg.lever_arm_block == LeverArmBlock::Estimated {
+        jacobian.push((BlockId::LeverArm, h_lever));
+    }
+    Ok(DoubleDifferences {
+        measurement: Measurement { label: "dd", innovation: &h - &z, jacobian, noise_cov: r },
+        reference: reference.sv,
+        rows: terms.iter().map(|t| t.sv).collect(),
+        measured_m: z,
+        predicted_m: h,
+        excluded,
+    })
 }
