@@ -137,5 +137,5 @@ pub use frame::{Encoder, Frame, Status};
 pub use ins_core::ImuSample;
 pub use layout::{FRAME_LEN, FrameBytes, LAYOUT};
 
-#[cfg(test)]
+#[cfg(all(test, feature = "std"))]
 mod tests;
