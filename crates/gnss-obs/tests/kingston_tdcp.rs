@@ -19,7 +19,7 @@
 //! Run with `GINS_DATA=../shared/data cargo test -p gnss-obs --test kingston_tdcp -- --nocapture`.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use gnss_obs::tdcp::{ExclusionReason, ObsEpoch, SatObs, TdcpConfig, double_differences};
 use gnss_obs::{Error, PhaseSign, SatStateEpoch, SvId};
@@ -38,7 +38,7 @@ fn data_dir() -> Option<PathBuf> {
 }
 
 /// A small CSV reader: header names to column indices, rows of f64 (`nan` parses as NaN).
-fn read_csv(path: &PathBuf) -> (BTreeMap<String, usize>, Vec<Vec<f64>>) {
+fn read_csv(path: &Path) -> (BTreeMap<String, usize>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let mut lines = text.lines();
     let header = lines.next().expect("header").split(',').enumerate().map(|(i, h)| (h.trim().to_string(), i)).collect();
@@ -58,7 +58,7 @@ fn time(sow: f64) -> GpsTime {
     GpsTime::from_week_sow(WEEK, sow).unwrap()
 }
 
-fn load_inspva(dir: &PathBuf) -> BTreeMap<i64, NavState> {
+fn load_inspva(dir: &Path) -> BTreeMap<i64, NavState> {
     let (h, rows) = read_csv(&dir.join("inspva_ref_1hz.csv"));
     let c = |r: &Vec<f64>, k: &str| r[h[k]];
     rows.iter()
@@ -72,7 +72,7 @@ fn load_inspva(dir: &PathBuf) -> BTreeMap<i64, NavState> {
         .collect()
 }
 
-fn load_obs(dir: &PathBuf) -> BTreeMap<i64, ObsEpoch> {
+fn load_obs(dir: &Path) -> BTreeMap<i64, ObsEpoch> {
     let (h, rows) = read_csv(&dir.join("gps_raw_obs_1hz.csv"));
     let c = |r: &Vec<f64>, k: &str| r[h[k]];
     let mut out: BTreeMap<i64, ObsEpoch> = BTreeMap::new();
