@@ -27,7 +27,7 @@ pub struct FilterConfig {
     /// When the covariance is propagated (default: every 1 s; an update always propagates first).
     pub propagation: PropagationInterval,
     /// Length of the sub-steps, s, over which the IMU-rate dynamics are averaged before they are applied to
-    /// the transition with a second-order (Heun) step (default 0.1 s; 0 = every IMU step).
+    /// the transition with a fourth-order Runge-Kutta step (default 0.1 s; 0 = every IMU step).
     pub dynamics_substep_s: f64,
 }
 
@@ -113,6 +113,9 @@ struct Accumulator {
     sub_dt: f64,
     sub_fe: Vector3<f64>,
     sub_b: Vec<Vector3<f64>>,
+    // First moments about the sub-step start (integral of x(t) t dt), for the linear trend within it.
+    sub_fe_t: Vector3<f64>,
+    sub_b_t: Vec<Vector3<f64>>,
     sub_pos: Vector3<f64>,
     scratch: Vec<Vector3<f64>>,
 }
@@ -144,6 +147,8 @@ impl Accumulator {
             sub_dt: 0.0,
             sub_fe: Vector3::zeros(),
             sub_b: vec![Vector3::zeros(); m],
+            sub_fe_t: Vector3::zeros(),
+            sub_b_t: vec![Vector3::zeros(); m],
             sub_pos: Vector3::zeros(),
             scratch: vec![Vector3::zeros(); maxd],
         };
@@ -164,13 +169,20 @@ impl Accumulator {
 
     fn add(&mut self, nav: &NavState, s: &ImuSample) {
         let dt = s.dt_s;
-        let c = nav.att_be.to_rotation_matrix().into_inner();
+        // The attitude at the middle of the step, C_b^e (I + [dtheta x] / 2): the mechanization rotates the
+        // delta-v with the start attitude plus the rotation term dtheta x dv / 2, and a gyro error enters the
+        // attitude update through the same half-step rotation (0.5 % of the psi-to-velocity response in a
+        // 0.25 rad/s turn at 100 Hz if left out, measured).
+        let c = nav.att_be.to_rotation_matrix().into_inner() * (Matrix3::identity() + skew(&(0.5 * s.dtheta_rad)));
         if self.sub_dt == 0.0 {
             self.sub_pos = nav.pos_e_m;
         }
+        let t_mid = self.sub_dt + 0.5 * dt;
         self.sub_dt += dt;
         // f^e dt = C_b^e dv (the increment is already the integral of f over the step).
-        self.sub_fe += c * s.dv_mps;
+        let fe = c * s.dv_mps;
+        self.sub_fe += fe;
+        self.sub_fe_t += fe * t_mid;
         let w = s.dtheta_rad / dt;
         let f = s.dv_mps / dt;
         for (blk, first) in &self.coupled_blocks {
@@ -178,13 +190,17 @@ impl Accumulator {
             let input = if blk.coupling() == Coupling::Gyro { &w } else { &f };
             blk.sensor_jacobian(input, &mut self.scratch[..d]);
             for k in 0..d {
-                self.sub_b[first + k] += c * (self.scratch[k] * dt);
+                let b = c * (self.scratch[k] * dt);
+                self.sub_b[first + k] += b;
+                self.sub_b_t[first + k] += b * t_mid;
             }
         }
     }
 
-    /// Apply the averaged dynamics of the current sub-step to the accumulated transition with Heun's
-    /// method (second order in the sub-step: `Phi <- (I + F h + F^2 h^2 / 2) Phi`), F per Groves 2nd ed.
+    /// Apply the averaged dynamics of the current sub-step to the accumulated transition with the classical
+    /// Runge-Kutta step (for this linear system, the Taylor series of `exp(F h)` to fourth order: the gyro
+    /// error reaches position through three integrations, so a second-order step would lose the
+    /// `F^3 h^3 / 6` term, 1 % of that response at h = 0.1 s, measured). F per Groves 2nd ed.
     /// §14.2.4 in our sign convention:
     /// `dpsi' = -Omega_ie psi + C_b^e dw`, `dv' = -[f^e x] psi - 2 Omega_ie dv + G dr + C_b^e df`, `dr' = dv`.
     fn flush_substep(&mut self) {
@@ -192,15 +208,22 @@ impl Accumulator {
         if h <= 0.0 {
             return;
         }
-        let fe = self.sub_fe / h;
+        // Mean and linear trend over the sub-step (least squares: integral of x (t - h/2) dt = x' h^3 / 12),
+        // evaluated at its start, middle and end for the Runge-Kutta stages.
+        let trend = |sum: &Vector3<f64>, moment: &Vector3<f64>| {
+            let mean = sum / h;
+            let half = (moment - sum * (0.5 * h)) * (6.0 / (h * h));
+            [mean - half, mean, mean + half]
+        };
+        let fe = trend(&self.sub_fe, &self.sub_fe_t);
         let g = gravity_gradient(&self.sub_pos);
         let w = earth::OMEGA_IE_RADPS;
         let om = |v: &Vector3<f64>| Vector3::new(-w * v.y, w * v.x, 0.0);
-        let deriv = |x: &SVector<f64, 9>, forcing: (Coupling, Vector3<f64>)| -> SVector<f64, 9> {
+        let deriv = |x: &SVector<f64, 9>, fe: &Vector3<f64>, forcing: (Coupling, Vector3<f64>)| -> SVector<f64, 9> {
             let dr = x.fixed_rows::<3>(0).into_owned();
             let dv = x.fixed_rows::<3>(3).into_owned();
             let psi = x.fixed_rows::<3>(6).into_owned();
-            let mut ddv = psi.cross(&fe) - 2.0 * om(&dv) + g * dr;
+            let mut ddv = psi.cross(fe) - 2.0 * om(&dv) + g * dr;
             let mut dpsi = -om(&psi);
             match forcing.0 {
                 Coupling::Gyro => dpsi += forcing.1,
@@ -213,23 +236,26 @@ impl Accumulator {
             out.fixed_rows_mut::<3>(6).copy_from(&dpsi);
             out
         };
+        let none = (Coupling::None, Vector3::zeros());
         for col in 0..self.nav_rows.len() {
             let x = self.nav_rows[col];
-            let (k1, k2) = if col < NAV_STATES {
-                let k1 = deriv(&x, (Coupling::None, Vector3::zeros()));
-                let k2 = deriv(&(x + k1 * h), (Coupling::None, Vector3::zeros()));
-                (k1, k2)
+            // Forcing of a sensor column at the start, middle and end of the sub-step: b * s(t), with the
+            // sensor's own exponential decay s(t) = s0 exp(-t / tau).
+            let (f0, fm, f1) = if col < NAV_STATES {
+                (none, none, none)
             } else {
                 let j = col - NAV_STATES;
                 let st = &self.sensors[j];
-                let b = self.sub_b[j] / h;
+                let b = trend(&self.sub_b[j], &self.sub_b_t[j]);
                 let s0 = self.sensor_diag[j];
-                let s1 = s0 * (1.0 - h * st.decay_per_s);
-                let k1 = deriv(&x, (st.coupling, b * s0));
-                let k2 = deriv(&(x + k1 * h), (st.coupling, b * s1));
-                (k1, k2)
+                let em = (-0.5 * h * st.decay_per_s).exp();
+                ((st.coupling, b[0] * s0), (st.coupling, b[1] * (s0 * em)), (st.coupling, b[2] * (s0 * em * em)))
             };
-            self.nav_rows[col] = x + (k1 + k2) * (0.5 * h);
+            let k1 = deriv(&x, &fe[0], f0);
+            let k2 = deriv(&(x + k1 * (0.5 * h)), &fe[1], fm);
+            let k3 = deriv(&(x + k2 * (0.5 * h)), &fe[1], fm);
+            let k4 = deriv(&(x + k3 * h), &fe[2], f1);
+            self.nav_rows[col] = x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
         }
         for (d, st) in self.sensor_diag.iter_mut().zip(&self.sensors) {
             *d *= (-h * st.decay_per_s).exp();
@@ -237,19 +263,26 @@ impl Accumulator {
         self.elapsed_s += h;
         self.sub_dt = 0.0;
         self.sub_fe = Vector3::zeros();
+        self.sub_fe_t = Vector3::zeros();
         self.sub_b.iter_mut().for_each(|b| *b = Vector3::zeros());
+        self.sub_b_t.iter_mut().for_each(|b| *b = Vector3::zeros());
     }
 }
 
-/// Gravity gradient `G = d g / d r` in ECEF: point mass plus centrifugal term (the J2 part
-/// of ins-core's gravity changes G by ~1e-3 relative, below what the filter can see).
+/// Gravity gradient `G = d g / d r` in ECEF, by central differences (+-10 m) of ins-core's
+/// [`earth::gravity_ecef`] (J2 plus centrifugal), so the error model matches the mechanization exactly.
+/// (The point-mass form `-GM/r^3 (I - 3 u u^T)` misses the J2 part, a few 1e-3 relative.) Truncation error
+/// ~(10 m / 6400 km)^2 relative, rounding ~1e-9 relative.
 pub fn gravity_gradient(r_e_m: &Vector3<f64>) -> Matrix3<f64> {
-    let r2 = r_e_m.norm_squared();
-    let r = r2.sqrt();
-    let u = r_e_m / r;
-    let w2 = earth::OMEGA_IE_RADPS * earth::OMEGA_IE_RADPS;
-    -earth::GM_M3PS2 / (r2 * r) * (Matrix3::identity() - 3.0 * u * u.transpose())
-        + Matrix3::from_diagonal(&Vector3::new(w2, w2, 0.0))
+    const H_M: f64 = 10.0;
+    let mut g = Matrix3::zeros();
+    for j in 0..3 {
+        let mut e = Vector3::zeros();
+        e[j] = H_M;
+        let d = earth::gravity_ecef(&(r_e_m + e)) - earth::gravity_ecef(&(r_e_m - e));
+        g.set_column(j, &(d / (2.0 * H_M)));
+    }
+    g
 }
 
 /// The error-state Kalman filter.
@@ -371,17 +404,16 @@ impl ErrorStateFilter {
         Ok(())
     }
 
-    /// Apply the accumulated transition to the covariance and the error estimate:
-    /// `P <- Phi P Phi^T + Q_d`, `dx <- Phi dx`, with the discrete process noise by the trapezoidal rule
-    /// `Q_d = (Phi Q_c Phi^T + Q_c) T / 2` (Groves 2nd ed. §3.2.4; exact in its `Q_c T` and `F Q_c T^2` terms,
-    /// see the crate docs for what the interval costs).
-    pub fn propagate_covariance(&mut self) {
+    /// The transition accumulated since the last covariance propagation, `Phi(now, last)` (`dim x dim`),
+    /// without applying it (finishes the current sub-step). For tests and linear covariance analysis.
+    #[doc(alias = "Phi")]
+    pub fn transition(&mut self) -> DMatrix<f64> {
         self.acc.flush_substep();
-        let t = self.acc.elapsed_s;
-        if t <= 0.0 {
-            return;
-        }
-        let n = self.dim();
+        self.build_phi(self.acc.elapsed_s);
+        self.phi.clone()
+    }
+
+    fn build_phi(&mut self, t: f64) {
         self.phi.fill(0.0);
         self.phi.fill_diagonal(1.0);
         // Decoupled blocks: exp(-T / tau) on the diagonal.
@@ -405,6 +437,20 @@ impl ErrorStateFilter {
         for (st, d) in self.acc.sensors.iter().zip(&self.acc.sensor_diag) {
             self.phi[(st.index, st.index)] = *d;
         }
+    }
+
+    /// Apply the accumulated transition to the covariance and the error estimate:
+    /// `P <- Phi P Phi^T + Q_d`, `dx <- Phi dx`, with the discrete process noise by the trapezoidal rule
+    /// `Q_d = (Phi Q_c Phi^T + Q_c) T / 2` (Groves 2nd ed. §3.2.4; exact in its `Q_c T` and `F Q_c T^2` terms,
+    /// see the crate docs for what the interval costs).
+    pub fn propagate_covariance(&mut self) {
+        self.acc.flush_substep();
+        let t = self.acc.elapsed_s;
+        if t <= 0.0 {
+            return;
+        }
+        self.build_phi(t);
+        let n = self.dim();
         // Q_c diagonal.
         let mut qc = DVector::zeros(n);
         for s in self.layout.slots() {

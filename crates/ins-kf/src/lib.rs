@@ -29,7 +29,7 @@
 //! - [`ErrorStateFilter::accumulate`] at every IMU step (navigation state at the step's start, compensated
 //!   sample): the step's `C_b^e`, `f^e dt` and sensor couplings are summed; every
 //!   [`FilterConfig::dynamics_substep_s`] (default 0.1 s) the averaged `F` advances the transition of the
-//!   dynamic core (9 navigation states + coupled sensor states) with a second-order Heun step.
+//!   dynamic core (9 navigation states + coupled sensor states) with a fourth-order Runge-Kutta step.
 //! - [`ErrorStateFilter::propagate_covariance`] (automatically per [`FilterConfig::propagation`], and before
 //!   every update or layout change) applies `P <- Phi P Phi^T + Q_d`.
 //! - [`ErrorStateFilter::update`]: Joseph form, Cholesky of `S`, NIS and an optional chi-square [`Gate`];
