@@ -45,11 +45,14 @@
 
 mod error;
 
+pub mod budget;
+pub mod budget_sim;
 pub mod drive;
 pub mod gnss;
 pub mod imu;
 pub mod trajectory;
 
+pub use budget::{BudgetSpec, BudgetTable, Source, budget_report};
 pub use drive::{DriveConfig, SimulatedDrive};
 pub use error::Error;
 pub use imu::{ImuErrorModel, ImuErrors, ImuSpec};
