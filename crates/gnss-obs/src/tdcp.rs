@@ -33,6 +33,52 @@
 //! clock change, which the median removes; the satellite farthest from the median is excluded while it is
 //! farther than the threshold (with two satellites left, a disagreement cannot be attributed and both go).
 //! Every exclusion is recorded with its reason ([`Exclusion`]).
+//!
+//! ## Use with a filter
+//! At `t1` the filter clones the position block (`PositionClone(id)`) and the navigator keeps the state at
+//! `t1`, applying to its position every correction the filter later makes to the clone. At `t2`, call
+//! [`double_differences`] with both states and apply the returned [`Measurement`]; then drop the clone (or
+//! keep it for the next interval of a longer outage).
+//!
+//! ## Example
+//! A receiver that moved 1 m east in a second, three satellites (positions already at transmit time in the
+//! receive frame), NovAtel ADR sign:
+//! ```
+//! use gnss_obs::tdcp::{geometric_range, double_differences, ObsEpoch, SatObs, TdcpConfig};
+//! use gnss_obs::{PhaseSign, SatStateEpoch, SvId};
+//! use ins_core::{earth, Euler, Geodetic, GpsTime, NavState};
+//! use nalgebra::Vector3;
+//!
+//! let g = Geodetic::from_degrees(44.23, -76.47, 80.0);
+//! let t1 = GpsTime::from_week_sow(1485, 152143.0)?;
+//! let nav1 = NavState::from_geodetic(t1, &g, &Vector3::zeros(), &Euler::default());
+//! let east = earth::c_ne(g.lat_rad, g.lon_rad).column(1).into_owned();
+//! let nav2 = NavState { time: t1.add_seconds(1.0), pos_e_m: nav1.pos_e_m + east, ..nav1 };
+//! let up = nav1.pos_e_m.normalize();
+//! let sats = [up * 2.6e7, (up + east).normalize() * 2.6e7, (up - east * 0.5 + Vector3::z()).normalize() * 2.6e7];
+//! let lambda_m = gnss_obs::SPEED_OF_LIGHT_MPS / 1575.42e6;
+//! let epoch = |nav: &NavState, clock_m: f64| ObsEpoch {
+//!     time: nav.time,
+//!     sats: sats.iter().enumerate().map(|(i, s)| {
+//!         let rho = geometric_range(s, &Vector3::zeros(), &nav.pos_e_m, SatStateEpoch::TransmitTimeReceiveFrame).range_m;
+//!         SatObs { sv: SvId(i as u16 + 1), phase_cycles: -(rho + clock_m) / lambda_m, phase_sigma_cycles: 0.01,
+//!                  wavelength_m: lambda_m, cn0_dbhz: 45.0 + i as f64, lock_time_s: 100.0 + nav.time.sow_s() - 152143.0,
+//!                  sat_pos_e_m: *s, sat_vel_e_mps: Vector3::zeros(), sat_clock_s: 0.0 }
+//!     }).collect(),
+//! };
+//! // the receiver clock drifts by 30 m in the second: the double differences do not see it
+//! let (e1, e2) = (epoch(&nav1, 0.0), epoch(&nav2, 30.0));
+//! let cfg = TdcpConfig::new(PhaseSign::OppositeToRange, SatStateEpoch::TransmitTimeReceiveFrame);
+//! let dd = double_differences(&e1, &e2, &nav1, &nav2, &Vector3::zeros(), &cfg)?;
+//! assert_eq!(dd.reference, SvId(3)); // highest C/N0
+//! assert_eq!(dd.measurement.innovation.len(), 2);
+//! assert!(dd.measurement.innovation.amax() < 1e-6);
+//! // an INS that missed the motion (still at the t1 position) is 1 m off along the geometry
+//! let stuck = NavState { pos_e_m: nav1.pos_e_m, ..nav2 };
+//! let dd = double_differences(&e1, &e2, &nav1, &stuck, &Vector3::zeros(), &TdcpConfig { slip_threshold_m: 2.0, ..cfg })?;
+//! assert!(dd.measurement.innovation.amax() > 0.3);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use ins_core::{GpsTime, NavState, earth, skew};
 use ins_kf::{BlockId, Measurement};
