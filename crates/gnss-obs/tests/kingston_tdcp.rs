@@ -10,7 +10,9 @@
 //! of the rows (after SOW 152295 most epochs); where it is known its 1-s change is 0 at the median and 3 mm at
 //! p95, so for a satellite without it at either epoch the clock change is taken as zero (both set to 0).
 //!
-//! What limits the agreement: INSPVA is the IMU (not the antenna) position and the lever arm is unknown, so
+//! What limits the agreement (measured numbers at the end of the test): the reference, not the phase.
+//! The real-time SPAN positions step at GNSS updates (integrating the INSPVA velocities instead cuts the
+//! stationary p95 from 40 mm to 13.5 mm and halves the residual exclusions); INSPVA is the IMU (not the antenna) position and the lever arm is unknown, so
 //! a turn moves the antenna differently from the IMU (|l| * turn angle, several cm for a 1 m lever arm at
 //! 10 deg/s); INSPVA is a real-time solution interpolated to whole seconds; L1 phase noise and multipath
 //! (about 3-5 mm per DD); the receiver-clock offset of the receive time; ionosphere and troposphere change
@@ -129,10 +131,21 @@ struct Stats {
     residual_exclusions: usize,
 }
 
+/// How the position at t2 is taken from INSPVA.
+#[derive(Clone, Copy, PartialEq)]
+enum Delta {
+    /// The INSPVA position at t2.
+    Positions,
+    /// The INSPVA position at t1 plus the trapezoid of the INSPVA velocities: free of the position steps
+    /// the real-time SPAN solution makes at GNSS updates.
+    Velocities,
+}
+
 fn run(
     obs: &BTreeMap<i64, ObsEpoch>,
     ins: &BTreeMap<i64, NavState>,
     cfg: &TdcpConfig,
+    delta: Delta,
     keep: impl Fn(&NavState) -> bool,
 ) -> Stats {
     let mut s = Stats { residuals: Vec::new(), epochs: 0, failed: 0, lock_resets: 0, residual_exclusions: 0 };
@@ -142,6 +155,8 @@ fn run(
             continue;
         }
         let (e1, e2) = pair(e1, e2);
+        let n2v = NavState { pos_e_m: n1.pos_e_m + (n1.vel_e_mps + n2.vel_e_mps) * (0.5 * (n2.time - n1.time)), ..*n2 };
+        let n2 = if delta == Delta::Velocities { &n2v } else { n2 };
         match double_differences(&e1, &e2, n1, n2, &Vector3::zeros(), cfg) {
             Ok(dd) => {
                 s.epochs += 1;
@@ -197,14 +212,14 @@ fn kingston_one_second_double_differences_agree_with_inspva() {
     let base = TdcpConfig::new(PhaseSign::OppositeToRange, SatStateEpoch::TransmitTimeReceiveFrame);
     // Raw agreement: the residual test switched off, so nothing is hidden.
     let raw = TdcpConfig { slip_threshold_m: 1e9, ..base.clone() };
-    let all = run(&obs, &ins, &raw, |_| true);
+    let all = run(&obs, &ins, &raw, Delta::Positions, |_| true);
     report("all, no residual screening", &all);
     let moving = |n: &NavState| n.vel_e_mps.norm() > 1.0;
-    let mov = run(&obs, &ins, &raw, moving);
+    let mov = run(&obs, &ins, &raw, Delta::Positions, moving);
     report("moving > 1 m/s", &mov);
-    let stat = run(&obs, &ins, &raw, |n| n.vel_e_mps.norm() < 0.05);
+    let stat = run(&obs, &ins, &raw, Delta::Positions, |n| n.vel_e_mps.norm() < 0.05);
     report("stationary", &stat);
-    let screened = run(&obs, &ins, &base, |_| true);
+    let screened = run(&obs, &ins, &base, Delta::Positions, |_| true);
     report("default screening (0.08 m)", &screened);
     // Applying the Earth rotation a second time changes 1-s DDs by only a few mm (it shifts both epochs'
     // geometry alike); the 10-s simulated test is where it shows. Reported, not asserted.
@@ -212,9 +227,16 @@ fn kingston_one_second_double_differences_agree_with_inspva() {
         &obs,
         &ins,
         &TdcpConfig { sat_state_epoch: SatStateEpoch::TransmitTimeTransmitFrame, ..raw.clone() },
+        Delta::Positions,
         |_| true,
     );
     report("Earth rotation applied twice", &sagnac);
+    let vall = run(&obs, &ins, &raw, Delta::Velocities, |_| true);
+    report("INSPVA velocity-integrated, no screening", &vall);
+    let vstat = run(&obs, &ins, &raw, Delta::Velocities, |n| n.vel_e_mps.norm() < 0.05);
+    report("INSPVA velocity-integrated, stationary", &vstat);
+    let vscr = run(&obs, &ins, &base, Delta::Velocities, |_| true);
+    report("INSPVA velocity-integrated, default screening", &vscr);
 
     // Measured (release build, 2026-12-13): 3508 one-second intervals, 20052 DDs.
     //   no screening:   p50 15.6 mm, p95 0.130 m, RMS 0.088 m (a few slips the lock time misses, up to 3.1 m)
@@ -223,6 +245,9 @@ fn kingston_one_second_double_differences_agree_with_inspva() {
     //   screened 8 cm:  p50 12.0 mm, p95 0.071 m, RMS 0.032 m, max 0.155 m (1910 satellite-intervals excluded)
     // The median residual grows with the vehicle's acceleration (2 cm below 0.25 m/s^2, 5 cm at 1.5-2 m/s^2):
     // the trajectory, not the phase, limits it (1 Hz INSPVA interpolated to whole seconds, unknown lever arm).
+    // With the position change integrated from the INSPVA velocities instead: stationary p95 13.5 mm (max
+    // 0.13 m instead of 2.0 m), all p50 12.3 mm / p95 0.088 m, screened p95 0.065 m with 970 exclusions
+    // instead of 1910: the SPAN positions step at GNSS updates; the phases do not.
     // The bounds below keep about 50 % margin on those numbers.
     assert!(all.epochs > 3400, "{} intervals", all.epochs);
     assert!(all.lock_resets > 0);
@@ -232,4 +257,7 @@ fn kingston_one_second_double_differences_agree_with_inspva() {
     assert!(pct(&screened.residuals, 0.5) < 0.02, "screened p50 {}", pct(&screened.residuals, 0.5));
     assert!(pct(&screened.residuals, 0.95) < 0.10, "screened p95 {}", pct(&screened.residuals, 0.95));
     assert!(rms(&screened.residuals) < 0.045, "screened RMS {}", rms(&screened.residuals));
+    assert!(pct(&vstat.residuals, 0.95) < 0.02, "velocity-integrated stationary p95 {}", pct(&vstat.residuals, 0.95));
+    assert!(pct(&vall.residuals, 0.95) < pct(&all.residuals, 0.95));
+    assert!(vscr.residual_exclusions < screened.residual_exclusions);
 }
