@@ -14,6 +14,12 @@ pub enum Error {
         /// Why it is refused.
         reason: &'static str,
     },
+    /// The SiIMU01 encoder refused a sample.
+    #[error("SiIMU01 encoder: {reason}")]
+    Encode {
+        /// The encoder's message.
+        reason: String,
+    },
     /// An error from ins-core (a sample or state it refused).
     #[error(transparent)]
     Core(#[from] ins_core::Error),

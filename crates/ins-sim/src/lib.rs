@@ -45,6 +45,7 @@
 
 mod error;
 
+pub mod adapt;
 pub mod budget;
 pub mod budget_sim;
 pub mod drive;
