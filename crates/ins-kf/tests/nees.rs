@@ -132,7 +132,10 @@ fn run(
     stats
 }
 
-fn scenario() -> (TurnTrajectory, Vec<(Vector3<f64>, Vector3<f64>)>) {
+/// Exact increments `(dtheta, dv)` of every IMU step.
+type Increments = Vec<(Vector3<f64>, Vector3<f64>)>;
+
+fn scenario() -> (TurnTrajectory, Increments) {
     let traj = TurnTrajectory {
         origin: Geodetic::from_degrees(51.08, -114.13, 1100.0),
         speed0_mps: 5.0,
