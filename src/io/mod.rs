@@ -1,0 +1,552 @@
+//! Readers for the recordings gins runs on, and the solution CSV.
+//!
+//! Every reader turns a file into typed data in the workspace conventions:
+//! - times are [`GpsTime`] (exact integer nanoseconds of GPS time);
+//! - IMU data are [`ImuSample`] increments (delta-theta rad, delta-v m/s) in the **body frame (FRD)**, after the
+//!   sensor-to-body rotation the caller gives in [`ImuReadOptions`]; rate-type files (rad/s, deg/s, m/s^2, g) are
+//!   converted to increments here, explicitly, with the interval taken from consecutive time tags;
+//! - positions are [`Geodetic`] (radians, **ellipsoidal** height): files that carry heights above mean sea level
+//!   are converted with the geoid undulation the caller gives in [`HeightDatum`];
+//! - velocities are NED, m/s (files with north-east-up velocities are converted).
+//!
+//! Errors ([`Error`]) name the file, the 1-based line, the field and the offending value. No input can make a
+//! reader panic.
+//!
+//! Parsing reads the whole file into memory once and splits it with `str::split` and `str::parse::<f64>`
+//! (no regex, no per-line allocation), so a 35 000-line IMU file reads in a few milliseconds.
+//!
+//! Formats:
+//! - [`kingston`]: the NavINST Kingston 2008 CSV exports (10 Hz IMU, BESTGPSPOS, BESTGPSVEL, INSPVA, OBD speed,
+//!   raw GPS observations with satellite states);
+//! - [`rtklib`]: RTKLIB `.pos` solutions, RTKLIB `str2str` time-tag files, and the drive_0708 IMU CSVs (the raw
+//!   one with its `.tag` file, and the derived one already in GPST);
+//! - [`kfgins`]: the KF-GINS text formats (IMU increments, GNSS positions with sigmas, truth `.nav`);
+//! - [`solution`]: the per-epoch solution CSV gins writes (and reads back for comparisons);
+//! - [`hygiene`]: checks of an IMU stream (gaps, duplicate and backwards time stamps).
+
+use std::path::{Path, PathBuf};
+
+use ins_core::{Euler, Geodetic, GpsTime, ImuSample};
+use nalgebra::{Rotation3, Vector3};
+
+pub mod hygiene;
+pub mod kfgins;
+pub mod kingston;
+pub mod rtklib;
+pub mod solution;
+
+pub use hygiene::{Gap, ImuStreamCheck, TimeOrder};
+pub use solution::{FilterStatus, SolutionRow};
+
+/// Everything that can go wrong while reading or writing gins files.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// The file could not be opened, read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the operating system said.
+        source: std::io::Error,
+    },
+    /// A field that does not hold what its column requires.
+    #[error("{}:{line}: field `{field}` = `{value}`: {reason}", file.display())]
+    Parse {
+        /// The file.
+        file: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// The column name.
+        field: &'static str,
+        /// The text found there.
+        value: String,
+        /// Why it was rejected.
+        reason: &'static str,
+    },
+    /// A line with fewer fields than the format needs (a truncated line, usually).
+    #[error("{}:{line}: {found} fields, expected {expected} (missing field `{field}`; truncated line?)", file.display())]
+    MissingField {
+        /// The file.
+        file: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// The first missing column.
+        field: &'static str,
+        /// How many fields the line has.
+        found: usize,
+        /// How many the format needs.
+        expected: usize,
+    },
+    /// A header line that is not the one the format starts with.
+    #[error("{}:{line}: unexpected header `{found}`, expected `{expected}`", file.display())]
+    Header {
+        /// The file.
+        file: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// The header the format has.
+        expected: String,
+        /// The header found.
+        found: String,
+    },
+    /// A time stamp equal to (duplicate) or earlier than (backwards) the one before it.
+    #[error(
+        "{}:{line}: field `{field}`: time {time} is {order} (previous sample at {previous}, line {previous_line})",
+        file.display()
+    )]
+    TimeOrder {
+        /// The file (or the name of an in-memory stream).
+        file: PathBuf,
+        /// 1-based line number (or sample index for an in-memory stream).
+        line: usize,
+        /// The time column.
+        field: &'static str,
+        /// Duplicate or backwards.
+        order: TimeOrder,
+        /// The offending time.
+        time: GpsTime,
+        /// The time before it.
+        previous: GpsTime,
+        /// The line of the time before it.
+        previous_line: usize,
+    },
+    /// A line whose values were parsed but do not make a valid sample (ins-core's checks).
+    #[error("{}:{line}: invalid sample: {source}", file.display())]
+    Sample {
+        /// The file.
+        file: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What ins-core objected to.
+        source: ins_core::Error,
+    },
+    /// A binary file whose layout is not the one expected (a time-tag file, say).
+    #[error("{}: {reason}", file.display())]
+    Format {
+        /// The file.
+        file: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A file with no data rows.
+    #[error("{}: no data rows", file.display())]
+    Empty {
+        /// The file.
+        file: PathBuf,
+    },
+    /// A run configuration that does not parse or names an unknown key (the message names the key).
+    #[error("{}: {reason}", file.display())]
+    Config {
+        /// The configuration file.
+        file: PathBuf,
+        /// The TOML parser's message (it names the key and its line), or the check that failed.
+        reason: String,
+    },
+    /// A configured input file that does not exist.
+    #[error("{}: `{key}` names a file that does not exist: {}", config.display(), path.display())]
+    MissingFile {
+        /// The configuration file.
+        config: PathBuf,
+        /// The configuration key.
+        key: String,
+        /// The resolved path.
+        path: PathBuf,
+    },
+    /// A configured path uses `${GINS_DATA}` but the variable is not set.
+    #[error("{}: `{key}` uses ${{GINS_DATA}} but the environment variable GINS_DATA is not set", config.display())]
+    MissingEnv {
+        /// The configuration file.
+        config: PathBuf,
+        /// The configuration key.
+        key: String,
+    },
+}
+
+/// How a file states heights.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum HeightDatum {
+    /// Heights above the WGS84 ellipsoid (kept as they are).
+    Ellipsoid,
+    /// Heights above mean sea level; the ellipsoidal height is `H_msl + undulation_m` (the geoid undulation
+    /// `N` is the geoid's height above the ellipsoid: about -34.1 m in Kingston, about -17 m near Boulder).
+    Msl {
+        /// Geoid undulation `N`, m.
+        undulation_m: f64,
+    },
+}
+
+impl HeightDatum {
+    /// The ellipsoidal height of a height stated in this datum, m.
+    pub fn to_ellipsoidal_m(self, h_m: f64) -> f64 {
+        match self {
+            HeightDatum::Ellipsoid => h_m,
+            HeightDatum::Msl { undulation_m } => h_m + undulation_m,
+        }
+    }
+}
+
+/// What an IMU reader needs from the caller.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImuReadOptions {
+    /// `C_s^b`: takes sensor-frame components to body (FRD) components, `w_b = C_s^b w_s`, `f_b = C_s^b f_s`.
+    /// Build it from configuration angles with [`sensor_to_body`].
+    pub c_sb: Rotation3<f64>,
+    /// Added to every IMU time stamp, s (a logging delay is corrected with a negative offset).
+    pub time_offset_s: f64,
+    /// The nominal sample interval, s. `None`: the median of the first intervals of the file.
+    pub nominal_dt_s: Option<f64>,
+    /// GPS week for formats whose time column is only seconds of week (Kingston, KF-GINS); others ignore it.
+    pub gps_week: u32,
+}
+
+impl Default for ImuReadOptions {
+    fn default() -> Self {
+        Self { c_sb: Rotation3::identity(), time_offset_s: 0.0, nominal_dt_s: None, gps_week: 0 }
+    }
+}
+
+/// The sensor-to-body rotation `C_s^b` from the Euler angles (ZYX, roll-pitch-yaw) of the **body frame with
+/// respect to the sensor frame**, the same way a vehicle's attitude is given with respect to NED:
+/// `C_b^s = Rz(yaw) Ry(pitch) Rx(roll)` and `C_s^b = (C_b^s)^T`.
+///
+/// This is Groves's Euler-to-coordinate-transformation-matrix convention, so angles from software that uses it
+/// (the drive_0708 author's roll 180, pitch -6.79, yaw 185.35 deg) go in unchanged. A sensor with axes
+/// right-forward-up (Kingston) is roll 180, pitch 0, yaw 90 deg: `[f, r, d] = [y_s, x_s, -z_s]`.
+pub fn sensor_to_body(roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> Rotation3<f64> {
+    Rotation3::from_euler_angles(roll_rad, pitch_rad, yaw_rad).inverse()
+}
+
+/// An IMU file read into body-frame increments, with what the stream check found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImuData {
+    /// The samples, in time order, strictly increasing end times.
+    pub samples: Vec<ImuSample>,
+    /// The nominal sample interval used for the gap test, s.
+    pub nominal_dt_s: f64,
+    /// Intervals longer than 1.5 nominal intervals (see [`hygiene`]).
+    pub gaps: Vec<Gap>,
+}
+
+/// A GNSS position fix (with its velocity where the format has one).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GnssFix {
+    /// Time of the fix.
+    pub time: GpsTime,
+    /// Antenna position, ellipsoidal height.
+    pub position: Geodetic,
+    /// 1-sigma of the position north, east, down, m.
+    pub sigma_ned_m: Vector3<f64>,
+    /// Antenna velocity NED, m/s, where the format has it.
+    pub vel_ned_mps: Option<Vector3<f64>>,
+    /// 1-sigma of the velocity north, east, down, m/s, where the format has it.
+    pub sigma_vel_ned_mps: Option<Vector3<f64>>,
+    /// Solution quality where the format has it (RTKLIB `Q`: 1 fixed, 2 float, 4 DGPS, 5 single, ...).
+    pub quality: Option<u8>,
+    /// Number of satellites where the format has it.
+    pub num_sats: Option<u8>,
+}
+
+/// A GNSS velocity (Kingston BESTGPSVEL).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GnssVelocity {
+    /// Time of the velocity.
+    pub time: GpsTime,
+    /// Antenna velocity NED, m/s.
+    pub vel_ned_mps: Vector3<f64>,
+}
+
+/// A reference (truth) epoch: position, velocity and attitude (Kingston INSPVA, KF-GINS `.nav`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReferencePoint {
+    /// Epoch.
+    pub time: GpsTime,
+    /// Position, ellipsoidal height.
+    pub position: Geodetic,
+    /// Velocity NED, m/s.
+    pub vel_ned_mps: Vector3<f64>,
+    /// Attitude (roll, pitch, heading) as the file states it.
+    pub euler: Euler,
+}
+
+/// A wheel (odometer) speed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WheelSpeed {
+    /// Epoch.
+    pub time: GpsTime,
+    /// Along-track speed, m/s.
+    pub speed_mps: f64,
+}
+
+/// Read a whole file as text.
+pub(crate) fn read_text(path: &Path) -> Result<String, Error> {
+    std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })
+}
+
+/// Field separator of a text format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Sep {
+    Comma,
+    Whitespace,
+}
+
+/// One line of a text file split into fields, with what an error message needs.
+pub(crate) struct Line<'a> {
+    pub file: &'a Path,
+    /// 1-based.
+    pub no: usize,
+    pub fields: &'a [&'a str],
+}
+
+/// Iterate the non-empty lines of `text` with their 1-based numbers, `\r` stripped.
+pub(crate) fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    text.split('\n').enumerate().map(|(i, l)| (i + 1, l.strip_suffix('\r').unwrap_or(l))).filter(|(_, l)| {
+        let t = l.trim();
+        !t.is_empty()
+    })
+}
+
+/// Split `line` into `buf` (cleared first).
+pub(crate) fn split_into<'a>(line: &'a str, sep: Sep, buf: &mut Vec<&'a str>) {
+    buf.clear();
+    match sep {
+        Sep::Comma => buf.extend(line.split(',').map(str::trim)),
+        Sep::Whitespace => buf.extend(line.split_ascii_whitespace()),
+    }
+}
+
+impl<'a> Line<'a> {
+    /// Error unless the line has at least `names.len()` fields; names the first missing one.
+    pub fn require(&self, names: &[&'static str]) -> Result<(), Error> {
+        if self.fields.len() < names.len() || (self.fields.len() == 1 && self.fields[0].is_empty()) {
+            let found = self.fields.len();
+            return Err(Error::MissingField {
+                file: self.file.to_path_buf(),
+                line: self.no,
+                field: names[found.min(names.len() - 1)],
+                found,
+                expected: names.len(),
+            });
+        }
+        Ok(())
+    }
+
+    fn raw(&self, i: usize, field: &'static str) -> Result<&'a str, Error> {
+        match self.fields.get(i) {
+            Some(s) if !s.is_empty() => Ok(s),
+            Some(s) => Err(self.parse_error(field, s, "empty field")),
+            None => Err(Error::MissingField {
+                file: self.file.to_path_buf(),
+                line: self.no,
+                field,
+                found: self.fields.len(),
+                expected: i + 1,
+            }),
+        }
+    }
+
+    pub fn parse_error(&self, field: &'static str, value: &str, reason: &'static str) -> Error {
+        Error::Parse { file: self.file.to_path_buf(), line: self.no, field, value: value.to_string(), reason }
+    }
+
+    /// A finite number.
+    pub fn f64(&self, i: usize, field: &'static str) -> Result<f64, Error> {
+        let s = self.raw(i, field)?;
+        match s.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            Ok(_) => Err(self.parse_error(field, s, "not a finite number")),
+            Err(_) => Err(self.parse_error(field, s, "not a number")),
+        }
+    }
+
+    /// A number that may be `nan` (missing): `None` then. Infinities are errors.
+    pub fn f64_or_nan(&self, i: usize, field: &'static str) -> Result<Option<f64>, Error> {
+        let s = self.raw(i, field)?;
+        match s.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(Some(v)),
+            Ok(v) if v.is_nan() => Ok(None),
+            Ok(_) => Err(self.parse_error(field, s, "infinite")),
+            Err(_) => Err(self.parse_error(field, s, "not a number")),
+        }
+    }
+
+    /// Three consecutive finite numbers starting at field `i`.
+    pub fn vec3(&self, i: usize, names: [&'static str; 3]) -> Result<Vector3<f64>, Error> {
+        Ok(Vector3::new(self.f64(i, names[0])?, self.f64(i + 1, names[1])?, self.f64(i + 2, names[2])?))
+    }
+
+    /// A non-negative whole number written as an integer or as a float with zero fraction (`1485.000000`),
+    /// at most `max`.
+    pub fn whole(&self, i: usize, field: &'static str, max: u32) -> Result<u32, Error> {
+        let s = self.raw(i, field)?;
+        if let Ok(v) = s.parse::<u32>() {
+            return if v <= max { Ok(v) } else { Err(self.parse_error(field, s, "out of range")) };
+        }
+        match s.parse::<f64>() {
+            Ok(v) if v.is_finite() && v >= 0.0 && v <= max as f64 && v.fract() == 0.0 => Ok(v as u32),
+            Ok(v) if v.is_finite() && v.fract() != 0.0 => Err(self.parse_error(field, s, "not a whole number")),
+            Ok(v) if v.is_finite() => Err(self.parse_error(field, s, "out of range")),
+            Ok(_) => Err(self.parse_error(field, s, "not a finite number")),
+            Err(_) => Err(self.parse_error(field, s, "not a number")),
+        }
+    }
+
+    /// A time from a GPS week and seconds of week (`sow` must be finite and within `[0, 604800]`).
+    pub fn week_sow(&self, week: u32, sow_s: f64, field: &'static str) -> Result<GpsTime, Error> {
+        if !(0.0..=604_800.0).contains(&sow_s) {
+            return Err(self.parse_error(field, &format!("{sow_s}"), "seconds of week outside [0, 604800]"));
+        }
+        GpsTime::from_week_sow(week, sow_s).map_err(|e| Error::Sample {
+            file: self.file.to_path_buf(),
+            line: self.no,
+            source: e,
+        })
+    }
+}
+
+/// Check the first line of a CSV against the expected header (field names compared trimmed, exactly).
+pub(crate) fn check_header(file: &Path, text: &str, expected: &[&str]) -> Result<(), Error> {
+    let (no, first) = lines(text).next().ok_or_else(|| Error::Empty { file: file.to_path_buf() })?;
+    let got: Vec<&str> = first.split(',').map(str::trim).collect();
+    if got.len() < expected.len() || got.iter().zip(expected).any(|(a, b)| a != b) {
+        return Err(Error::Header {
+            file: file.to_path_buf(),
+            line: no,
+            expected: expected.join(","),
+            found: first.to_string(),
+        });
+    }
+    Ok(())
+}
+
+/// Parse every data line of a text table with `f`, skipping `skip_header` leading non-empty lines and lines
+/// starting with any of `comment` characters.
+pub(crate) fn parse_table<T>(
+    file: &Path,
+    text: &str,
+    sep: Sep,
+    skip_header: usize,
+    comment: &[char],
+    mut f: impl FnMut(&Line<'_>) -> Result<T, Error>,
+) -> Result<Vec<T>, Error> {
+    let mut out = Vec::with_capacity(text.len() / 64);
+    let mut buf: Vec<&str> = Vec::with_capacity(32);
+    for (no, l) in lines(text).skip(skip_header) {
+        if l.trim_start().starts_with(comment) {
+            continue;
+        }
+        split_into(l, sep, &mut buf);
+        let line = Line { file, no, fields: &buf };
+        out.push(f(&line)?);
+    }
+    Ok(out)
+}
+
+/// Check that `times` (with their lines) strictly increase; error naming the first that does not.
+pub(crate) fn check_increasing(
+    file: &Path,
+    field: &'static str,
+    times: impl Iterator<Item = (usize, GpsTime)>,
+) -> Result<(), Error> {
+    let mut prev: Option<(usize, GpsTime)> = None;
+    for (line, t) in times {
+        if let Some((pl, pt)) = prev {
+            if t <= pt {
+                let order = if t == pt { TimeOrder::Duplicate } else { TimeOrder::Backwards };
+                return Err(Error::TimeOrder {
+                    file: file.to_path_buf(),
+                    line,
+                    field,
+                    order,
+                    time: t,
+                    previous: pt,
+                    previous_line: pl,
+                });
+            }
+        }
+        prev = Some((line, t));
+    }
+    Ok(())
+}
+
+/// One row of a rate-type IMU file, SI, sensor frame.
+pub(crate) struct RateRow {
+    pub line: usize,
+    pub time: GpsTime,
+    pub omega_radps: Vector3<f64>,
+    pub f_mps2: Vector3<f64>,
+}
+
+/// Median of the first (up to 1000) intervals of a time series, s.
+pub(crate) fn median_interval_s(times: &[GpsTime]) -> Option<f64> {
+    let mut d: Vec<f64> = times.windows(2).take(1000).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();
+    if d.is_empty() {
+        return None;
+    }
+    d.sort_by(f64::total_cmp);
+    Some(d[d.len() / 2])
+}
+
+/// Rate-type IMU rows (time, angular rate and specific force in the sensor frame, SI) turned into body-frame
+/// increments: sample `k` holds the rates constant over `(t_{k-1}, t_k]`, so `dtheta = C_s^b w dt`,
+/// `dv = C_s^b f dt`. The first row has no earlier stamp; it gets the interval of the row after it (or the
+/// nominal interval). Over a gap (see [`hygiene`]) no longer than [`ins_core::MAX_SAMPLE_INTERVAL_S`] the rates
+/// are held across it (a bridged gap); after a longer gap the sample gets the nominal interval and the stream
+/// is discontinuous there (an unbridged gap, for the navigator to handle).
+pub(crate) fn rates_to_samples(
+    file: &Path,
+    field: &'static str,
+    rows: &[RateRow],
+    opts: &ImuReadOptions,
+) -> Result<ImuData, Error> {
+    if rows.is_empty() {
+        return Err(Error::Empty { file: file.to_path_buf() });
+    }
+    check_increasing(file, field, rows.iter().map(|r| (r.line, r.time)))?;
+    let times: Vec<GpsTime> = rows.iter().map(|r| r.time).collect();
+    let nominal_dt_s = match opts.nominal_dt_s.or_else(|| median_interval_s(&times)) {
+        Some(d) if d.is_finite() && d > 0.0 => d,
+        _ => {
+            return Err(Error::Format {
+                file: file.to_path_buf(),
+                reason: "cannot tell the sample interval: give it (nominal_dt_s) or supply at least two rows".into(),
+            });
+        }
+    };
+    let mut check = ImuStreamCheck::new(file, field, nominal_dt_s);
+    let mut samples = Vec::with_capacity(rows.len());
+    for (k, r) in rows.iter().enumerate() {
+        let gap = check.push(r.line, r.time)?;
+        let mut dt_s =
+            if k == 0 { rows.get(1).map_or(nominal_dt_s, |n| n.time - r.time) } else { r.time - rows[k - 1].time };
+        if gap.is_some_and(|g| !g.bridged) || dt_s > ins_core::MAX_SAMPLE_INTERVAL_S {
+            dt_s = nominal_dt_s;
+        }
+        let t_end = r.time.add_seconds(opts.time_offset_s);
+        let s = ImuSample::from_rates(t_end, dt_s, opts.c_sb * r.omega_radps, opts.c_sb * r.f_mps2)
+            .map_err(|e| Error::Sample { file: file.to_path_buf(), line: r.line, source: e })?;
+        samples.push(s);
+    }
+    Ok(ImuData { samples, nominal_dt_s, gaps: check.into_gaps() })
+}
+
+/// Parse a non-negative decimal number of seconds exactly to integer nanoseconds (`"18.499"` -> 18 499 000 000).
+pub(crate) fn seconds_to_ns(s: &str) -> Option<i64> {
+    let (whole, frac) = s.split_once('.').unwrap_or((s, ""));
+    if whole.is_empty() || !whole.bytes().all(|b| b.is_ascii_digit()) || !frac.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    let w: i64 = whole.parse().ok()?;
+    let mut ns: i64 = 0;
+    let mut scale = 100_000_000;
+    let digits = frac.as_bytes();
+    for &b in digits.iter().take(9) {
+        ns += (b - b'0') as i64 * scale;
+        scale /= 10;
+    }
+    // round on the tenth digit
+    if digits.len() > 9 && digits[9] >= b'5' {
+        ns += 1;
+    }
+    w.checked_mul(1_000_000_000)?.checked_add(ns)
+}

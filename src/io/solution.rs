@@ -1,0 +1,303 @@
+//! The per-epoch solution CSV gins writes, and a reader for it.
+//!
+//! One header row ([`HEADER`]), then one row per epoch; degrees and the units in the column names at this
+//! edge, SI in [`SolutionRow`]. Sigmas and bias estimates that the filter does not carry (the biases while it
+//! runs 9 states) are written as `nan` and read back as NaN.
+//!
+//! ```
+//! use gins::io::{FilterStatus, SolutionRow, solution};
+//! use ins_core::{Euler, Geodetic, GpsTime};
+//! use nalgebra::Vector3;
+//!
+//! let row = SolutionRow {
+//!     time: GpsTime::from_week_sow(1485, 152200.0)?,
+//!     position: Geodetic::from_degrees(44.2325, -76.4665, 39.9),
+//!     vel_ned_mps: Vector3::new(1.0, -2.0, 0.1),
+//!     euler: Euler::from_degrees(0.5, -1.0, 200.0),
+//!     sigma_pos_ned_m: Vector3::new(0.5, 0.5, 1.0),
+//!     sigma_vel_ned_mps: Vector3::repeat(0.05),
+//!     sigma_euler_rad: Vector3::repeat(0.1f64.to_radians()),
+//!     status: FilterStatus::Full,
+//!     gyro_bias_radps: Vector3::repeat(1e-5),
+//!     accel_bias_mps2: Vector3::repeat(1e-3),
+//! };
+//! let mut out = Vec::new();
+//! let mut w = solution::SolutionWriter::new(&mut out)?;
+//! w.write(&row)?;
+//! drop(w);
+//! let text = String::from_utf8(out)?;
+//! let back = solution::parse_solution(std::path::Path::new("memory"), &text)?;
+//! assert_eq!(back[0].time, row.time);
+//! assert_eq!(back[0].status, FilterStatus::Full);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use std::fmt::{self, Write as _};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+use ins_core::{Euler, Geodetic, GpsTime, NS_PER_WEEK};
+use nalgebra::Vector3;
+
+use super::{Error, Line, Sep, check_header, check_increasing, parse_table, read_text, seconds_to_ns};
+
+/// The columns of the solution CSV, in order.
+pub const HEADER: [&str; 27] = [
+    "gps_week",
+    "gps_sow_s",
+    "lat_deg",
+    "lon_deg",
+    "h_m",
+    "vn_mps",
+    "ve_mps",
+    "vd_mps",
+    "roll_deg",
+    "pitch_deg",
+    "heading_deg",
+    "sd_n_m",
+    "sd_e_m",
+    "sd_d_m",
+    "sd_vn_mps",
+    "sd_ve_mps",
+    "sd_vd_mps",
+    "sd_roll_deg",
+    "sd_pitch_deg",
+    "sd_heading_deg",
+    "status",
+    "gyro_bias_x_deg_per_h",
+    "gyro_bias_y_deg_per_h",
+    "gyro_bias_z_deg_per_h",
+    "accel_bias_x_mps2",
+    "accel_bias_y_mps2",
+    "accel_bias_z_mps2",
+];
+
+/// What the filter was doing at an epoch.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum FilterStatus {
+    /// Before the attitude is known well enough to navigate (`aligning`).
+    Aligning,
+    /// Navigating with the 9 primary states, heading not yet validated (`9-state`).
+    NineState,
+    /// The full state set of the run (`full`).
+    Full,
+}
+
+impl FilterStatus {
+    /// The string written in the CSV.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FilterStatus::Aligning => "aligning",
+            FilterStatus::NineState => "9-state",
+            FilterStatus::Full => "full",
+        }
+    }
+}
+
+impl fmt::Display for FilterStatus {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl FromStr for FilterStatus {
+    type Err = ();
+    fn from_str(s: &str) -> Result<Self, ()> {
+        match s {
+            "aligning" => Ok(FilterStatus::Aligning),
+            "9-state" => Ok(FilterStatus::NineState),
+            "full" => Ok(FilterStatus::Full),
+            _ => Err(()),
+        }
+    }
+}
+
+/// One epoch of the solution, SI.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolutionRow {
+    /// Epoch.
+    pub time: GpsTime,
+    /// Position (of the IMU / body origin), ellipsoidal height.
+    pub position: Geodetic,
+    /// Velocity NED, m/s.
+    pub vel_ned_mps: Vector3<f64>,
+    /// Roll, pitch, heading of the body frame.
+    pub euler: Euler,
+    /// 1-sigma of the position north, east, down, m.
+    pub sigma_pos_ned_m: Vector3<f64>,
+    /// 1-sigma of the velocity north, east, down, m/s.
+    pub sigma_vel_ned_mps: Vector3<f64>,
+    /// 1-sigma of roll, pitch, heading, rad.
+    pub sigma_euler_rad: Vector3<f64>,
+    /// Filter status.
+    pub status: FilterStatus,
+    /// Estimated gyro biases (body x, y, z), rad/s (NaN when not estimated).
+    pub gyro_bias_radps: Vector3<f64>,
+    /// Estimated accelerometer biases (body x, y, z), m/s^2 (NaN when not estimated).
+    pub accel_bias_mps2: Vector3<f64>,
+}
+
+const RADPS_PER_DEG_PER_H: f64 = core::f64::consts::PI / 180.0 / 3600.0;
+
+/// Write a number with `prec` decimals, `nan` for NaN.
+fn num(s: &mut String, v: f64, prec: usize) {
+    if v.is_nan() {
+        s.push_str(",nan");
+    } else {
+        let _ = write!(s, ",{v:.prec$}");
+    }
+}
+
+/// Append one row (with its newline) to `s`.
+pub fn format_row(s: &mut String, r: &SolutionRow) {
+    let ns = r.time.as_nanos().rem_euclid(NS_PER_WEEK);
+    let _ = write!(s, "{},{}.{:09}", r.time.week(), ns / 1_000_000_000, ns % 1_000_000_000);
+    // 1e-9 deg is 0.1 mm on the ground; 0.1 mm, 0.1 mm/s, 1e-5 deg are below anything gins resolves.
+    num(s, r.position.lat_rad.to_degrees(), 10);
+    num(s, r.position.lon_rad.to_degrees(), 10);
+    num(s, r.position.height_m, 4);
+    for v in r.vel_ned_mps.iter() {
+        num(s, *v, 4);
+    }
+    let heading = r.euler.heading_rad.to_degrees().rem_euclid(360.0);
+    num(s, r.euler.roll_rad.to_degrees(), 5);
+    num(s, r.euler.pitch_rad.to_degrees(), 5);
+    num(s, heading, 5);
+    for v in r.sigma_pos_ned_m.iter() {
+        num(s, *v, 4);
+    }
+    for v in r.sigma_vel_ned_mps.iter() {
+        num(s, *v, 5);
+    }
+    for v in r.sigma_euler_rad.iter() {
+        num(s, v.to_degrees(), 5);
+    }
+    s.push(',');
+    s.push_str(r.status.as_str());
+    for v in r.gyro_bias_radps.iter() {
+        num(s, *v / RADPS_PER_DEG_PER_H, 4);
+    }
+    for v in r.accel_bias_mps2.iter() {
+        num(s, *v, 6);
+    }
+    s.push('\n');
+}
+
+/// A solution CSV being written: the header at creation, then rows.
+pub struct SolutionWriter<W: Write> {
+    out: W,
+    buf: String,
+    path: PathBuf,
+}
+
+impl<W: Write> SolutionWriter<W> {
+    /// Start a solution on `out` (writes the header).
+    pub fn new(out: W) -> Result<Self, Error> {
+        Self::with_name(out, PathBuf::from("<solution>"))
+    }
+
+    fn with_name(out: W, path: PathBuf) -> Result<Self, Error> {
+        let mut w = Self { out, buf: String::with_capacity(256), path };
+        w.buf.push_str(&HEADER.join(","));
+        w.buf.push('\n');
+        w.flush_buf()?;
+        Ok(w)
+    }
+
+    fn flush_buf(&mut self) -> Result<(), Error> {
+        let r = self.out.write_all(self.buf.as_bytes());
+        self.buf.clear();
+        r.map_err(|source| Error::Io { path: self.path.clone(), source })
+    }
+
+    /// Write one row.
+    pub fn write(&mut self, row: &SolutionRow) -> Result<(), Error> {
+        format_row(&mut self.buf, row);
+        self.flush_buf()
+    }
+
+    /// Flush and hand back the output.
+    pub fn finish(mut self) -> Result<W, Error> {
+        self.out.flush().map_err(|source| Error::Io { path: self.path.clone(), source })?;
+        Ok(self.out)
+    }
+}
+
+impl SolutionWriter<std::io::BufWriter<std::fs::File>> {
+    /// Create (or truncate) the file at `path`, creating its directory if needed, and write the header.
+    pub fn create(path: &Path) -> Result<Self, Error> {
+        let io_err = |source| Error::Io { path: path.to_path_buf(), source };
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(io_err)?;
+        }
+        let f = std::fs::File::create(path).map_err(io_err)?;
+        Self::with_name(std::io::BufWriter::with_capacity(1 << 16, f), path.to_path_buf())
+    }
+}
+
+/// Write a whole solution to `path`.
+pub fn write_solution(path: &Path, rows: &[SolutionRow]) -> Result<(), Error> {
+    let mut w = SolutionWriter::create(path)?;
+    for r in rows {
+        w.write(r)?;
+    }
+    w.finish().map(|_| ())
+}
+
+/// Read a solution CSV written by [`SolutionWriter`] (at least one row).
+pub fn read_solution(path: &Path) -> Result<Vec<SolutionRow>, Error> {
+    let text = read_text(path)?;
+    parse_solution(path, &text)
+}
+
+fn maybe(l: &Line<'_>, i: usize) -> Result<f64, Error> {
+    Ok(l.f64_or_nan(i, HEADER[i])?.unwrap_or(f64::NAN))
+}
+
+fn maybe3(l: &Line<'_>, i: usize, scale: f64) -> Result<Vector3<f64>, Error> {
+    Ok(Vector3::new(maybe(l, i)? * scale, maybe(l, i + 1)? * scale, maybe(l, i + 2)? * scale))
+}
+
+/// Parse the text of a solution CSV (`file` names it in errors).
+pub fn parse_solution(file: &Path, text: &str) -> Result<Vec<SolutionRow>, Error> {
+    check_header(file, text, &HEADER)?;
+    let rows = parse_table(file, text, Sep::Comma, 1, &[], |l| {
+        l.require(&HEADER)?;
+        let week = l.whole(0, "gps_week", 100_000)?;
+        let sow_ns = seconds_to_ns(l.fields[1])
+            .filter(|ns| *ns < NS_PER_WEEK)
+            .ok_or_else(|| l.parse_error("gps_sow_s", l.fields[1], "not seconds of week in [0, 604800)"))?;
+        let time = GpsTime::from_nanos(week as i64 * NS_PER_WEEK + sow_ns);
+        let lat = l.f64(2, "lat_deg")?;
+        let lon = l.f64(3, "lon_deg")?;
+        super::kingston::check_lat_lon(l, lat, lon, 2)?;
+        let h = l.f64(4, "h_m")?;
+        let vel = l.vec3(5, ["vn_mps", "ve_mps", "vd_mps"])?;
+        let att = l.vec3(8, ["roll_deg", "pitch_deg", "heading_deg"])?;
+        let status = l.fields[20]
+            .parse::<FilterStatus>()
+            .map_err(|_| l.parse_error("status", l.fields[20], "not one of aligning, 9-state, full"))?;
+        Ok((
+            l.no,
+            SolutionRow {
+                time,
+                position: Geodetic::from_degrees(lat, lon, h),
+                vel_ned_mps: vel,
+                euler: Euler::from_degrees(att.x, att.y, att.z),
+                sigma_pos_ned_m: maybe3(l, 11, 1.0)?,
+                sigma_vel_ned_mps: maybe3(l, 14, 1.0)?,
+                sigma_euler_rad: maybe3(l, 17, 1.0f64.to_radians())?,
+                status,
+                gyro_bias_radps: maybe3(l, 21, RADPS_PER_DEG_PER_H)?,
+                accel_bias_mps2: maybe3(l, 24, 1.0)?,
+            },
+        ))
+    })?;
+    if rows.is_empty() {
+        return Err(Error::Empty { file: file.to_path_buf() });
+    }
+    check_increasing(file, "gps_sow_s", rows.iter().map(|(l, r)| (*l, r.time)))?;
+    Ok(rows.into_iter().map(|(_, r)| r).collect())
+}

@@ -1,0 +1,878 @@
+//! Readers and the run configuration: malformed-input tests on small generated files (every reader, every
+//! kind of damage, each error checked to name the file, the line and the field), and real-data tests on the
+//! shared recordings when `GINS_DATA` is set.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use approx::assert_relative_eq;
+use gins::config::{AlignmentMode, ImuFormat, RunConfig, StateSet};
+use gins::io::{
+    self, Error, FilterStatus, HeightDatum, ImuReadOptions, SolutionRow, kfgins, kingston, rtklib, solution,
+};
+use ins_core::{Euler, Geodetic, GpsTime};
+use nalgebra::Vector3;
+
+// ---------------------------------------------------------------------------------------------------------
+// helpers
+
+static COUNTER: AtomicUsize = AtomicUsize::new(0);
+
+/// A fresh directory for one test.
+fn scratch() -> PathBuf {
+    let n = COUNTER.fetch_add(1, Ordering::SeqCst);
+    let d = std::env::temp_dir().join(format!("gins-readers-{}-{n}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// The data directory, or `None` (and a note) when `GINS_DATA` is not set.
+fn data_dir() -> Option<PathBuf> {
+    match std::env::var_os("GINS_DATA") {
+        Some(d) => {
+            let d = PathBuf::from(d);
+            Some(if d.is_absolute() { d } else { Path::new(env!("CARGO_MANIFEST_DIR")).join(d) })
+        }
+        None => {
+            eprintln!("skipped: GINS_DATA not set");
+            None
+        }
+    }
+}
+
+fn assert_names(e: &Error, file: &Path, line: usize, field: &str) {
+    let msg = e.to_string();
+    let loc = format!("{}:{line}:", file.display());
+    assert!(msg.contains(&loc), "message `{msg}` should name `{loc}`");
+    assert!(msg.contains(&format!("`{field}`")), "message `{msg}` should name field `{field}`");
+}
+
+/// One reader and how to make a valid file for it.
+struct Case {
+    name: &'static str,
+    header: Option<&'static str>,
+    sep: char,
+    /// A valid data row `k` (times increase with `k`).
+    row: fn(usize) -> String,
+    /// Index and name of the time field that the order tests change.
+    time_field: (usize, &'static str),
+    /// Index and name of a numeric field the value tests corrupt.
+    value_field: (usize, &'static str),
+    /// The field reported missing when a row is cut to two fields (one for two-column formats).
+    truncated_field: &'static str,
+    /// The field named for a duplicate time stamp.
+    duplicate_field: &'static str,
+    /// Read a file (the second path is a time-tag file, for the raw drive_0708 reader).
+    read: fn(&Path, &Path) -> Result<(), Error>,
+}
+
+const ROWS: usize = 8;
+/// Row index that the tests damage.
+const BAD: usize = 3;
+
+fn build(case: &Case, edit: impl Fn(usize, &mut Vec<String>)) -> String {
+    let mut out = String::new();
+    if let Some(h) = case.header {
+        out.push_str(h);
+        out.push('\n');
+    }
+    for k in 0..ROWS {
+        let mut f: Vec<String> = if case.sep == ',' {
+            (case.row)(k).split(',').map(String::from).collect()
+        } else {
+            (case.row)(k).split_whitespace().map(String::from).collect()
+        };
+        edit(k, &mut f);
+        out.push_str(&f.join(if case.sep == ',' { "," } else { " " }));
+        out.push('\n');
+    }
+    out
+}
+
+fn line_of(case: &Case, k: usize) -> usize {
+    k + 1 + usize::from(case.header.is_some())
+}
+
+fn time_of(case: &Case, k: usize) -> String {
+    let r = (case.row)(k);
+    let f: Vec<&str> = if case.sep == ',' { r.split(',').collect() } else { r.split_whitespace().collect() };
+    f[case.time_field.0].to_string()
+}
+
+fn run_case(case: &Case) {
+    let dir = scratch();
+    let tag = write_tag(&dir);
+    // valid file reads
+    let good = write(&dir, "good", &build(case, |_, _| {}));
+    (case.read)(&good, &tag).unwrap_or_else(|e| panic!("{}: valid file rejected: {e}", case.name));
+
+    let check = |what: &str, text: String, field: &str| {
+        let p = write(&dir, what, &text);
+        let e = (case.read)(&p, &tag).err().unwrap_or_else(|| panic!("{}: {what} accepted", case.name));
+        assert_names(&e, &p, line_of(case, BAD), field);
+    };
+    check(
+        "truncated",
+        build(case, |k, f| {
+            if k == BAD {
+                let n = f.len().min(3) - 1;
+                f.truncate(n)
+            }
+        }),
+        case.truncated_field,
+    );
+    check(
+        "non-numeric",
+        build(case, |k, f| {
+            if k == BAD {
+                f[case.value_field.0] = "1.2.3x".into()
+            }
+        }),
+        case.value_field.1,
+    );
+    check(
+        "nan",
+        build(case, |k, f| {
+            if k == BAD {
+                f[case.value_field.0] = "nan".into()
+            }
+        }),
+        case.value_field.1,
+    );
+    check(
+        "backwards",
+        build(case, |k, f| {
+            if k == BAD {
+                f[case.time_field.0] = time_of(case, 1)
+            }
+        }),
+        case.time_field.1,
+    );
+    check(
+        "duplicate",
+        build(case, |k, f| {
+            if k == BAD {
+                f[case.time_field.0] = time_of(case, BAD - 1)
+            }
+        }),
+        case.duplicate_field,
+    );
+    // missing file: an I/O error naming the path
+    let missing = dir.join("does-not-exist.csv");
+    let e = (case.read)(&missing, &tag).unwrap_err();
+    assert!(matches!(e, Error::Io { .. }), "{}: {e}", case.name);
+    assert!(e.to_string().contains(&missing.display().to_string()), "{e}");
+    // empty file
+    let empty = write(&dir, "empty", case.header.map_or(String::new(), |h| format!("{h}\n")).as_str());
+    assert!((case.read)(&empty, &tag).is_err(), "{}: empty file accepted", case.name);
+}
+
+/// A time-tag file for the raw drive_0708 case: start 2025-07-08 19:34:21.854 GPST, ticks matching the raw
+/// rows' counter (10 ms steps) so the mapping scale is 1.
+fn write_tag(dir: &Path) -> PathBuf {
+    let mut b = Vec::new();
+    let mut head = b"TIMETAG RTKLIB demo5".to_vec();
+    head.resize(60, 0);
+    b.extend_from_slice(&head);
+    b.extend_from_slice(&1234u32.to_le_bytes());
+    b.extend_from_slice(&1_752_003_261u32.to_le_bytes());
+    b.extend_from_slice(&0.854f64.to_le_bytes());
+    // rows 1..ROWS-2 are kept (first and last dropped): span (ROWS - 3) * 10 ms
+    for (ms, off) in [(0u32, 0u32), (((ROWS - 3) * 10) as u32, 100)] {
+        b.extend_from_slice(&ms.to_le_bytes());
+        b.extend_from_slice(&off.to_le_bytes());
+    }
+    let p = dir.join("imu.csv.tag");
+    std::fs::write(&p, b).unwrap();
+    p
+}
+
+fn ok<T>(r: Result<T, Error>) -> Result<(), Error> {
+    r.map(|_| ())
+}
+
+fn kingston_opts() -> ImuReadOptions {
+    ImuReadOptions { gps_week: 1485, ..ImuReadOptions::default() }
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// malformed input, every reader
+
+#[test]
+fn kingston_imu_malformed() {
+    run_case(&Case {
+        name: "kingston imu",
+        header: Some("gps_sow_s,fx_mps2,fy_mps2,fz_mps2,wx_rads,wy_rads,wz_rads"),
+        sep: ',',
+        row: |k| format!("{:.3},0.01,0.02,9.80,1e-5,2e-5,3e-5", 152143.09 + 0.1 * k as f64),
+        time_field: (0, "gps_sow_s"),
+        value_field: (3, "fz_mps2"),
+        truncated_field: "fy_mps2",
+        duplicate_field: "gps_sow_s",
+        read: |p, _| ok(kingston::read_imu(p, &kingston_opts())),
+    });
+}
+
+#[test]
+fn kingston_bestgpspos_malformed() {
+    run_case(&Case {
+        name: "bestgpspos",
+        header: Some("gps_sow_s,lat_deg,lon_deg,height_m,lat_std_m,lon_std_m,height_std_m"),
+        sep: ',',
+        row: |k| format!("{},44.2324,-76.4664,73.68,1.5,1.5,3.5", 152142 + k),
+        time_field: (0, "gps_sow_s"),
+        value_field: (2, "lon_deg"),
+        truncated_field: "lon_deg",
+        duplicate_field: "gps_sow_s",
+        read: |p, _| ok(kingston::read_bestgpspos(p, 1485, HeightDatum::Msl { undulation_m: -34.1 })),
+    });
+}
+
+#[test]
+fn kingston_bestgpsvel_malformed() {
+    run_case(&Case {
+        name: "bestgpsvel",
+        header: Some("gps_sow_s,hor_speed_mps,track_deg,vn_mps,ve_mps,vu_mps"),
+        sep: ',',
+        row: |k| format!("{},1.0,90.0,0.0,1.0,0.01", 152142 + k),
+        time_field: (0, "gps_sow_s"),
+        value_field: (5, "vu_mps"),
+        truncated_field: "track_deg",
+        duplicate_field: "gps_sow_s",
+        read: |p, _| ok(kingston::read_bestgpsvel(p, 1485)),
+    });
+}
+
+#[test]
+fn kingston_inspva_malformed() {
+    run_case(&Case {
+        name: "inspva",
+        header: Some("gps_sow_s,lat_deg,lon_deg,height_m,vn_mps,ve_mps,vu_mps,roll_deg,pitch_deg,azimuth_deg"),
+        sep: ',',
+        row: |k| format!("{},44.2324,-76.4664,39.94,0.0,0.0,0.0,-0.22,-0.32,199.7", 152143 + k),
+        time_field: (0, "gps_sow_s"),
+        value_field: (9, "azimuth_deg"),
+        truncated_field: "lon_deg",
+        duplicate_field: "gps_sow_s",
+        read: |p, _| ok(kingston::read_inspva(p, 1485)),
+    });
+}
+
+#[test]
+fn kingston_obd_malformed() {
+    run_case(&Case {
+        name: "obd",
+        header: Some("gps_sow_s,speed_mps"),
+        sep: ',',
+        row: |k| format!("{},{:.1}", 152142 + k, k as f64),
+        time_field: (0, "gps_sow_s"),
+        value_field: (1, "speed_mps"),
+        truncated_field: "speed_mps",
+        duplicate_field: "gps_sow_s",
+        read: |p, _| ok(kingston::read_obd_speed(p, 1485)),
+    });
+}
+
+const OBS_HEADER: &str = "gps_sow_s,gps_week,sv_no,rho_C1,rho_C1_std,rho_P2,rho_P2_std,phase_L1,phase_L1_std,phase_L2,phase_L2_std,dopp_L1,dopp_L2,c_2_n_L1,c_2_n_L2,lockTime_L1,lockTime_L2,el_sat,az_sat,sat_x,sat_y,sat_z,sat_vx,sat_vy,sat_vz,dt_sv,sat_clk_corr_m,iono_corr_m,tropo_corr_m";
+
+fn obs_row(sow: f64, sv: u32) -> String {
+    format!(
+        "{sow:.6},1485.000000,{sv}.000000,23441273.2,0.05,23441269.4,0.11,-123184717.07,0.01,-95988068.42,0.012,-3605.5,-2809.4,44.0,37.0,1319.25,1318.78,21.2,164.6,11578481.6,-23353813.3,-4778178.0,110.2,701.0,-3065.8,0.000212,nan,nan,nan"
+    )
+}
+
+#[test]
+fn kingston_raw_obs_malformed() {
+    run_case(&Case {
+        name: "raw obs",
+        header: Some(OBS_HEADER),
+        sep: ',',
+        row: |k| obs_row(152143.0 + k as f64, 22),
+        time_field: (0, "gps_sow_s"),
+        value_field: (7, "phase_L1"),
+        truncated_field: "sv_no",
+        // a repeated epoch time is how the file groups satellites; the same satellite twice is the error
+        duplicate_field: "sv_no",
+        read: |p, _| ok(kingston::read_raw_obs(p)),
+    });
+}
+
+#[test]
+fn kingston_raw_obs_groups_epochs_and_keeps_missing_corrections() {
+    let dir = scratch();
+    let text = format!(
+        "{OBS_HEADER}\n{}\n{}\n{}\n",
+        obs_row(152143.0, 22),
+        obs_row(152143.0, 31).replacen(",nan,nan,nan", ",-7323.4,-5.98,2.46", 1),
+        obs_row(152144.0, 22)
+    );
+    let p = write(&dir, "obs.csv", &text);
+    let e = kingston::read_raw_obs(&p).unwrap();
+    assert_eq!(e.len(), 2);
+    assert_eq!(e[0].sats.len(), 2);
+    assert_eq!(e[0].sats[1].sv, 31);
+    assert_eq!(e[0].sats[0].iono_corr_m, None);
+    assert_eq!(e[0].sats[1].iono_corr_m, Some(-5.98));
+    assert_relative_eq!(e[0].sats[0].carrier_phase_l1_cycles(), 123184717.07);
+    assert_relative_eq!(e[0].sats[0].elevation_rad, 21.2f64.to_radians());
+    assert_eq!(e[1].time - e[0].time, 1.0);
+}
+
+const GPST_HEADER: &str =
+    "gpst_posix_s,gps_week,gps_tow_s,acc_x_g,acc_y_g,acc_z_g,gyro_x_dps,gyro_y_dps,gyro_z_dps,imu_ms_since_powerup";
+
+#[test]
+fn drive0708_gpst_malformed() {
+    run_case(&Case {
+        name: "drive0708 gpst",
+        header: Some(GPST_HEADER),
+        sep: ',',
+        row: |k| {
+            let tow = 243261.854 + 0.01 * k as f64;
+            format!(
+                "{:.4},2374,{tow:.4},0.116,0.031,0.985,-0.359,0.946,0.168,{}",
+                1752003261.854 + 0.01 * k as f64,
+                261916 + 10 * k
+            )
+        },
+        time_field: (2, "gps_tow_s"),
+        value_field: (6, "gyro_x_dps"),
+        truncated_field: "gps_tow_s",
+        duplicate_field: "gps_tow_s",
+        read: |p, _| ok(rtklib::read_drive0708_imu_gpst(p, &ImuReadOptions::default())),
+    });
+}
+
+#[test]
+fn drive0708_raw_malformed() {
+    run_case(&Case {
+        name: "drive0708 raw",
+        header: None,
+        sep: ',',
+        row: |k| format!("0.116,0.031,0.985,-0.359,0.946,0.168,{}", 261906 + 10 * k),
+        time_field: (6, "imu_ms"),
+        value_field: (2, "acc_z_g"),
+        truncated_field: "acc_z_g",
+        duplicate_field: "imu_ms",
+        read: |p, tag| ok(rtklib::read_drive0708_imu_raw(p, tag, &ImuReadOptions::default())),
+    });
+}
+
+#[test]
+fn drive0708_raw_maps_counter_onto_tag_time() {
+    let dir = scratch();
+    let tag = write_tag(&dir);
+    let rows: String = (0..ROWS).map(|k| format!("0.0,0.0,1.0,0.0,0.0,0.0,{}\n", 261906 + 10 * k)).collect();
+    let p = write(&dir, "imu.csv", &rows);
+    let d = rtklib::read_drive0708_imu_raw(&p, &tag, &ImuReadOptions::default()).unwrap();
+    assert_eq!(d.samples.len(), ROWS - 2);
+    // the first kept row (the second line) falls at the tag start, 2025-07-08 19:34:21.854 GPST
+    assert_eq!(d.samples[0].t_end, GpsTime::from_week_sow(2374, 243261.854).unwrap());
+    assert_relative_eq!(d.samples[1].t_end - d.samples[0].t_end, 0.01, epsilon = 1e-9);
+    // 1 g up on the sensor z axis, identity mounting: dv = 9.80665 m/s^2 * 10 ms
+    assert_relative_eq!(d.samples[1].dv_mps.z, 0.0980665, epsilon = 1e-12);
+    // a damaged tag file is an error naming it
+    let bad_tag = write(&dir, "bad.tag", "TIMETAG RTKLIB but far too short");
+    let e = rtklib::read_drive0708_imu_raw(&p, &bad_tag, &ImuReadOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("bad.tag"), "{e}");
+}
+
+const POS_HEADER: &str = "%  GPST            latitude(deg) longitude(deg) height(m) Q         ns        sdn(m)    sde(m)    sdu(m)    sdne(m)   sdeu(m)   sdun(m)  age(s)     ratio     vn(m/s)   ve(m/s)    vu(m/s)    sdvn      sdve     sdvu       sdvne    sdveu      sdvun";
+
+fn pos_row(k: usize) -> String {
+    let ms = 18_499 + 250 * k;
+    format!(
+        "2025/07/08 19:34:{:02}.{:03} 40.0966268 -105.1474483 1601.474 1 21 0.0099 0.0099 0.0100 0 0 0 0 0 0.010 -0.002 0.009 0.0586 0.0586 0.0586 0 0 0",
+        ms / 1000,
+        ms % 1000
+    )
+}
+
+#[test]
+fn rtklib_pos_malformed() {
+    run_case(&Case {
+        name: "rtklib pos",
+        header: Some(POS_HEADER),
+        sep: ' ',
+        row: pos_row,
+        time_field: (1, "time"),
+        value_field: (3, "longitude"),
+        truncated_field: "latitude",
+        duplicate_field: "time",
+        read: |p, _| ok(rtklib::read_pos(p, HeightDatum::Msl { undulation_m: -17.0 })),
+    });
+}
+
+#[test]
+fn rtklib_pos_values_and_utc_rejection() {
+    let dir = scratch();
+    let p = write(&dir, "a.pos", &format!("{POS_HEADER}\n{}\n{}\n", pos_row(0), pos_row(1)));
+    let f = rtklib::read_pos(&p, HeightDatum::Msl { undulation_m: -17.0 }).unwrap();
+    assert_eq!(f[0].time, GpsTime::from_week_sow(2374, 243258.499).unwrap());
+    assert_relative_eq!(f[0].position.height_m, 1601.474 - 17.0, epsilon = 1e-9);
+    // NEU in the file, NED stored
+    assert_relative_eq!(f[0].vel_ned_mps.unwrap().z, -0.009);
+    assert_eq!(f[0].quality, Some(1));
+    assert_eq!(f[0].num_sats, Some(21));
+    let utc = write(&dir, "utc.pos", &format!("{}\n{}\n", POS_HEADER.replace("GPST", "UTC "), pos_row(0)));
+    let e = rtklib::read_pos(&utc, HeightDatum::Ellipsoid).unwrap_err();
+    assert!(e.to_string().contains("utc.pos:1"), "{e}");
+    // week/tow time form
+    let wk = write(&dir, "wk.pos", "2374 243258.499 40.0966268 -105.1474483 1601.474 2 21 0.1 0.1 0.2 0 0 0 0 0\n");
+    let f = rtklib::read_pos(&wk, HeightDatum::Ellipsoid).unwrap();
+    assert_eq!(f[0].time, GpsTime::from_week_sow(2374, 243258.499).unwrap());
+    assert_eq!(f[0].vel_ned_mps, None);
+}
+
+#[test]
+fn kfgins_imu_malformed() {
+    run_case(&Case {
+        name: "kf-gins imu",
+        header: None,
+        sep: ' ',
+        row: |k| format!("{:.3} 1e-6 -2e-6 3e-6 0.001 0.002 -0.049", 456300.0 + 0.005 * k as f64),
+        time_field: (0, "t"),
+        value_field: (5, "dv_y"),
+        truncated_field: "dtheta_y",
+        duplicate_field: "t",
+        read: |p, _| ok(kfgins::read_imu(p, &ImuReadOptions { gps_week: 2017, ..Default::default() })),
+    });
+}
+
+#[test]
+fn kfgins_gnss_malformed() {
+    run_case(&Case {
+        name: "kf-gins gnss",
+        header: None,
+        sep: ' ',
+        row: |k| format!("{}.000 30.4447873 114.4718038 20.899 0.005 0.004 0.008", 456300 + k),
+        time_field: (0, "t"),
+        value_field: (6, "std_d"),
+        truncated_field: "lon",
+        duplicate_field: "t",
+        read: |p, _| ok(kfgins::read_gnss(p, 2017, HeightDatum::Ellipsoid)),
+    });
+}
+
+#[test]
+fn kfgins_nav_malformed() {
+    run_case(&Case {
+        name: "kf-gins nav",
+        header: None,
+        sep: ' ',
+        row: |k| {
+            format!("2017 {}.000 30.4447873 114.4718038 20.899 0.001 -0.002 0.0003 0.854 -2.0345 185.696", 456300 + k)
+        },
+        time_field: (1, "t"),
+        value_field: (10, "yaw"),
+        truncated_field: "lat",
+        duplicate_field: "t",
+        read: |p, _| ok(kfgins::read_nav(p, 0)),
+    });
+}
+
+#[test]
+fn kfgins_values_intervals_and_gaps() {
+    let dir = scratch();
+    // 200 Hz increments with one sample missing after the third, and a comment line
+    let mut text = String::from("# t dtheta dv\n");
+    for k in [0usize, 1, 2, 4, 5, 6] {
+        text.push_str(&format!("{:.3} 1e-5 0 0 0 0 -0.049\n", 456300.0 + 0.005 * k as f64));
+    }
+    let p = write(&dir, "imu.txt", &text);
+    let d = kfgins::read_imu(&p, &ImuReadOptions { gps_week: 2017, ..Default::default() }).unwrap();
+    assert_eq!(d.samples.len(), 6);
+    assert_relative_eq!(d.nominal_dt_s, 0.005, epsilon = 1e-9);
+    assert_eq!(d.gaps.len(), 1);
+    assert_eq!(d.gaps[0].line, 5);
+    assert_eq!(d.gaps[0].missing_samples, 1);
+    assert_relative_eq!(d.gaps[0].length_s, 0.010, epsilon = 1e-9);
+    // increments cannot be spread over the lost sample: the sample after the gap keeps one interval
+    assert_relative_eq!(d.samples[3].dt_s, 0.005, epsilon = 1e-9);
+    assert_eq!(d.samples[0].t_end, GpsTime::from_week_sow(2017, 456300.0).unwrap());
+    assert_relative_eq!(d.samples[0].dv_mps.z, -0.049);
+
+    let g = write(&dir, "gnss13.txt", "456300 30.44 114.47 20.9 0.1 0.2 -0.3 0.005 0.004 0.008 0.01 0.01 0.02\n");
+    let f = kfgins::read_gnss(&g, 2017, HeightDatum::Ellipsoid).unwrap();
+    assert_relative_eq!(f[0].vel_ned_mps.unwrap().z, -0.3);
+    assert_relative_eq!(f[0].sigma_ned_m.z, 0.008);
+    assert_relative_eq!(f[0].position.lat_rad, 30.44f64.to_radians());
+    let bad = write(&dir, "gnss9.txt", "456300 30.44 114.47 20.9 0.1 0.2 -0.3 0.005 0.004\n");
+    assert_names(&kfgins::read_gnss(&bad, 2017, HeightDatum::Ellipsoid).unwrap_err(), &bad, 1, "columns");
+
+    let n = write(&dir, "t.nav", "0 456300.0 30.44 114.47 20.9 0.1 0.2 -0.3 1.0 -2.0 185.0\n");
+    let r = kfgins::read_nav(&n, 2017).unwrap();
+    assert_eq!(r[0].time.week(), 2017);
+    assert_relative_eq!(r[0].euler.heading_rad, 185f64.to_radians());
+    assert_relative_eq!(r[0].vel_ned_mps.z, -0.3);
+}
+
+fn sample_row(k: usize) -> SolutionRow {
+    SolutionRow {
+        time: GpsTime::from_week_sow(1485, 152200.0 + k as f64 * 0.25).unwrap(),
+        position: Geodetic::from_degrees(44.2324913, -76.4664945, 39.94 + k as f64),
+        vel_ned_mps: Vector3::new(1.25, -2.5, 0.125),
+        euler: Euler::from_degrees(0.5, -1.25, if k % 2 == 0 { 199.7 } else { -10.0 }),
+        sigma_pos_ned_m: Vector3::new(0.5, 0.6, 1.1),
+        sigma_vel_ned_mps: Vector3::repeat(0.05),
+        sigma_euler_rad: Vector3::repeat(0.1f64.to_radians()),
+        status: [FilterStatus::Aligning, FilterStatus::NineState, FilterStatus::Full][k % 3],
+        gyro_bias_radps: if k == 0 { Vector3::repeat(f64::NAN) } else { Vector3::new(1e-5, -2e-5, 3e-5) },
+        accel_bias_mps2: Vector3::new(1e-3, -2e-3, 3e-4),
+    }
+}
+
+#[test]
+fn solution_round_trip() {
+    let dir = scratch();
+    let rows: Vec<SolutionRow> = (0..5).map(sample_row).collect();
+    let p = dir.join("sub").join("solution.csv");
+    solution::write_solution(&p, &rows).unwrap();
+    let back = solution::read_solution(&p).unwrap();
+    assert_eq!(back.len(), rows.len());
+    for (a, b) in rows.iter().zip(&back) {
+        assert_eq!(a.time, b.time);
+        assert_eq!(a.status, b.status);
+        // 1e-10 deg of latitude is 11 um: the written precision
+        assert_relative_eq!(a.position.lat_rad, b.position.lat_rad, epsilon = 1e-10f64.to_radians());
+        assert_relative_eq!(a.position.height_m, b.position.height_m, epsilon = 1e-4);
+        assert_relative_eq!(a.vel_ned_mps, b.vel_ned_mps, epsilon = 1e-4);
+        assert_relative_eq!(a.euler.roll_rad, b.euler.roll_rad, epsilon = 1e-5f64.to_radians());
+        // heading is written in [0, 360)
+        let dh = ins_core::attitude::wrap_pi(a.euler.heading_rad - b.euler.heading_rad);
+        assert!(dh.abs() < 1e-5f64.to_radians());
+        assert_relative_eq!(a.sigma_euler_rad, b.sigma_euler_rad, epsilon = 1e-5f64.to_radians());
+        assert_relative_eq!(a.accel_bias_mps2, b.accel_bias_mps2, epsilon = 1e-6);
+        if a.gyro_bias_radps.x.is_nan() {
+            assert!(b.gyro_bias_radps.iter().all(|v| v.is_nan()));
+        } else {
+            // 1e-4 deg/h written precision
+            assert_relative_eq!(a.gyro_bias_radps, b.gyro_bias_radps, epsilon = 1e-4 * 4.85e-6);
+        }
+    }
+}
+
+#[test]
+fn solution_malformed() {
+    run_case(&Case {
+        name: "solution",
+        header: Some(
+            "gps_week,gps_sow_s,lat_deg,lon_deg,h_m,vn_mps,ve_mps,vd_mps,roll_deg,pitch_deg,heading_deg,sd_n_m,sd_e_m,sd_d_m,sd_vn_mps,sd_ve_mps,sd_vd_mps,sd_roll_deg,sd_pitch_deg,sd_heading_deg,status,gyro_bias_x_deg_per_h,gyro_bias_y_deg_per_h,gyro_bias_z_deg_per_h,accel_bias_x_mps2,accel_bias_y_mps2,accel_bias_z_mps2",
+        ),
+        sep: ',',
+        row: |k| {
+            let mut s = String::new();
+            solution::format_row(&mut s, &sample_row(k));
+            s.trim_end().to_string()
+        },
+        time_field: (1, "gps_sow_s"),
+        value_field: (4, "h_m"),
+        truncated_field: "lat_deg",
+        duplicate_field: "gps_sow_s",
+        read: |p, _| ok(solution::read_solution(p)),
+    });
+    let dir = scratch();
+    let mut s = solution::HEADER.join(",") + "\n";
+    solution::format_row(&mut s, &sample_row(0));
+    let p = write(&dir, "bad-status.csv", &s.replace(",aligning,", ",flying,"));
+    assert_names(&solution::read_solution(&p).unwrap_err(), &p, 2, "status");
+}
+
+#[test]
+fn wrong_header_is_named() {
+    let dir = scratch();
+    let p = write(&dir, "imu.csv", "t,fx,fy,fz,wx,wy,wz\n152143.09,0,0,9.8,0,0,0\n");
+    let e = kingston::read_imu(&p, &kingston_opts()).unwrap_err();
+    assert!(matches!(e, Error::Header { line: 1, .. }), "{e}");
+    assert!(e.to_string().contains("gps_sow_s"), "{e}");
+}
+
+#[test]
+fn rates_become_body_increments_over_tag_intervals() {
+    // RFU sensor, Kingston mounting: sensor z up reads +g at rest; in FRD that is -g on z, and a rate about the
+    // sensor y (forward) axis is a roll rate (body x).
+    let dir = scratch();
+    let text = "gps_sow_s,fx_mps2,fy_mps2,fz_mps2,wx_rads,wy_rads,wz_rads\n\
+                152143.0,0,0,9.8,0,0.01,0\n152143.1,0,0,9.8,0,0.01,0\n152143.3,0,0,9.8,0,0.01,0\n";
+    let p = write(&dir, "imu.csv", text);
+    let c_sb = io::sensor_to_body(180f64.to_radians(), 0.0, 90f64.to_radians());
+    let d =
+        kingston::read_imu(&p, &ImuReadOptions { c_sb, nominal_dt_s: Some(0.1), gps_week: 1485, ..Default::default() })
+            .unwrap();
+    assert_eq!(d.samples.len(), 3);
+    assert_relative_eq!(d.samples[0].dt_s, 0.1, epsilon = 1e-9); // first: the interval after it
+    assert_relative_eq!(d.samples[2].dt_s, 0.2, epsilon = 1e-9); // bridged gap: rates held over 0.2 s
+    assert_relative_eq!(d.samples[1].dv_mps, Vector3::new(0.0, 0.0, -0.98), epsilon = 1e-12);
+    assert_relative_eq!(d.samples[1].dtheta_rad, Vector3::new(0.001, 0.0, 0.0), epsilon = 1e-15);
+    assert_eq!(d.gaps.len(), 1);
+    assert!(d.gaps[0].bridged);
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// run configuration
+
+const MINIMAL: &str = r#"
+[inputs]
+gps_week = 1485
+geoid_undulation_m = -34.1
+imu = { path = "imu.csv", format = "kingston-csv" }
+gnss = { path = "${GINS_DATA}/pos.csv", format = "kingston-bestgpspos", heights = "msl" }
+[imu]
+sensor_to_body = { roll_deg = 180.0, pitch_deg = 0.0, yaw_deg = 90.0 }
+[imu.noise]
+gyro_arw_deg_per_sqrt_h = 0.2
+accel_vrw_mps_per_sqrt_h = 0.06
+gyro_bias_instability_deg_per_h = 1.0
+gyro_bias_tau_s = 3600.0
+accel_bias_instability_mg = 0.3
+accel_bias_tau_s = 3600.0
+initial_gyro_bias_sigma_deg_per_h = 5.0
+initial_accel_bias_sigma_mg = 3.0
+[gnss]
+antenna_lever_arm_m = [0.0, 0.0, -1.0]
+[filter]
+states = 18
+[measurements]
+position = true
+[alignment]
+mode = "nine-first"
+[output]
+solution = "out/sol.csv"
+"#;
+
+fn config_dirs() -> (PathBuf, PathBuf, PathBuf) {
+    let dir = scratch();
+    let data = scratch();
+    write(&dir, "imu.csv", "");
+    write(&data, "pos.csv", "");
+    let cfg = write(&dir, "run.toml", MINIMAL);
+    (dir, data, cfg)
+}
+
+#[test]
+fn config_resolves_paths_and_converts_units() {
+    let (dir, data, cfg) = config_dirs();
+    let c = RunConfig::from_file_with_data_dir(&cfg, Some(data.clone())).unwrap();
+    assert_eq!(c.inputs.imu.path, dir.join("imu.csv"));
+    assert_eq!(c.inputs.gnss.path, data.join("pos.csv"));
+    assert_eq!(c.output.solution, dir.join("out/sol.csv"));
+    assert_eq!(c.inputs.imu.format, ImuFormat::KingstonCsv);
+    assert_eq!(c.filter.states, StateSet::Eighteen);
+    assert_eq!(c.alignment.mode, AlignmentMode::NineFirst);
+    let si = c.imu.noise.to_si();
+    // 0.2 deg/sqrt(h) = 0.2 * (pi/180) / 60 rad/sqrt(s)
+    assert_relative_eq!(si.gyro_arw_rad_per_sqrt_s, 0.2f64.to_radians() / 60.0);
+    assert_relative_eq!(si.accel_bias_sigma_mps2, 0.3 * 9.80665e-3);
+    // RFU -> FRD: sensor up is body -down, sensor forward (y) is body x
+    let c_sb = c.imu.sensor_to_body.to_c_sb();
+    assert_relative_eq!(c_sb * Vector3::z(), -Vector3::z(), epsilon = 1e-12);
+    assert_relative_eq!(c_sb * Vector3::y(), Vector3::x(), epsilon = 1e-12);
+    assert_relative_eq!(c_sb * Vector3::x(), Vector3::y(), epsilon = 1e-12);
+}
+
+#[test]
+fn config_unknown_keys_are_named() {
+    let (dir, data, _) = config_dirs();
+    for (from, to, key) in [
+        ("states = 18", "states = 18\nstate_count = 3", "state_count"),
+        ("[output]", "[outptu]", "outptu"),
+        ("gyro_bias_tau_s = 3600.0", "gyro_bias_tau_hours = 1.0", "gyro_bias_tau_hours"),
+        ("format = \"kingston-csv\" }", "format = \"kingston-csv\", delay = 1 }", "delay"),
+        ("yaw_deg = 90.0 }", "yaw_deg = 90.0, heading_deg = 1.0 }", "heading_deg"),
+    ] {
+        let cfg = write(&dir, "bad.toml", &MINIMAL.replace(from, to));
+        let e = RunConfig::from_file_with_data_dir(&cfg, Some(data.clone())).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains(key) && msg.contains("bad.toml"), "{key}: {msg}");
+    }
+    // a wrong enum value or state count names what is allowed
+    let cfg = write(&dir, "bad.toml", &MINIMAL.replace("states = 18", "states = 12"));
+    let msg = RunConfig::from_file_with_data_dir(&cfg, Some(data.clone())).unwrap_err().to_string();
+    assert!(msg.contains("9, 15 or 18"), "{msg}");
+    let cfg = write(&dir, "bad.toml", &MINIMAL.replace("nine-first", "nine-last"));
+    let msg = RunConfig::from_file_with_data_dir(&cfg, Some(data)).unwrap_err().to_string();
+    assert!(msg.contains("nine-last"), "{msg}");
+}
+
+#[test]
+fn config_missing_files_and_env_are_named() {
+    let (dir, data, cfg) = config_dirs();
+    std::fs::remove_file(dir.join("imu.csv")).unwrap();
+    let e = RunConfig::from_file_with_data_dir(&cfg, Some(data.clone())).unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.contains("inputs.imu.path") && msg.contains(&dir.join("imu.csv").display().to_string()), "{msg}");
+    write(&dir, "imu.csv", "");
+    let e = RunConfig::from_file_with_data_dir(&cfg, None).unwrap_err();
+    assert!(matches!(e, Error::MissingEnv { .. }) && e.to_string().contains("inputs.gnss.path"), "{e}");
+    // MSL heights without an undulation
+    let cfg2 = write(&dir, "nou.toml", &MINIMAL.replace("geoid_undulation_m = -34.1", ""));
+    let msg = RunConfig::from_file_with_data_dir(&cfg2, Some(data.clone())).unwrap_err().to_string();
+    assert!(msg.contains("geoid_undulation_m"), "{msg}");
+    // a negative noise value
+    let cfg3 =
+        write(&dir, "neg.toml", &MINIMAL.replace("gyro_arw_deg_per_sqrt_h = 0.2", "gyro_arw_deg_per_sqrt_h = -0.2"));
+    let msg = RunConfig::from_file_with_data_dir(&cfg3, Some(data)).unwrap_err().to_string();
+    assert!(msg.contains("gyro_arw_deg_per_sqrt_h"), "{msg}");
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// real data (GINS_DATA)
+
+fn mean3(v: impl Iterator<Item = Vector3<f64>>) -> Vector3<f64> {
+    let mut n = 0.0;
+    let mut s = Vector3::zeros();
+    for x in v {
+        s += x;
+        n += 1.0;
+    }
+    s / n
+}
+
+#[test]
+fn kingston_files() {
+    let Some(data) = data_dir() else { return };
+    let d = data.join("navinst-kingston2008/csv");
+    let c_sb = io::sensor_to_body(180f64.to_radians(), 0.0, 90f64.to_radians());
+    let t = std::time::Instant::now();
+    let imu =
+        kingston::read_imu(&d.join("imu_10hz.csv"), &ImuReadOptions { c_sb, gps_week: 1485, ..Default::default() })
+            .unwrap();
+    eprintln!("kingston imu_10hz.csv: {} samples read in {:?}", imu.samples.len(), t.elapsed());
+    // SOURCE.md: 35 305 rows, SOW 152143.09-155673.49, dt 0.1 s, no gaps
+    assert_eq!(imu.samples.len(), 35_305);
+    assert_relative_eq!(imu.samples[0].t_end.sow_s(), 152143.09, epsilon = 1e-6);
+    assert_relative_eq!(imu.samples.last().unwrap().t_end.sow_s(), 155673.49, epsilon = 1e-6);
+    assert_relative_eq!(imu.nominal_dt_s, 0.1, epsilon = 1e-6);
+    assert!(imu.gaps.is_empty(), "{:?}", &imu.gaps[..imu.gaps.len().min(3)]);
+    // at rest for the first ~530 s: specific force ~ +g up, i.e. -9.8 on body z (FRD); |f| within 0.05 of
+    // normal gravity at 44 N (9.806) — the HG1700 biases are ~1e-2 m/s^2
+    let rest = &imu.samples[..5000];
+    let f = mean3(rest.iter().map(|s| s.dv_mps / s.dt_s));
+    assert!((f.norm() - 9.806).abs() < 0.05, "{f}");
+    assert!(f.z < -9.7, "{f}");
+    // and the gyros see Earth rate (7.3e-5 rad/s) plus bias: well under 1e-3 rad/s
+    let w = mean3(rest.iter().map(|s| s.dtheta_rad / s.dt_s));
+    assert!(w.norm() < 1e-3, "{w}");
+
+    let pos = kingston::read_bestgpspos(&d.join("bestgpspos_1hz.csv"), 1485, HeightDatum::Msl { undulation_m: -34.1 })
+        .unwrap();
+    assert_eq!(pos.len(), 3532);
+    assert_relative_eq!(pos[0].time.sow_s(), 152142.0);
+    assert_relative_eq!(pos.last().unwrap().time.sow_s(), 155673.0);
+    let pva = kingston::read_inspva(&d.join("inspva_ref_1hz.csv"), 1485).unwrap();
+    assert_eq!(pva.len(), 3530);
+    assert_relative_eq!(pva[0].time.sow_s(), 152143.0);
+    assert_relative_eq!(pva.last().unwrap().time.sow_s(), 155672.0);
+    // with the undulation, the GPS-only heights match INSPVA's ellipsoidal heights at rest to metres
+    let dh = pos[1].position.height_m - pva[0].position.height_m;
+    assert_eq!(pos[1].time, pva[0].time);
+    assert!(dh.abs() < 3.0, "dh = {dh}");
+    // INSPVA azimuth at the start (199.7 deg)
+    assert_relative_eq!(pva[0].euler.heading_rad.to_degrees(), 199.7182, epsilon = 1e-9);
+
+    let vel = kingston::read_bestgpsvel(&d.join("bestgpsvel_1hz.csv"), 1485).unwrap();
+    assert_eq!(vel.len(), 3533);
+    let obd = kingston::read_obd_speed(&d.join("obd_speed_1hz.csv"), 1485).unwrap();
+    assert_eq!(obd.len(), 3532);
+    assert!(obd.iter().map(|o| o.speed_mps).fold(0.0, f64::max) > 5.0);
+
+    let t = std::time::Instant::now();
+    let obs = kingston::read_raw_obs(&d.join("gps_raw_obs_1hz.csv")).unwrap();
+    eprintln!("kingston gps_raw_obs_1hz.csv: {} epochs read in {:?}", obs.len(), t.elapsed());
+    // SOURCE.md: 25 965 rows, 3523 epochs with satellites
+    assert_eq!(obs.len(), 3523);
+    assert_eq!(obs.iter().map(|e| e.sats.len()).sum::<usize>(), 25_965);
+    // NovAtel ADR sign: d(ADR * lambda) ~ -d(pseudorange) over 1 s (SOURCE.md: to 2 cm at p90)
+    let lambda_l1_m = 299_792_458.0 / 1575.42e6;
+    let mut diffs = Vec::new();
+    for w in obs.windows(2) {
+        for a in &w[0].sats {
+            if let Some(b) = w[1].sats.iter().find(|b| b.sv == a.sv) {
+                let dphi = (b.adr_l1_cycles - a.adr_l1_cycles) * lambda_l1_m;
+                let dpr = b.pseudorange_c1_m - a.pseudorange_c1_m;
+                diffs.push((dphi + dpr).abs());
+            }
+        }
+    }
+    diffs.sort_by(f64::total_cmp);
+    assert!(diffs[diffs.len() / 2] < 1.0, "median |d(ADR lambda) + d(PR)| = {}", diffs[diffs.len() / 2]);
+}
+
+#[test]
+fn drive0708_files() {
+    let Some(data) = data_dir() else { return };
+    let d = data.join("rtklibexplorer-gnss-imu/drive_0708");
+    let c_sb = io::sensor_to_body(180f64.to_radians(), (-6.79f64).to_radians(), 185.35f64.to_radians());
+    let opts = ImuReadOptions { c_sb, ..Default::default() };
+    let t = std::time::Instant::now();
+    let a = rtklib::read_drive0708_imu_gpst(&d.join("imu_1934_raw_gpst.csv"), &opts).unwrap();
+    eprintln!("drive_0708 imu_1934_raw_gpst.csv: {} samples read in {:?}", a.samples.len(), t.elapsed());
+    // SOURCE.md: 54 858 samples, TOW 243261.854-243810.585, ~100 Hz, no gap over 15 ms
+    assert_eq!(a.samples.len(), 54_858);
+    assert_relative_eq!(a.samples[0].t_end.sow_s(), 243261.854, epsilon = 1e-6);
+    assert_relative_eq!(a.samples.last().unwrap().t_end.sow_s(), 243810.585, epsilon = 1e-6);
+    assert_relative_eq!(a.nominal_dt_s, 0.01, epsilon = 0.0015);
+    assert!(a.gaps.iter().all(|g| g.length_s < 0.0155), "{:?}", a.gaps.first());
+    // first 15 s at rest, author's mounting: f = [-0.003, 0.193, -9.931] m/s^2 in FRD (SOURCE.md)
+    let rest: Vec<_> = a.samples.iter().take_while(|s| s.t_end - a.samples[0].t_end < 15.0).collect();
+    let f = mean3(rest.iter().map(|s| s.dv_mps / s.dt_s));
+    assert_relative_eq!(f, Vector3::new(-0.003, 0.193, -9.931), epsilon = 0.01);
+
+    let t = std::time::Instant::now();
+    let b = rtklib::read_drive0708_imu_raw(&d.join("imu_1934.csv"), &d.join("imu_1934.csv.tag"), &opts).unwrap();
+    eprintln!("drive_0708 imu_1934.csv + tag: {} samples read in {:?}", b.samples.len(), t.elapsed());
+    assert_eq!(b.samples.len(), a.samples.len());
+    // the mapping of the ms counter onto GPST matches the derived file (written to 0.1 ms)
+    let worst = a.samples.iter().zip(&b.samples).map(|(x, y)| (x.t_end - y.t_end).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-4, "worst time difference {worst} s");
+    // same values; the intervals differ by the 0.1 ms rounding of the derived file's time tags (1 % of 10 ms)
+    assert_relative_eq!(a.samples[1000].dv_mps, b.samples[1000].dv_mps, max_relative = 0.011);
+
+    let tag = rtklib::read_time_tag(&d.join("imu_1934.csv.tag")).unwrap();
+    assert_eq!(tag.start, GpsTime::from_week_sow(2374, 243261.854).unwrap());
+
+    let pos = rtklib::read_pos(&d.join("gnss_1934_sf.pos"), HeightDatum::Msl { undulation_m: -17.0 }).unwrap();
+    // SOURCE.md: 2197 epochs, TOW 243258.499-243807.499, Q1 2189, Q2 8
+    assert_eq!(pos.len(), 2197);
+    assert_relative_eq!(pos[0].time.sow_s(), 243258.499, epsilon = 1e-9);
+    assert_relative_eq!(pos.last().unwrap().time.sow_s(), 243807.499, epsilon = 1e-9);
+    assert_eq!(pos.iter().filter(|p| p.quality == Some(1)).count(), 2189);
+    assert_eq!(pos.iter().filter(|p| p.quality == Some(2)).count(), 8);
+    assert_relative_eq!(pos[0].position.height_m, 1601.474 - 17.0, epsilon = 1e-6);
+    assert_relative_eq!(pos[0].vel_ned_mps.unwrap().z, -0.009);
+    let speed = pos.iter().map(|p| p.vel_ned_mps.unwrap().norm()).fold(0.0, f64::max);
+    assert!(speed > 10.0 && speed < 20.0, "max speed {speed}");
+}
+
+#[test]
+fn shipped_configs_load_and_read() {
+    let Some(data) = data_dir() else { return };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (name, n_imu) in [("kingston.toml", 35_305), ("drive_0708.toml", 54_858)] {
+        let c = RunConfig::from_file_with_data_dir(&root.join("configs").join(name), Some(data.clone()))
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let imu = c.read_imu().unwrap();
+        assert_eq!(imu.samples.len(), n_imu, "{name}");
+        let gnss = c.read_gnss().unwrap();
+        assert!(!gnss.is_empty());
+        // both rotations give about -g on body z at rest
+        let f = mean3(imu.samples[..500].iter().map(|s| s.dv_mps / s.dt_s));
+        assert!(f.z < -9.6 && f.x.abs() < 0.3 && f.y.abs() < 0.3, "{name}: {f}");
+        // both height datums give ellipsoidal heights: Kingston ~40 m, drive_0708 ~1584 m
+        let h = gnss[0].position.height_m;
+        assert!(
+            if name.starts_with("kingston") { (h - 39.6).abs() < 3.0 } else { (h - 1584.5).abs() < 3.0 },
+            "{name}: {h}"
+        );
+        c.read_gnss_velocity().unwrap();
+        c.read_reference().unwrap();
+        c.read_wheel_speed().unwrap();
+        c.read_raw_obs().unwrap();
+    }
+}
