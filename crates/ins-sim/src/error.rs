@@ -20,6 +20,12 @@ pub enum Error {
         /// The encoder's message.
         reason: String,
     },
+    /// The ins-kf filter refused something (the covariance analysis).
+    #[error("filter: {reason}")]
+    Filter {
+        /// The filter's message.
+        reason: String,
+    },
     /// An error from ins-core (a sample or state it refused).
     #[error(transparent)]
     Core(#[from] ins_core::Error),

@@ -51,6 +51,7 @@ pub mod budget_sim;
 pub mod drive;
 pub mod gnss;
 pub mod imu;
+pub mod lincov;
 pub mod trajectory;
 
 pub use budget::{BudgetSpec, BudgetTable, Source, budget_report};
