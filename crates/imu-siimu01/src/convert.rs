@@ -3,14 +3,17 @@
 use ins_core::{GpsTime, ImuSample};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
+use crate::Error;
 use crate::decoder::Decoded;
 use crate::frame::{Frame, Status};
 use crate::layout::{self, idx};
-use crate::Error;
 
 /// Rated gyro range, x, y, z, rad/s (+-600, +-600, +-1000 deg/s).
-pub const GYRO_RANGE_RADPS: [f64; 3] =
-    [600.0 * core::f64::consts::PI / 180.0, 600.0 * core::f64::consts::PI / 180.0, 1000.0 * core::f64::consts::PI / 180.0];
+pub const GYRO_RANGE_RADPS: [f64; 3] = [
+    600.0 * core::f64::consts::PI / 180.0,
+    600.0 * core::f64::consts::PI / 180.0,
+    1000.0 * core::f64::consts::PI / 180.0,
+];
 /// Rated accelerometer range, m/s^2 (+-50 g, g = 9.80665 m/s^2).
 pub const ACCEL_RANGE_MPS2: f64 = 50.0 * 9.806_65;
 
@@ -47,7 +50,10 @@ impl Mounting {
         let dev = (sensor_to_body.transpose() * sensor_to_body - Matrix3::identity()).amax();
         let det = sensor_to_body.determinant();
         if dev > 1e-9 || (det - 1.0).abs() > 1e-9 {
-            return Err(Error::OutOfRange { quantity: "sensor-to-body matrix (not a rotation)", value: dev.max((det - 1.0).abs()) });
+            return Err(Error::OutOfRange {
+                quantity: "sensor-to-body matrix (not a rotation)",
+                value: dev.max((det - 1.0).abs()),
+            });
         }
         Ok(Self { c_bs: *sensor_to_body, identity: false })
     }
@@ -158,9 +164,8 @@ impl Converter {
             saturation.gyro[k] = flags_g[k]
                 || at_end(frame.dtheta_raw[k], idx::DTHETA[k])
                 || dth_s[k].abs() > GYRO_RANGE_RADPS[k] * self.interval_s;
-            saturation.accel[k] = flags_a[k]
-                || at_end(frame.dv_raw[k], idx::DV[k])
-                || dv_s[k].abs() > ACCEL_RANGE_MPS2 * self.interval_s;
+            saturation.accel[k] =
+                flags_a[k] || at_end(frame.dv_raw[k], idx::DV[k]) || dv_s[k].abs() > ACCEL_RANGE_MPS2 * self.interval_s;
         }
         let sample =
             ImuSample::new(t_end, self.interval_s, self.mounting.to_body(&dth_s), self.mounting.to_body(&dv_s))?;

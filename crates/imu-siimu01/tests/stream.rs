@@ -1,8 +1,7 @@
 //! Stream-level tests of the decoder: round trips, damage and resync, sequence bookkeeping, errors, time tags.
 
 use imu_siimu01::{
-    Converter, Decoded, Decoder, DecoderConfig, Encoder, Error, FRAME_LEN, Frame, Mounting, Sequence, Status,
-    TagSource,
+    Converter, Decoded, Decoder, DecoderConfig, Encoder, Error, FRAME_LEN, Frame, Mounting, Sequence, Status, TagSource,
 };
 use ins_core::GpsTime;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
