@@ -210,6 +210,9 @@ pub struct TdcpConfig {
     pub sigma_floor_zenith_m: f64,
     /// Residual threshold for the cycle-slip test, m (default 0.08 m, below half an L1 cycle, so a one-cycle
     /// slip of 0.19 m is caught as long as the INS predicts the position change to better than 0.1 m).
+    /// It must also cover the INS's own error in the position change projected on the lines of sight:
+    /// fine for 1-s intervals; for a 10-s interval raise it to about `3 sqrt(u^T P_dr u) + 3 sigma_dd`
+    /// (`P_dr` the covariance of the position-change error), accepting that slips below it go unseen.
     pub slip_threshold_m: f64,
     /// Tolerance on the lock-time growth, s (default 0.1 s; NovAtel lock times jitter by 1/32 s).
     pub lock_tolerance_s: f64,
@@ -338,7 +341,8 @@ pub fn elevation_rad(rx_e_m: &Vector3<f64>, target_e_m: &Vector3<f64>) -> f64 {
     u.dot(&up).clamp(-1.0, 1.0).asin()
 }
 
-/// Whether the lock time grew by the interval (no loss of lock between the epochs).
+/// Whether the lock time grew by the interval (no loss of lock between the epochs). A receiver that caps its
+/// lock time makes a satellite at the cap look reset: such satellites are excluded, never wrongly accepted.
 pub fn lock_continuous(lock1_s: f64, lock2_s: f64, dt_s: f64, tolerance_s: f64) -> bool {
     lock2_s + tolerance_s >= lock1_s + dt_s
 }
