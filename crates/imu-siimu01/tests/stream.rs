@@ -80,7 +80,11 @@ fn arb_damage() -> impl Strategy<Value = Damage> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+    // 256 cases in CI; PROPTEST_CASES=N for a longer run.
+    #![proptest_config(ProptestConfig {
+        cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(256),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn encode_then_decode_gives_the_frame_back(f in arb_frame(), split in 0usize..=FRAME_LEN) {
@@ -149,23 +153,26 @@ proptest! {
         // The first and the last frame stay clean so every damaged frame lies inside a counter gap.
         let mut stream = clean[..FRAME_LEN].to_vec();
         let mut touched = vec![false; n];
+        // Where each frame's first byte lands in the damaged stream.
+        let mut at = vec![0usize; n];
         for pos in FRAME_LEN..(n - 1) * FRAME_LEN {
             // (Shrinking may shorten the damage list: the rest of the stream is then clean.)
             let dmg = damage.get(pos - FRAME_LEN).unwrap_or(&Damage::Keep);
             let k = pos / FRAME_LEN;
             let first_byte = pos % FRAME_LEN == 0;
+            if let Damage::InsertBefore(ins) = dmg {
+                stream.extend_from_slice(ins);
+                // Bytes inserted before a frame's first byte lie between frames: no frame is touched.
+                if !first_byte { touched[k] = true; }
+            }
+            if first_byte { at[k] = stream.len(); }
             match dmg {
-                Damage::Keep => stream.push(clean[pos]),
+                Damage::Keep | Damage::InsertBefore(_) => stream.push(clean[pos]),
                 Damage::Flip(m) => { stream.push(clean[pos] ^ m); touched[k] = true; }
                 Damage::Delete => touched[k] = true,
-                Damage::InsertBefore(ins) => {
-                    stream.extend_from_slice(ins);
-                    stream.push(clean[pos]);
-                    // Bytes inserted before a frame's first byte lie between frames: no frame is touched.
-                    if !first_byte { touched[k] = true; }
-                }
             }
         }
+        at[n - 1] = stream.len();
         stream.extend_from_slice(&clean[(n - 1) * FRAME_LEN..]);
         let mut dec = Decoder::default();
         let (good, _bad) = decode_chunked(&mut dec, &stream, &chunks);
@@ -175,8 +182,15 @@ proptest! {
         let index = |c: u16| c.wrapping_sub(first) as usize;
         let got: Vec<usize> = good.iter().map(|d| index(d.frame.counter)).collect();
         prop_assert!(got.windows(2).all(|w| w[0] < w[1]), "in order, no repeats: {:?}", got);
-        for k in (0..n).filter(|&k| !touched[k]) {
-            prop_assert!(got.contains(&k), "untouched frame {} lost", k);
+        for k in (0..n).filter(|&k| !touched[k] && !got.contains(&k)) {
+            // The one way to lose an untouched frame: a damaged neighbour made whole again by borrowing its
+            // bytes (frame k-1 ends in 0xA5 and loses that byte: the next sync byte completes it). Two good
+            // frames cannot share bytes, so the decoder keeps the first.
+            let thief = good.iter().any(|d| {
+                let j = index(d.frame.counter);
+                touched[j] && (d.offset as usize) < at[k] + FRAME_LEN && at[k] < d.offset as usize + FRAME_LEN
+            });
+            prop_assert!(thief, "untouched frame {} lost", k);
         }
         for d in &good {
             let o = d.offset as usize;
@@ -450,4 +464,20 @@ fn feed_left_unfinished_keeps_the_rest_of_the_input() {
     let rest = it.remaining().to_vec();
     let more: Vec<_> = dec.feed(&rest).map(|r| r.unwrap().frame.counter).collect();
     assert_eq!(more, vec![1, 2]);
+}
+
+#[test]
+fn a_frame_made_whole_by_borrowing_the_next_sync_byte_takes_it() {
+    // Found by the damage property test: frame 8 (counter 21193) ends in 0xA5; with that byte deleted, the
+    // next frame's sync byte completes it, and the next frame has lost its sync. One frame is lost, counted.
+    let first = 21185u16;
+    assert_eq!(frame(first + 8).to_bytes()[FRAME_LEN - 1], 0xA5);
+    let mut s: Vec<u8> = (0..12).flat_map(|k| frame(first + k).to_bytes()).collect();
+    s.remove(9 * FRAME_LEN - 1);
+    let mut dec = Decoder::default();
+    let (good, bad) = decode_chunked(&mut dec, &s, &[1]);
+    let got: Vec<u16> = good.iter().map(|d| d.frame.counter - first).collect();
+    assert_eq!(got, vec![0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 11]);
+    assert!(bad.is_empty());
+    assert_eq!(dec.stats().lost_frames, 1);
 }
