@@ -4,4 +4,9 @@
 pub mod config;
 pub mod io;
 pub mod metrics;
+pub mod nav;
+pub mod plot;
+pub mod run;
+pub mod sim;
 pub mod stats;
+pub mod sweep;

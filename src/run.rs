@@ -1,0 +1,279 @@
+//! Running the navigator over a recording: the streams merged in time order, IMU samples split at
+//! measurement epochs, and checkpoints ([`Session`] is `Clone`) for the outage sweep.
+
+use std::sync::Arc;
+
+use gnss_obs::SvId;
+use gnss_obs::tdcp::ObsEpoch;
+use ins_core::{GpsTime, ImuSample};
+use nalgebra::Vector3;
+
+use crate::io::{GnssFix, GnssVelocity, ReferencePoint, WheelSpeed};
+use crate::nav::{NavError, Navigator};
+
+/// Which physical point a reference trajectory describes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReferencePointKind {
+    /// The GNSS antenna (an RTK solution used as the reference).
+    Antenna,
+    /// The IMU (an INS reference such as NovAtel INSPVA, or a simulation's truth).
+    Imu,
+}
+
+/// All the inputs of one run, in time order, in the navigator's conventions.
+#[derive(Clone, Debug, Default)]
+pub struct Recording {
+    /// A name for reports.
+    pub name: String,
+    /// IMU samples (body frame, strictly increasing end times).
+    pub imu: Vec<ImuSample>,
+    /// GNSS position fixes (with velocity where the source has it).
+    pub fixes: Vec<GnssFix>,
+    /// GNSS velocities from a separate source.
+    pub velocities: Vec<GnssVelocity>,
+    /// 1-sigma of the separate velocities (per NED axis), m/s.
+    pub velocity_sigma_mps: f64,
+    /// Carrier-phase epochs.
+    pub carrier: Vec<Arc<ObsEpoch>>,
+    /// Wheel speeds.
+    pub wheel: Vec<WheelSpeed>,
+    /// Reference trajectory (not used by the filter).
+    pub reference: Vec<ReferencePoint>,
+    /// Which point the reference describes.
+    pub reference_point: Option<ReferencePointKind>,
+}
+
+impl Recording {
+    /// The reference point at `t` (within 20 ms, the protocol's tolerance), by binary search.
+    pub fn reference_at(&self, t: GpsTime) -> Option<&ReferencePoint> {
+        nearest(&self.reference, t, |r| r.time, 0.020)
+    }
+
+    /// Keep only the fix nearest each whole GPS second, within 20 ms (the sweep protocol's 1 Hz rule).
+    pub fn fixes_at_whole_seconds(&self) -> Vec<GnssFix> {
+        let mut out: Vec<GnssFix> = Vec::new();
+        for f in &self.fixes {
+            let sec = f.time.add_nanos(500_000_000).floor_second();
+            let d = f.time.seconds_since(sec).abs();
+            if d > 0.020 {
+                continue;
+            }
+            match out.last_mut() {
+                Some(last) if last.time.add_nanos(500_000_000).floor_second() == sec => {
+                    if d < last.time.seconds_since(sec).abs() {
+                        *last = *f;
+                    }
+                }
+                _ => out.push(*f),
+            }
+        }
+        out
+    }
+}
+
+/// The element of a time-sorted slice nearest `t`, if within `tol_s`.
+pub fn nearest<T>(v: &[T], t: GpsTime, key: impl Fn(&T) -> GpsTime, tol_s: f64) -> Option<&T> {
+    let i = v.partition_point(|x| key(x) < t);
+    let mut best: Option<&T> = None;
+    for j in [i.wrapping_sub(1), i] {
+        if let Some(x) = v.get(j) {
+            let d = key(x).seconds_since(t).abs();
+            if d <= tol_s && best.is_none_or(|b| d < key(b).seconds_since(t).abs()) {
+                best = Some(x);
+            }
+        }
+    }
+    best
+}
+
+/// Which measurements a stretch of a run uses.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Policy {
+    /// GNSS position fixes.
+    pub positions: bool,
+    /// GNSS velocities (for heading initialisation and validation; as updates if the navigator says so).
+    pub velocities: bool,
+    /// Carrier-phase double differences: `None` off, `Some(None)` all satellites, `Some(Some(list))` only
+    /// these.
+    pub carrier: Option<Option<Vec<SvId>>>,
+    /// Wheel speed.
+    pub wheel: bool,
+    /// Non-holonomic constraint at each fix epoch.
+    pub nhc: bool,
+}
+
+impl Policy {
+    /// Everything the recording has, except carrier phase and wheel speed.
+    pub fn gnss_only() -> Self {
+        Self { positions: true, velocities: true, carrier: None, wheel: false, nhc: false }
+    }
+}
+
+/// Problems met while running that did not stop the run (each counted and the first few kept).
+#[derive(Clone, Debug, Default)]
+pub struct RunLog {
+    /// Measurement errors (bad values, models that refused) with their text.
+    pub measurement_errors: u64,
+    /// The first messages.
+    pub first_messages: Vec<String>,
+}
+
+impl RunLog {
+    fn note(&mut self, e: &NavError) {
+        self.measurement_errors += 1;
+        if self.first_messages.len() < 10 {
+            self.first_messages.push(e.to_string());
+        }
+    }
+}
+
+/// A navigator with its read positions in a [`Recording`]. Cloning it is a checkpoint.
+#[derive(Clone, Debug)]
+pub struct Session {
+    /// The navigator.
+    pub nav: Navigator,
+    imu_i: usize,
+    pending: Option<ImuSample>,
+    fix_i: usize,
+    vel_i: usize,
+    car_i: usize,
+    wheel_i: usize,
+    /// What went wrong along the way.
+    pub log: RunLog,
+}
+
+impl Session {
+    /// A session at the start of a recording.
+    pub fn new(nav: Navigator) -> Self {
+        Self { nav, imu_i: 0, pending: None, fix_i: 0, vel_i: 0, car_i: 0, wheel_i: 0, log: RunLog::default() }
+    }
+
+    /// The time of the last IMU sample end processed.
+    pub fn time(&self) -> Option<GpsTime> {
+        self.nav.imu_time()
+    }
+
+    fn feed_imu(&mut self, s: &ImuSample) -> Result<(), NavError> {
+        self.nav.imu(s)
+    }
+
+    /// Advance the INS to exactly `t` (splitting the sample that spans it).
+    fn advance_imu_to(&mut self, rec: &Recording, t: GpsTime) -> Result<(), NavError> {
+        loop {
+            let s = match self.pending {
+                Some(p) => p,
+                None => match rec.imu.get(self.imu_i) {
+                    Some(s) => *s,
+                    None => return Ok(()),
+                },
+            };
+            if s.t_end <= t {
+                self.feed_imu(&s)?;
+                if self.pending.take().is_none() {
+                    self.imu_i += 1;
+                }
+                continue;
+            }
+            if s.t_start() < t {
+                if self.nav.imu_time().is_some_and(|now| now >= t) {
+                    return Ok(());
+                }
+                let (a, b) = s.split_at(t)?;
+                self.feed_imu(&a)?;
+                if self.pending.take().is_none() {
+                    self.imu_i += 1;
+                }
+                self.pending = Some(b);
+            }
+            return Ok(());
+        }
+    }
+
+    /// Run until `t_stop` (inclusive) with a measurement policy; `on_epoch` is called after each GNSS fix
+    /// epoch has been processed (whether the fix was used or withheld), with the fix time.
+    pub fn run_until(
+        &mut self,
+        rec: &Recording,
+        t_stop: GpsTime,
+        policy: &Policy,
+        fixes: &[GnssFix],
+        on_epoch: &mut dyn FnMut(&Navigator, GpsTime),
+    ) -> Result<(), NavError> {
+        loop {
+            let next = [
+                fixes.get(self.fix_i).map(|f| f.time),
+                rec.velocities.get(self.vel_i).map(|v| v.time),
+                rec.carrier.get(self.car_i).map(|c| c.time),
+                rec.wheel.get(self.wheel_i).map(|w| w.time),
+            ]
+            .into_iter()
+            .flatten()
+            .min();
+            let t = match next {
+                Some(t) if t <= t_stop => t,
+                _ => {
+                    self.advance_imu_to(rec, t_stop)?;
+                    return Ok(());
+                }
+            };
+            self.advance_imu_to(rec, t)?;
+            let at_epoch = self.nav.imu_time() == Some(t);
+            // Every stream's events at this time, in a fixed order: position, velocity, carrier, wheel.
+            let mut fix_epoch = false;
+            while let Some(f) = fixes.get(self.fix_i).filter(|f| f.time == t) {
+                self.fix_i += 1;
+                fix_epoch = true;
+                if policy.positions && at_epoch {
+                    if let Err(e) = self.nav.gnss_position(f) {
+                        self.log.note(&e);
+                    }
+                }
+                if policy.velocities && at_epoch {
+                    if let (Some(v), Some(s)) = (f.vel_ned_mps, f.sigma_vel_ned_mps) {
+                        if let Err(e) = self.nav.gnss_velocity(t, &v, &s) {
+                            self.log.note(&e);
+                        }
+                    }
+                }
+            }
+            while let Some(v) = rec.velocities.get(self.vel_i).filter(|v| v.time == t) {
+                self.vel_i += 1;
+                if policy.velocities && at_epoch {
+                    let s = Vector3::repeat(rec.velocity_sigma_mps);
+                    if let Err(e) = self.nav.gnss_velocity(t, &v.vel_ned_mps, &s) {
+                        self.log.note(&e);
+                    }
+                }
+            }
+            while let Some(c) = rec.carrier.get(self.car_i).filter(|c| c.time == t) {
+                self.car_i += 1;
+                match (&policy.carrier, at_epoch) {
+                    (Some(sel), true) => {
+                        if let Err(e) = self.nav.carrier_epoch(c.clone(), sel.as_deref()) {
+                            self.log.note(&e);
+                        }
+                    }
+                    _ => {
+                        let _ = self.nav.end_carrier();
+                    }
+                }
+            }
+            while let Some(w) = rec.wheel.get(self.wheel_i).filter(|w| w.time == t) {
+                self.wheel_i += 1;
+                if policy.wheel && at_epoch {
+                    if let Err(e) = self.nav.wheel_speed(w) {
+                        self.log.note(&e);
+                    }
+                }
+            }
+            if fix_epoch {
+                if policy.nhc && at_epoch {
+                    if let Err(e) = self.nav.nhc() {
+                        self.log.note(&e);
+                    }
+                }
+                on_epoch(&self.nav, t);
+            }
+        }
+    }
+}

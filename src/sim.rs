@@ -1,0 +1,86 @@
+//! Simulated drives (ins-sim) as [`Recording`]s, so a simulated drive runs through exactly the code a
+//! recorded one does.
+
+use std::sync::Arc;
+
+use gnss_obs::SvId;
+use gnss_obs::tdcp::{ObsEpoch, SatObs};
+use ins_core::earth;
+use ins_sim::SimulatedDrive;
+
+use crate::io::{GnssFix, ReferencePoint, WheelSpeed};
+use crate::run::{Recording, ReferencePointKind};
+
+/// The recording of a simulated drive: IMU, 1 Hz fixes with velocity, carrier phases, wheel speeds, and the
+/// truth at every fix epoch as the reference (IMU point).
+pub fn recording(drive: &SimulatedDrive) -> Recording {
+    let fixes: Vec<GnssFix> = drive
+        .fixes
+        .iter()
+        .map(|f| {
+            let g = earth::ecef_to_geodetic(&f.pos_e_m);
+            let c_en = earth::c_ne(g.lat_rad, g.lon_rad).transpose();
+            GnssFix {
+                time: f.time,
+                position: g,
+                sigma_ned_m: f.pos_sigma_ned_m,
+                vel_ned_mps: Some(c_en * f.vel_e_mps),
+                sigma_vel_ned_mps: Some(f.vel_sigma_ned_mps),
+                quality: Some(1),
+                num_sats: None,
+            }
+        })
+        .collect();
+    let carrier = drive
+        .carrier
+        .iter()
+        .map(|e| {
+            Arc::new(ObsEpoch {
+                time: e.time,
+                sats: e
+                    .obs
+                    .iter()
+                    .map(|o| SatObs {
+                        sv: SvId(o.prn as u16),
+                        phase_cycles: o.phase_cycles,
+                        phase_sigma_cycles: o.phase_sigma_cycles,
+                        wavelength_m: o.wavelength_m,
+                        cn0_dbhz: o.cn0_dbhz,
+                        lock_time_s: o.lock_time_s,
+                        sat_pos_e_m: o.sat_pos_e_m,
+                        sat_vel_e_mps: o.sat_vel_e_mps,
+                        sat_clock_s: o.sat_clock_s,
+                    })
+                    .collect(),
+            })
+        })
+        .collect();
+    let wheel = drive.wheel.iter().map(|w| WheelSpeed { time: w.time, speed_mps: w.speed_mps }).collect();
+    let reference = drive
+        .fixes
+        .iter()
+        .map(|f| {
+            let s = drive.truth_state(f.time);
+            ReferencePoint { time: f.time, position: s.geodetic(), vel_ned_mps: s.vel_ned_mps(), euler: s.euler() }
+        })
+        .collect();
+    Recording {
+        name: drive.config.name.to_string(),
+        imu: drive.imu.clone(),
+        fixes,
+        velocities: Vec::new(),
+        velocity_sigma_mps: 0.03,
+        carrier,
+        wheel,
+        reference,
+        reference_point: Some(ReferencePointKind::Imu),
+    }
+}
+
+/// The carrier-phase sign convention of a simulated drive, in gnss-obs terms.
+pub fn phase_sign(drive: &SimulatedDrive) -> gnss_obs::PhaseSign {
+    match drive.carrier.first().and_then(|e| e.obs.first()).map(|o| o.sign) {
+        Some(ins_sim::gnss::PhaseSign::RangeDecreasing) => gnss_obs::PhaseSign::OppositeToRange,
+        _ => gnss_obs::PhaseSign::SameAsRange,
+    }
+}
