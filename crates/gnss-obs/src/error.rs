@@ -89,3 +89,12 @@ pub(crate) fn check_nav(nav: &ins_core::NavState) -> Result<(), Error> {
     }
     Ok(())
 }
+
+/// A measurement is only handed out when every number in it is finite.
+pub(crate) fn finite_measurement(m: ins_kf::Measurement) -> Result<ins_kf::Measurement, Error> {
+    let values = m.innovation.iter().chain(m.noise_cov.iter()).chain(m.jacobian.iter().flat_map(|b| b.1.iter()));
+    for v in values {
+        finite("measurement (innovation, covariance or Jacobian)", *v)?;
+    }
+    Ok(m)
+}

@@ -21,7 +21,7 @@ use ins_kf::{BlockId, Measurement};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use crate::blocks::{GyroBlocks, LeverArmBlock, dyn_mat, ned_sigmas_to_ecef};
-use crate::error::{Error, check_nav, finite, finite3, positive};
+use crate::error::{Error, check_nav, finite, finite_measurement, finite3, positive};
 
 /// Where a GNSS position fix is given.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -130,7 +130,7 @@ impl GnssPosition {
     pub fn measurement(&self, nav: &NavState) -> Result<Measurement, Error> {
         check_nav(nav)?;
         let dz = self.predict(nav) - self.pos_e_m;
-        Ok(Measurement {
+        finite_measurement(Measurement {
             label: "gnss-pos",
             innovation: DVector::from_column_slice(dz.as_slice()),
             jacobian: self.jacobian(nav),
@@ -255,7 +255,7 @@ impl GnssVelocity {
     pub fn measurement(&self, nav: &NavState) -> Result<Measurement, Error> {
         check_nav(nav)?;
         let dz = self.predict(nav) - self.vel_e_mps;
-        Ok(Measurement {
+        finite_measurement(Measurement {
             label: "gnss-vel",
             innovation: DVector::from_column_slice(dz.as_slice()),
             jacobian: self.jacobian(nav),

@@ -482,6 +482,16 @@ pub fn double_differences(
         }
         let g1 = geometric_range(&o1.sat_pos_e_m, &o1.sat_vel_e_mps, &ra1, cfg.sat_state_epoch);
         let g2 = geometric_range(&o2.sat_pos_e_m, &o2.sat_vel_e_mps, &ra2, cfg.sat_state_epoch);
+        for g in [&g1, &g2] {
+            // GNSS satellites are 19 000 - 26 000 km away; anything under 1000 km is not a satellite state.
+            if !(g.range_m.is_finite() && g.range_m > 1.0e6) {
+                return Err(Error::OutOfRange {
+                    quantity: "satellite range (m)",
+                    value: g.range_m,
+                    reason: "a satellite must be more than 1000 km from the receiver",
+                });
+            }
+        }
         let el1 = elevation_rad(&ra1, &g1.sat_e_m);
         let el2 = elevation_rad(&ra2, &g2.sat_e_m);
         let el = el1.min(el2);
@@ -571,6 +581,10 @@ pub fn double_differences(
         vec![(BlockId::Position, h_pos), (BlockId::PositionClone(cfg.clone_id), h_clone), (BlockId::Attitude, h_att)];
     if cfg.lever_arm_block == LeverArmBlock::Estimated {
         jacobian.push((BlockId::LeverArm, h_lever));
+    }
+    let values = z.iter().chain(h.iter()).chain(r.iter()).chain(jacobian.iter().flat_map(|b| b.1.iter()));
+    for v in values {
+        finite("double difference (measured, predicted, covariance or Jacobian)", *v)?;
     }
     Ok(DoubleDifferences {
         measurement: Measurement { label: "dd", innovation: &h - &z, jacobian, noise_cov: r },

@@ -15,7 +15,7 @@ use ins_kf::{BlockId, Measurement};
 use nalgebra::{DMatrix, DVector, Matrix3, RowVector3, Vector3};
 
 use crate::blocks::{GyroBlocks, dyn_mat};
-use crate::error::{Error, check_nav, finite, finite3, positive};
+use crate::error::{Error, check_nav, finite, finite_measurement, finite3, positive};
 
 /// The body-frame velocity of a body-fixed point and its Jacobians w.r.t. velocity, attitude and rate.
 pub(crate) struct PointVelocity {
@@ -128,7 +128,7 @@ impl WheelSpeed {
     /// The linearised measurement.
     pub fn measurement(&self, nav: &NavState) -> Result<Measurement, Error> {
         check_nav(nav)?;
-        Ok(Measurement {
+        finite_measurement(Measurement {
             label: "wheel",
             innovation: DVector::from_element(1, self.predict(nav) - self.speed_mps),
             jacobian: self.jacobian(nav),
@@ -197,7 +197,7 @@ impl Nhc {
         check_nav(nav)?;
         let h = self.predict(nav);
         let r = nalgebra::Vector2::new(self.sigma_lateral_mps.powi(2), self.sigma_vertical_mps.powi(2));
-        Ok(Measurement {
+        finite_measurement(Measurement {
             label: "nhc",
             innovation: DVector::from_column_slice(h.as_slice()),
             jacobian: self.jacobian(nav),
@@ -232,7 +232,7 @@ impl Zupt {
     /// The linearised measurement (measured value zero).
     pub fn measurement(&self, nav: &NavState) -> Result<Measurement, Error> {
         check_nav(nav)?;
-        Ok(Measurement {
+        finite_measurement(Measurement {
             label: "zupt",
             innovation: DVector::from_column_slice(nav.vel_e_mps.as_slice()),
             jacobian: self.jacobian(nav),
@@ -281,7 +281,7 @@ impl Zaru {
     /// The linearised measurement (measured value zero).
     pub fn measurement(&self, nav: &NavState) -> Result<Measurement, Error> {
         check_nav(nav)?;
-        Ok(Measurement {
+        finite_measurement(Measurement {
             label: "zaru",
             innovation: DVector::from_column_slice(self.predict(nav).as_slice()),
             jacobian: self.jacobian(nav),

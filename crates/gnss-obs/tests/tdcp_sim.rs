@@ -389,3 +389,46 @@ proptest! {
         }
     }
 }
+
+fn any_f64() -> impl Strategy<Value = f64> {
+    prop_oneof![Just(0.0), Just(-1.0), Just(f64::NAN), Just(f64::INFINITY), Just(1e300), -3e7..3e7f64,]
+}
+
+fn any_obs() -> impl Strategy<Value = SatObs> {
+    (0u16..4, prop::collection::vec(any_f64(), 12)).prop_map(|(sv, v)| SatObs {
+        sv: SvId(sv),
+        phase_cycles: v[0],
+        phase_sigma_cycles: v[1],
+        wavelength_m: v[2],
+        cn0_dbhz: v[3],
+        lock_time_s: v[4],
+        sat_pos_e_m: Vector3::new(v[5], v[6], v[7]),
+        sat_vel_e_mps: Vector3::new(v[8], v[9], v[10]),
+        sat_clock_s: v[11],
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// Garbage in: an error or a finite measurement, never a panic.
+    #[test]
+    fn never_panics_on_garbage(
+        a in prop::collection::vec(any_obs(), 0..5),
+        b in prop::collection::vec(any_obs(), 0..5),
+        real in any::<bool>(),
+    ) {
+        let mode = SatStateEpoch::ReceiveTime;
+        let (mut e1, mut e2) = (epoch(0.0, mode, PhaseSign::SameAsRange), epoch(1.0, mode, PhaseSign::SameAsRange));
+        if !real {
+            e1.sats.clear();
+            e2.sats.clear();
+        }
+        e1.sats.extend(a);
+        e2.sats.extend(b);
+        if let Ok(dd) = double_differences(&e1, &e2, &nav_at(0.0), &nav_at(1.0), &LEVER, &cfg(mode, PhaseSign::SameAsRange)) {
+            prop_assert!(dd.measurement.innovation.iter().all(|x| x.is_finite()));
+            prop_assert!(dd.measurement.noise_cov.iter().all(|x| x.is_finite()));
+        }
+    }
+}
