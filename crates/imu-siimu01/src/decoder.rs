@@ -145,7 +145,13 @@ struct Mark {
 /// Feed it bytes in any chunking with [`Decoder::feed`] (or [`Decoder::feed_at`], which also gives the
 /// receive time of the chunk's first byte). Each call returns an iterator of good frames and typed
 /// errors. After a bad header or CRC the decoder drops the candidate's first byte and searches for sync
-/// again from the next byte, so a good frame after any damage is never lost.
+/// again from the next byte, so a good frame after any damage is never lost. (The one exception is not a
+/// decoder choice: two frames that pass the CRC cannot share bytes. If damage makes a frame whole again
+/// with a byte of the next frame, e.g. a frame ending in 0xA5 loses that byte and the next sync byte takes
+/// its place, the first is returned and the second, short of its sync byte, is counted lost.)
+///
+/// Lost frames are counted from counter gaps when the next good frame arrives; frames damaged after the
+/// last good frame are not counted until one does.
 #[derive(Clone, Debug)]
 pub struct Decoder {
     config: DecoderConfig,

@@ -224,6 +224,19 @@ impl Frame {
     }
 }
 
+/// One frame's bytes from SI increments in the sensor axes (rad, m/s), with an explicit counter: shorthand for
+/// [`Frame::from_si`] then [`Frame::to_bytes`]. Each value is rounded on its own; for long simulated streams
+/// prefer [`Encoder`], which carries the rounding error from frame to frame.
+pub fn encode(
+    counter: u16,
+    dtheta_rad: &Vector3<f64>,
+    dv_mps: &Vector3<f64>,
+    status: Status,
+    temperature_c: f64,
+) -> Result<FrameBytes, Error> {
+    Ok(Frame::from_si(counter, status, dtheta_rad, dv_mps, temperature_c)?.to_bytes())
+}
+
 pub(crate) fn finite(quantity: &'static str, value: f64) -> Result<(), Error> {
     if value.is_finite() { Ok(()) } else { Err(Error::NonFinite { quantity, value }) }
 }
@@ -231,7 +244,8 @@ pub(crate) fn finite(quantity: &'static str, value: f64) -> Result<(), Error> {
 /// The frame's increments with the quantisation error carried from frame to frame, so that the *sum* of
 /// the encoded increments stays within one LSB of the sum of the true ones (what an IMU's integrating
 /// output does), and a counter that advances by one per frame. For simulators: `ins-sim` makes byte
-/// streams with it.
+/// streams with it. Increments are in the sensor axes: from body-frame increments use
+/// [`crate::Mounting::to_sensor`] first.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Encoder {
     counter: u16,

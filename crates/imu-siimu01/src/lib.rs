@@ -74,6 +74,10 @@
 //! byte offsets ([`Decoder::mark_time`], [`Decoder::feed_at`]) as a receiver interrupt would; each frame
 //! gets the time of its first byte ([`TimeTag`]).
 //!
+//! ## Speed
+//! `benches/decode.rs` (criterion) decodes a 4 MB stream at about 700 MiB/s, and the same stream with 1 % of
+//! its bytes corrupted at about 450 MiB/s on the development machine (figures in the README).
+//!
 //! ## Features
 //! - `std` (default): use the standard library.
 //! - `libm`: build without it (`cargo build -p imu-siimu01 --no-default-features --features libm`).
@@ -133,7 +137,7 @@ pub use convert::{ACCEL_RANGE_MPS2, Converter, GYRO_RANGE_RADPS, ImuMeasurement,
 pub use crc::crc32;
 pub use decoder::{Decoded, Decoder, DecoderConfig, Feed, MARK_CAPACITY, Sequence, Stats, TagSource, TimeTag};
 pub use error::Error;
-pub use frame::{Encoder, Frame, Status};
+pub use frame::{Encoder, Frame, Status, encode};
 pub use ins_core::ImuSample;
 pub use layout::{FRAME_LEN, FrameBytes, LAYOUT};
 

@@ -451,6 +451,10 @@ fn encoder_rejects_non_finite_and_keeps_sums_exact() {
     let s = ins_core::ImuSample::new(t0(), 0.01, Vector3::new(1e-3, 0.0, 0.0), Vector3::zeros()).unwrap();
     let b = enc.encode_sample(&s, Status(0), 20.0).unwrap();
     assert_eq!(Frame::from_bytes(&b).unwrap().counter, 3000);
+    let one = imu_siimu01::encode(77, &s.dtheta_rad, &s.dv_mps, Status(Status::INITIALISING), 20.0).unwrap();
+    let f = Frame::from_bytes(&one).unwrap();
+    assert_eq!((f.counter, f.status), (77, Status(Status::INITIALISING)));
+    assert!((f.dtheta_rad() - s.dtheta_rad).amax() <= 0.5 * imu_siimu01::layout::DTHETA_LSB_RAD);
 }
 
 #[test]
