@@ -75,7 +75,9 @@ fn arb_damage() -> impl Strategy<Value = Damage> {
         1 => prop::collection::vec(any::<u8>(), 1..50).prop_map(Damage::InsertBefore),
         // Sync-looking garbage, and a partial frame (truncation) inserted.
         1 => Just(Damage::InsertBefore(vec![0xA5, 0x5A, 1, 40, 0, 0])),
-        1 => (0usize..FRAME_LEN).prop_map(|n| Damage::InsertBefore(frame(999).to_bytes()[..n].to_vec())),
+        // (Cut before its CRC: with part of the CRC inserted, the bytes that follow could complete a foreign
+        // frame by chance, 1 in 256 for one missing byte.)
+        1 => (0usize..=36).prop_map(|n| Damage::InsertBefore(frame(999).to_bytes()[..n].to_vec())),
     ]
 }
 
