@@ -362,6 +362,7 @@ impl Decoder {
 
     fn tag(&self, start: u64) -> Option<TimeTag> {
         let end = start + FRAME_LEN as u64;
+        let bp = self.config.byte_period_ns as i128;
         let mut before: Option<Mark> = None;
         for i in 0..self.mark_len {
             let m = self.marks[(self.mark_start + i) % MARK_CAPACITY];
@@ -372,18 +373,18 @@ impl Decoder {
             if m.offset >= end {
                 break;
             }
-            let back = (m.offset - start) as i64 * self.config.byte_period_ns;
             let source = if m.offset == start { TagSource::Exact } else { TagSource::WithinFrame };
-            return Some(self.make_tag(m.time.add_nanos(-back), source));
+            return self.make_tag(m.time, -((m.offset - start) as i128) * bp, source);
         }
-        before.map(|m| {
-            let fwd = (start - m.offset) as i64 * self.config.byte_period_ns;
-            self.make_tag(m.time.add_nanos(fwd), TagSource::Extrapolated)
-        })
+        before.and_then(|m| self.make_tag(m.time, (start - m.offset) as i128 * bp, TagSource::Extrapolated))
     }
 
-    fn make_tag(&self, first_byte: GpsTime, source: TagSource) -> TimeTag {
-        TimeTag { first_byte, interval_end: first_byte.add_nanos(-self.config.latency_ns), source }
+    /// The tag for `mark + shift_ns`; `None` if the arithmetic leaves the range of [`GpsTime`] (only absurd
+    /// configurations or marks get there: no input may make the decoder panic).
+    fn make_tag(&self, mark: GpsTime, shift_ns: i128, source: TagSource) -> Option<TimeTag> {
+        let first = shifted(mark, shift_ns)?;
+        let end = shifted(first, -(self.config.latency_ns as i128))?;
+        Some(TimeTag { first_byte: first, interval_end: end, source })
     }
 
     fn accept(&mut self, frame: Frame, start: u64) -> Decoded {
@@ -419,7 +420,7 @@ impl Decoder {
             }
             _ => {
                 if let Sequence::Gap { lost } = sequence {
-                    self.stats.lost_frames += lost;
+                    self.stats.lost_frames = self.stats.lost_frames.saturating_add(lost);
                 }
                 if let Sequence::Restart { .. } = sequence {
                     self.stats.restarts += 1;
@@ -444,13 +445,18 @@ impl Decoder {
     fn steps_by_time(&self, d: u16, time: Option<TimeTag>) -> Option<u64> {
         let (prev, now) = (self.last_time?, time?.first_byte);
         let interval = self.config.interval_ns.max(1);
-        let n = (now.as_nanos() - prev.as_nanos() + interval / 2).div_euclid(interval);
+        let interval = interval as i128;
+        let n = (now.as_nanos() as i128 - prev.as_nanos() as i128 + interval / 2).div_euclid(interval);
         if n < 0x8000 {
             return None;
         }
-        let k = (n - d as i64 + 0x8000).div_euclid(0x1_0000).max(0);
-        Some(d as u64 + 0x1_0000 * k as u64)
+        let k = (n - d as i128 + 0x8000).div_euclid(0x1_0000).max(0);
+        u64::try_from(d as i128 + 0x1_0000 * k).ok()
     }
+}
+
+fn shifted(t: GpsTime, dns: i128) -> Option<GpsTime> {
+    i64::try_from(t.as_nanos() as i128 + dns).ok().map(GpsTime::from_nanos)
 }
 
 /// The items of one [`Decoder::feed`] call.

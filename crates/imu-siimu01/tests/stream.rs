@@ -125,6 +125,25 @@ proptest! {
     }
 
     #[test]
+    fn any_configuration_and_marks_never_panic(
+        interval_ns in any::<i64>(), byte_period_ns in any::<i64>(), latency_ns in any::<i64>(),
+        marks in prop::collection::vec((0u64..400, any::<i64>()), 0..6),
+        counters in prop::collection::vec(any::<u16>(), 0..8),
+    ) {
+        let mut dec = Decoder::new(DecoderConfig { interval_ns, byte_period_ns, latency_ns });
+        for (offset, t) in marks {
+            let _ = dec.mark_time(offset, GpsTime::from_nanos(t));
+        }
+        let bytes: Vec<u8> = counters.iter().flat_map(|&c| frame(c).to_bytes()).collect();
+        let (good, _) = decode_chunked(&mut dec, &bytes, &[13]);
+        prop_assert_eq!(good.len(), counters.len());
+        let conv = Converter::new(Mounting::identity(), 0.01).unwrap();
+        for d in &good {
+            let _ = conv.convert(d);
+        }
+    }
+
+    #[test]
     fn fragments_of_frames_never_panic(
         parts in prop::collection::vec((0u16..4, 0usize..=FRAME_LEN, any::<u8>(), 0usize..FRAME_LEN), 0..80),
         chunks in prop::collection::vec(1usize..60, 1..5),
