@@ -75,8 +75,8 @@
 //! gets the time of its first byte ([`TimeTag`]).
 //!
 //! ## Speed
-//! `benches/decode.rs` (criterion) decodes a 4 MB stream at about 700 MiB/s, and the same stream with 1 % of
-//! its bytes corrupted at about 450 MiB/s on the development machine (figures in the README).
+//! `benches/decode.rs` (criterion) decodes a 4 MB stream at 480-710 MiB/s, and the same stream with 1 % of
+//! its bytes corrupted at 330-450 MiB/s, on the shared development machine (figures in the README).
 //!
 //! ## Features
 //! - `std` (default): use the standard library.
