@@ -204,79 +204,201 @@ fn kingston_opts() -> ImuReadOptions {
 // ---------------------------------------------------------------------------------------------------------
 // malformed input, every reader
 
+/// Every reader's case.
+fn all_cases() -> Vec<Case> {
+    vec![
+        Case {
+            name: "kingston imu",
+            header: Some("gps_sow_s,fx_mps2,fy_mps2,fz_mps2,wx_rads,wy_rads,wz_rads"),
+            sep: ',',
+            row: |k| format!("{:.3},0.01,0.02,9.80,1e-5,2e-5,3e-5", 152143.09 + 0.1 * k as f64),
+            time_field: (0, "gps_sow_s"),
+            value_field: (3, "fz_mps2"),
+            truncated_field: "fy_mps2",
+            duplicate_field: "gps_sow_s",
+            read: |p, _| ok(kingston::read_imu(p, &kingston_opts())),
+        },
+        Case {
+            name: "bestgpspos",
+            header: Some("gps_sow_s,lat_deg,lon_deg,height_m,lat_std_m,lon_std_m,height_std_m"),
+            sep: ',',
+            row: |k| format!("{},44.2324,-76.4664,73.68,1.5,1.5,3.5", 152142 + k),
+            time_field: (0, "gps_sow_s"),
+            value_field: (2, "lon_deg"),
+            truncated_field: "lon_deg",
+            duplicate_field: "gps_sow_s",
+            read: |p, _| ok(kingston::read_bestgpspos(p, 1485, HeightDatum::Msl { undulation_m: -34.1 })),
+        },
+        Case {
+            name: "bestgpsvel",
+            header: Some("gps_sow_s,hor_speed_mps,track_deg,vn_mps,ve_mps,vu_mps"),
+            sep: ',',
+            row: |k| format!("{},1.0,90.0,0.0,1.0,0.01", 152142 + k),
+            time_field: (0, "gps_sow_s"),
+            value_field: (5, "vu_mps"),
+            truncated_field: "track_deg",
+            duplicate_field: "gps_sow_s",
+            read: |p, _| ok(kingston::read_bestgpsvel(p, 1485)),
+        },
+        Case {
+            name: "inspva",
+            header: Some("gps_sow_s,lat_deg,lon_deg,height_m,vn_mps,ve_mps,vu_mps,roll_deg,pitch_deg,azimuth_deg"),
+            sep: ',',
+            row: |k| format!("{},44.2324,-76.4664,39.94,0.0,0.0,0.0,-0.22,-0.32,199.7", 152143 + k),
+            time_field: (0, "gps_sow_s"),
+            value_field: (9, "azimuth_deg"),
+            truncated_field: "lon_deg",
+            duplicate_field: "gps_sow_s",
+            read: |p, _| ok(kingston::read_inspva(p, 1485)),
+        },
+        Case {
+            name: "obd",
+            header: Some("gps_sow_s,speed_mps"),
+            sep: ',',
+            row: |k| format!("{},{:.1}", 152142 + k, k as f64),
+            time_field: (0, "gps_sow_s"),
+            value_field: (1, "speed_mps"),
+            truncated_field: "speed_mps",
+            duplicate_field: "gps_sow_s",
+            read: |p, _| ok(kingston::read_obd_speed(p, 1485)),
+        },
+        Case {
+            name: "raw obs",
+            header: Some(OBS_HEADER),
+            sep: ',',
+            row: |k| obs_row(152143.0 + k as f64, 22),
+            time_field: (0, "gps_sow_s"),
+            value_field: (7, "phase_L1"),
+            truncated_field: "sv_no",
+            // a repeated epoch time is how the file groups satellites; the same satellite twice is the error
+            duplicate_field: "sv_no",
+            read: |p, _| ok(kingston::read_raw_obs(p)),
+        },
+        Case {
+            name: "drive0708 gpst",
+            header: Some(GPST_HEADER),
+            sep: ',',
+            row: |k| {
+                let tow = 243261.854 + 0.01 * k as f64;
+                format!(
+                    "{:.4},2374,{tow:.4},0.116,0.031,0.985,-0.359,0.946,0.168,{}",
+                    1752003261.854 + 0.01 * k as f64,
+                    261916 + 10 * k
+                )
+            },
+            time_field: (2, "gps_tow_s"),
+            value_field: (6, "gyro_x_dps"),
+            truncated_field: "gps_tow_s",
+            duplicate_field: "gps_tow_s",
+            read: |p, _| ok(rtklib::read_drive0708_imu_gpst(p, &ImuReadOptions::default())),
+        },
+        Case {
+            name: "drive0708 raw",
+            header: None,
+            sep: ',',
+            row: |k| format!("0.116,0.031,0.985,-0.359,0.946,0.168,{}", 261906 + 10 * k),
+            time_field: (6, "imu_ms"),
+            value_field: (2, "acc_z_g"),
+            truncated_field: "acc_z_g",
+            duplicate_field: "imu_ms",
+            read: |p, tag| ok(rtklib::read_drive0708_imu_raw(p, tag, &ImuReadOptions::default())),
+        },
+        Case {
+            name: "rtklib pos",
+            header: Some(POS_HEADER),
+            sep: ' ',
+            row: pos_row,
+            time_field: (1, "time"),
+            value_field: (3, "longitude"),
+            truncated_field: "latitude",
+            duplicate_field: "time",
+            read: |p, _| ok(rtklib::read_pos(p, HeightDatum::Msl { undulation_m: -17.0 })),
+        },
+        Case {
+            name: "kf-gins imu",
+            header: None,
+            sep: ' ',
+            row: |k| format!("{:.3} 1e-6 -2e-6 3e-6 0.001 0.002 -0.049", 456300.0 + 0.005 * k as f64),
+            time_field: (0, "t"),
+            value_field: (5, "dv_y"),
+            truncated_field: "dtheta_y",
+            duplicate_field: "t",
+            read: |p, _| ok(kfgins::read_imu(p, &ImuReadOptions { gps_week: 2017, ..Default::default() })),
+        },
+        Case {
+            name: "kf-gins gnss",
+            header: None,
+            sep: ' ',
+            row: |k| format!("{}.000 30.4447873 114.4718038 20.899 0.005 0.004 0.008", 456300 + k),
+            time_field: (0, "t"),
+            value_field: (6, "std_d"),
+            truncated_field: "lon",
+            duplicate_field: "t",
+            read: |p, _| ok(kfgins::read_gnss(p, 2017, HeightDatum::Ellipsoid)),
+        },
+        Case {
+            name: "kf-gins nav",
+            header: None,
+            sep: ' ',
+            row: |k| {
+                format!(
+                    "2017 {}.000 30.4447873 114.4718038 20.899 0.001 -0.002 0.0003 0.854 -2.0345 185.696",
+                    456300 + k
+                )
+            },
+            time_field: (1, "t"),
+            value_field: (10, "yaw"),
+            truncated_field: "lat",
+            duplicate_field: "t",
+            read: |p, _| ok(kfgins::read_nav(p, 0)),
+        },
+        Case {
+            name: "solution",
+            header: Some(
+                "gps_week,gps_sow_s,lat_deg,lon_deg,h_m,vn_mps,ve_mps,vd_mps,roll_deg,pitch_deg,heading_deg,sd_n_m,sd_e_m,sd_d_m,sd_vn_mps,sd_ve_mps,sd_vd_mps,sd_roll_deg,sd_pitch_deg,sd_heading_deg,status,gyro_bias_x_deg_per_h,gyro_bias_y_deg_per_h,gyro_bias_z_deg_per_h,accel_bias_x_mps2,accel_bias_y_mps2,accel_bias_z_mps2",
+            ),
+            sep: ',',
+            row: |k| {
+                let mut s = String::new();
+                solution::format_row(&mut s, &sample_row(k));
+                s.trim_end().to_string()
+            },
+            time_field: (1, "gps_sow_s"),
+            value_field: (4, "h_m"),
+            truncated_field: "lat_deg",
+            duplicate_field: "gps_sow_s",
+            read: |p, _| ok(solution::read_solution(p)),
+        },
+    ]
+}
+
+fn case(name: &str) -> Case {
+    all_cases().into_iter().find(|c| c.name == name).unwrap()
+}
+
 #[test]
 fn kingston_imu_malformed() {
-    run_case(&Case {
-        name: "kingston imu",
-        header: Some("gps_sow_s,fx_mps2,fy_mps2,fz_mps2,wx_rads,wy_rads,wz_rads"),
-        sep: ',',
-        row: |k| format!("{:.3},0.01,0.02,9.80,1e-5,2e-5,3e-5", 152143.09 + 0.1 * k as f64),
-        time_field: (0, "gps_sow_s"),
-        value_field: (3, "fz_mps2"),
-        truncated_field: "fy_mps2",
-        duplicate_field: "gps_sow_s",
-        read: |p, _| ok(kingston::read_imu(p, &kingston_opts())),
-    });
+    run_case(&case("kingston imu"));
 }
 
 #[test]
 fn kingston_bestgpspos_malformed() {
-    run_case(&Case {
-        name: "bestgpspos",
-        header: Some("gps_sow_s,lat_deg,lon_deg,height_m,lat_std_m,lon_std_m,height_std_m"),
-        sep: ',',
-        row: |k| format!("{},44.2324,-76.4664,73.68,1.5,1.5,3.5", 152142 + k),
-        time_field: (0, "gps_sow_s"),
-        value_field: (2, "lon_deg"),
-        truncated_field: "lon_deg",
-        duplicate_field: "gps_sow_s",
-        read: |p, _| ok(kingston::read_bestgpspos(p, 1485, HeightDatum::Msl { undulation_m: -34.1 })),
-    });
+    run_case(&case("bestgpspos"));
 }
 
 #[test]
 fn kingston_bestgpsvel_malformed() {
-    run_case(&Case {
-        name: "bestgpsvel",
-        header: Some("gps_sow_s,hor_speed_mps,track_deg,vn_mps,ve_mps,vu_mps"),
-        sep: ',',
-        row: |k| format!("{},1.0,90.0,0.0,1.0,0.01", 152142 + k),
-        time_field: (0, "gps_sow_s"),
-        value_field: (5, "vu_mps"),
-        truncated_field: "track_deg",
-        duplicate_field: "gps_sow_s",
-        read: |p, _| ok(kingston::read_bestgpsvel(p, 1485)),
-    });
+    run_case(&case("bestgpsvel"));
 }
 
 #[test]
 fn kingston_inspva_malformed() {
-    run_case(&Case {
-        name: "inspva",
-        header: Some("gps_sow_s,lat_deg,lon_deg,height_m,vn_mps,ve_mps,vu_mps,roll_deg,pitch_deg,azimuth_deg"),
-        sep: ',',
-        row: |k| format!("{},44.2324,-76.4664,39.94,0.0,0.0,0.0,-0.22,-0.32,199.7", 152143 + k),
-        time_field: (0, "gps_sow_s"),
-        value_field: (9, "azimuth_deg"),
-        truncated_field: "lon_deg",
-        duplicate_field: "gps_sow_s",
-        read: |p, _| ok(kingston::read_inspva(p, 1485)),
-    });
+    run_case(&case("inspva"));
 }
 
 #[test]
 fn kingston_obd_malformed() {
-    run_case(&Case {
-        name: "obd",
-        header: Some("gps_sow_s,speed_mps"),
-        sep: ',',
-        row: |k| format!("{},{:.1}", 152142 + k, k as f64),
-        time_field: (0, "gps_sow_s"),
-        value_field: (1, "speed_mps"),
-        truncated_field: "speed_mps",
-        duplicate_field: "gps_sow_s",
-        read: |p, _| ok(kingston::read_obd_speed(p, 1485)),
-    });
+    run_case(&case("obd"));
 }
 
 const OBS_HEADER: &str = "gps_sow_s,gps_week,sv_no,rho_C1,rho_C1_std,rho_P2,rho_P2_std,phase_L1,phase_L1_std,phase_L2,phase_L2_std,dopp_L1,dopp_L2,c_2_n_L1,c_2_n_L2,lockTime_L1,lockTime_L2,el_sat,az_sat,sat_x,sat_y,sat_z,sat_vx,sat_vy,sat_vz,dt_sv,sat_clk_corr_m,iono_corr_m,tropo_corr_m";
@@ -289,18 +411,7 @@ fn obs_row(sow: f64, sv: u32) -> String {
 
 #[test]
 fn kingston_raw_obs_malformed() {
-    run_case(&Case {
-        name: "raw obs",
-        header: Some(OBS_HEADER),
-        sep: ',',
-        row: |k| obs_row(152143.0 + k as f64, 22),
-        time_field: (0, "gps_sow_s"),
-        value_field: (7, "phase_L1"),
-        truncated_field: "sv_no",
-        // a repeated epoch time is how the file groups satellites; the same satellite twice is the error
-        duplicate_field: "sv_no",
-        read: |p, _| ok(kingston::read_raw_obs(p)),
-    });
+    run_case(&case("raw obs"));
 }
 
 #[test]
@@ -329,39 +440,12 @@ const GPST_HEADER: &str =
 
 #[test]
 fn drive0708_gpst_malformed() {
-    run_case(&Case {
-        name: "drive0708 gpst",
-        header: Some(GPST_HEADER),
-        sep: ',',
-        row: |k| {
-            let tow = 243261.854 + 0.01 * k as f64;
-            format!(
-                "{:.4},2374,{tow:.4},0.116,0.031,0.985,-0.359,0.946,0.168,{}",
-                1752003261.854 + 0.01 * k as f64,
-                261916 + 10 * k
-            )
-        },
-        time_field: (2, "gps_tow_s"),
-        value_field: (6, "gyro_x_dps"),
-        truncated_field: "gps_tow_s",
-        duplicate_field: "gps_tow_s",
-        read: |p, _| ok(rtklib::read_drive0708_imu_gpst(p, &ImuReadOptions::default())),
-    });
+    run_case(&case("drive0708 gpst"));
 }
 
 #[test]
 fn drive0708_raw_malformed() {
-    run_case(&Case {
-        name: "drive0708 raw",
-        header: None,
-        sep: ',',
-        row: |k| format!("0.116,0.031,0.985,-0.359,0.946,0.168,{}", 261906 + 10 * k),
-        time_field: (6, "imu_ms"),
-        value_field: (2, "acc_z_g"),
-        truncated_field: "acc_z_g",
-        duplicate_field: "imu_ms",
-        read: |p, tag| ok(rtklib::read_drive0708_imu_raw(p, tag, &ImuReadOptions::default())),
-    });
+    run_case(&case("drive0708 raw"));
 }
 
 #[test]
@@ -396,17 +480,7 @@ fn pos_row(k: usize) -> String {
 
 #[test]
 fn rtklib_pos_malformed() {
-    run_case(&Case {
-        name: "rtklib pos",
-        header: Some(POS_HEADER),
-        sep: ' ',
-        row: pos_row,
-        time_field: (1, "time"),
-        value_field: (3, "longitude"),
-        truncated_field: "latitude",
-        duplicate_field: "time",
-        read: |p, _| ok(rtklib::read_pos(p, HeightDatum::Msl { undulation_m: -17.0 })),
-    });
+    run_case(&case("rtklib pos"));
 }
 
 #[test]
@@ -432,49 +506,17 @@ fn rtklib_pos_values_and_utc_rejection() {
 
 #[test]
 fn kfgins_imu_malformed() {
-    run_case(&Case {
-        name: "kf-gins imu",
-        header: None,
-        sep: ' ',
-        row: |k| format!("{:.3} 1e-6 -2e-6 3e-6 0.001 0.002 -0.049", 456300.0 + 0.005 * k as f64),
-        time_field: (0, "t"),
-        value_field: (5, "dv_y"),
-        truncated_field: "dtheta_y",
-        duplicate_field: "t",
-        read: |p, _| ok(kfgins::read_imu(p, &ImuReadOptions { gps_week: 2017, ..Default::default() })),
-    });
+    run_case(&case("kf-gins imu"));
 }
 
 #[test]
 fn kfgins_gnss_malformed() {
-    run_case(&Case {
-        name: "kf-gins gnss",
-        header: None,
-        sep: ' ',
-        row: |k| format!("{}.000 30.4447873 114.4718038 20.899 0.005 0.004 0.008", 456300 + k),
-        time_field: (0, "t"),
-        value_field: (6, "std_d"),
-        truncated_field: "lon",
-        duplicate_field: "t",
-        read: |p, _| ok(kfgins::read_gnss(p, 2017, HeightDatum::Ellipsoid)),
-    });
+    run_case(&case("kf-gins gnss"));
 }
 
 #[test]
 fn kfgins_nav_malformed() {
-    run_case(&Case {
-        name: "kf-gins nav",
-        header: None,
-        sep: ' ',
-        row: |k| {
-            format!("2017 {}.000 30.4447873 114.4718038 20.899 0.001 -0.002 0.0003 0.854 -2.0345 185.696", 456300 + k)
-        },
-        time_field: (1, "t"),
-        value_field: (10, "yaw"),
-        truncated_field: "lat",
-        duplicate_field: "t",
-        read: |p, _| ok(kfgins::read_nav(p, 0)),
-    });
+    run_case(&case("kf-gins nav"));
 }
 
 #[test]
@@ -560,23 +602,7 @@ fn solution_round_trip() {
 
 #[test]
 fn solution_malformed() {
-    run_case(&Case {
-        name: "solution",
-        header: Some(
-            "gps_week,gps_sow_s,lat_deg,lon_deg,h_m,vn_mps,ve_mps,vd_mps,roll_deg,pitch_deg,heading_deg,sd_n_m,sd_e_m,sd_d_m,sd_vn_mps,sd_ve_mps,sd_vd_mps,sd_roll_deg,sd_pitch_deg,sd_heading_deg,status,gyro_bias_x_deg_per_h,gyro_bias_y_deg_per_h,gyro_bias_z_deg_per_h,accel_bias_x_mps2,accel_bias_y_mps2,accel_bias_z_mps2",
-        ),
-        sep: ',',
-        row: |k| {
-            let mut s = String::new();
-            solution::format_row(&mut s, &sample_row(k));
-            s.trim_end().to_string()
-        },
-        time_field: (1, "gps_sow_s"),
-        value_field: (4, "h_m"),
-        truncated_field: "lat_deg",
-        duplicate_field: "gps_sow_s",
-        read: |p, _| ok(solution::read_solution(p)),
-    });
+    run_case(&case("solution"));
     let dir = scratch();
     let mut s = solution::HEADER.join(",") + "\n";
     solution::format_row(&mut s, &sample_row(0));
@@ -874,5 +900,92 @@ fn shipped_configs_load_and_read() {
         c.read_reference().unwrap();
         c.read_wheel_speed().unwrap();
         c.read_raw_obs().unwrap();
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// properties: no input makes a reader panic; the solution CSV round-trips
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+
+        /// Valid files with random bytes overwritten (digits, signs, separators, `nan`, `inf`, line breaks,
+        /// non-ASCII): every reader returns Ok or an error, never panics.
+        #[test]
+        fn damaged_files_never_panic(
+            edits in proptest::collection::vec((0usize..2000, prop::sample::select(
+                vec!["0", "9", "-", ".", ",", " ", "\n", "e", "nan", "inf", "1e308", "\u{e9}", "", "/", ":"])), 0..6)
+        ) {
+            let dir = scratch();
+            let tag = write_tag(&dir);
+            for c in all_cases() {
+                let mut text = build(&c, |_, _| {});
+                for (at, s) in &edits {
+                    let mut i = at % text.len().max(1);
+                    while !text.is_char_boundary(i) { i -= 1; }
+                    let j = (i + 1).min(text.len());
+                    let j = (j..=text.len()).find(|k| text.is_char_boundary(*k)).unwrap_or(text.len());
+                    text.replace_range(i..j, s);
+                }
+                let p = write(&dir, "damaged", &text);
+                let _ = (c.read)(&p, &tag);
+            }
+        }
+
+        /// Arbitrary short text under each format's header: no panic.
+        #[test]
+        fn arbitrary_text_never_panics(body in "[-0-9.,eEnaif /:%#\n]{0,200}") {
+            let dir = scratch();
+            let tag = write_tag(&dir);
+            for c in all_cases() {
+                let text = c.header.map_or(String::new(), |h| format!("{h}\n")) + &body;
+                let p = write(&dir, "arbitrary", &text);
+                let _ = (c.read)(&p, &tag);
+            }
+        }
+
+        /// Written solutions read back to the written precision.
+        #[test]
+        fn solution_round_trips(
+            sow_ns in 0i64..604_800_000_000_000,
+            lat in -89.9f64..89.9, lon in -180.0f64..180.0, h in -500.0f64..9000.0,
+            v in proptest::array::uniform3(-60.0f64..60.0),
+            att in proptest::array::uniform3(-179.0f64..179.0),
+            sd in proptest::array::uniform3(0.0f64..100.0),
+            bias in proptest::array::uniform3(-1e-2f64..1e-2),
+        ) {
+            let time = GpsTime::from_nanos(2000 * ins_core::NS_PER_WEEK + sow_ns);
+            let row = SolutionRow {
+                time,
+                position: Geodetic::from_degrees(lat, lon, h),
+                vel_ned_mps: Vector3::from(v),
+                euler: Euler::from_degrees(att[0], att[1] / 2.0, att[2]),
+                sigma_pos_ned_m: Vector3::from(sd),
+                sigma_vel_ned_mps: Vector3::from(sd) / 10.0,
+                sigma_euler_rad: Vector3::from(sd) * 1e-3,
+                status: FilterStatus::Full,
+                gyro_bias_radps: Vector3::from(bias),
+                accel_bias_mps2: Vector3::from(bias) * 10.0,
+            };
+            let mut text = solution::HEADER.join(",") + "\n";
+            solution::format_row(&mut text, &row);
+            let back = solution::parse_solution(Path::new("mem"), &text).unwrap();
+            let b = &back[0];
+            prop_assert_eq!(b.time, row.time);
+            // written with 1e-10 deg, 0.1 mm, 0.1 mm/s, 1e-5 deg, 1e-4 deg/h, 1e-6 m/s^2
+            prop_assert!((b.position.lat_rad - row.position.lat_rad).abs() <= 0.51e-10f64.to_radians());
+            prop_assert!((b.position.lon_rad - row.position.lon_rad).abs() <= 0.51e-10f64.to_radians());
+            prop_assert!((b.position.height_m - h).abs() <= 0.51e-4);
+            prop_assert!((b.vel_ned_mps - row.vel_ned_mps).amax() <= 0.51e-4);
+            let dh = ins_core::attitude::wrap_pi(b.euler.heading_rad - row.euler.heading_rad);
+            prop_assert!(dh.abs() <= 0.51e-5f64.to_radians());
+            prop_assert!((b.euler.roll_rad - row.euler.roll_rad).abs() <= 0.51e-5f64.to_radians());
+            prop_assert!((b.gyro_bias_radps - row.gyro_bias_radps).amax() <= 0.51e-4 * 4.8482e-6);
+            prop_assert!((b.accel_bias_mps2 - row.accel_bias_mps2).amax() <= 0.51e-6);
+        }
     }
 }

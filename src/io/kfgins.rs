@@ -1,10 +1,10 @@
 //! The KF-GINS text formats (i2Nav-WHU KF-GINS and the open datasets that use it), whitespace separated, no
 //! header (lines starting with `#` or `%` are skipped), times in GPS seconds of week:
 //!
-//! - IMU ([`read_imu`]): `t dtheta_x dtheta_y dtheta_z dv_x dv_y dv_z` [s, rad, m/s], increments over the
+//! - IMU ([`read_imu`]): `t dtheta_x dtheta_y dtheta_z dv_x dv_y dv_z` (s, rad, m/s), increments over the
 //!   interval ending at `t`, in the IMU frame (FRD for the KF-GINS datasets); extra columns (an odometer) are
 //!   ignored.
-//! - GNSS ([`read_gnss`]): `t lat lon h std_n std_e std_d` [s, deg, deg, m, m, m, m] (7 columns), or the
+//! - GNSS ([`read_gnss`]): `t lat lon h std_n std_e std_d` (s, deg, deg, m, m, m, m) (7 columns), or the
 //!   13-column form `t lat lon h vn ve vd std_n std_e std_d std_vn std_ve std_vd`. Heights are ellipsoidal in
 //!   the KF-GINS datasets; a [`HeightDatum`] converts others.
 //! - Truth / solution `.nav` ([`read_nav`]): `week t lat lon h vn ve vd roll pitch yaw` [-, s, deg, deg, m,
@@ -37,6 +37,7 @@ fn table<T>(path: &Path, f: impl FnMut(&Line<'_>) -> Result<T, Error>) -> Result
 /// FRD data) and stamps shifted by `opts.time_offset_s`; the week comes from `opts.gps_week`.
 pub fn read_imu(path: &Path, opts: &ImuReadOptions) -> Result<ImuData, Error> {
     const NAMES: [&str; 7] = ["t", "dtheta_x", "dtheta_y", "dtheta_z", "dv_x", "dv_y", "dv_z"];
+    super::check_options(path, opts)?;
     let rows = table(path, |l| {
         l.require(&NAMES)?;
         let sow = l.f64(0, "t")?;
@@ -131,7 +132,7 @@ pub fn read_nav(path: &Path, default_week: u32) -> Result<Vec<ReferencePoint>, E
     const NAMES: [&str; 11] = ["week", "t", "lat", "lon", "h", "vn", "ve", "vd", "roll", "pitch", "yaw"];
     let rows = table(path, |l| {
         l.require(&NAMES)?;
-        let week = match l.whole(0, "week", 100_000)? {
+        let week = match l.whole(0, "week", super::MAX_GPS_WEEK)? {
             0 => default_week,
             w => w,
         };

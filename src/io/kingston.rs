@@ -97,7 +97,7 @@ fn increasing<T>(path: &Path, rows: Vec<(usize, T)>, time: impl Fn(&T) -> GpsTim
     Ok(rows.into_iter().map(|(_, r)| r).collect())
 }
 
-/// `imu_10hz.csv`: specific force [m/s^2] and angular rate [rad/s] at 10 Hz in the sensor frame, turned into
+/// `imu_10hz.csv`: specific force (m/s^2) and angular rate (rad/s) at 10 Hz in the sensor frame, turned into
 /// body-frame increments (`opts.c_sb`; the sensor axes are right-forward-up, so FRD needs roll 180, yaw 90 deg,
 /// see [`super::sensor_to_body`]). The interval of sample `k` is `t_k - t_{k-1}` from the time tags.
 pub fn read_imu(path: &Path, opts: &ImuReadOptions) -> Result<ImuData, Error> {
@@ -285,7 +285,7 @@ pub struct ObsEpoch {
 /// three columns (clock, iono, tropo corrections) may be `nan`; every other field must be finite.
 pub fn read_raw_obs(path: &Path) -> Result<Vec<ObsEpoch>, Error> {
     let rows = table(path, &OBS_COLS, |l| {
-        let week = l.whole(1, "gps_week", 100_000)?;
+        let week = l.whole(1, "gps_week", super::MAX_GPS_WEEK)?;
         let time = sow_time(l, week)?;
         let sv = l.whole(2, "sv_no", 255)?;
         if sv == 0 {

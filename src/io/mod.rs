@@ -163,6 +163,32 @@ pub enum Error {
     },
 }
 
+/// The largest GPS week accepted (year 2171; integer nanoseconds overflow after week 15 250).
+pub const MAX_GPS_WEEK: u32 = 10_000;
+
+/// The largest time offset accepted in [`ImuReadOptions`], s (a day: anything larger is a wrong file).
+pub const MAX_TIME_OFFSET_S: f64 = 86_400.0;
+
+/// Check the caller's options: finite offset within a day, positive finite nominal interval, week in range.
+pub(crate) fn check_options(file: &Path, opts: &ImuReadOptions) -> Result<(), Error> {
+    let bad = |reason: String| Err(Error::Format { file: file.to_path_buf(), reason });
+    if !(opts.time_offset_s.is_finite() && opts.time_offset_s.abs() <= MAX_TIME_OFFSET_S) {
+        return bad(format!("time offset {} s is not finite or over a day", opts.time_offset_s));
+    }
+    if let Some(d) = opts.nominal_dt_s {
+        if !(d.is_finite() && d > 0.0 && d <= ins_core::MAX_SAMPLE_INTERVAL_S) {
+            return bad(format!("nominal sample interval {d} s is not in (0, 1] s"));
+        }
+    }
+    if opts.gps_week > MAX_GPS_WEEK {
+        return bad(format!("GPS week {} is beyond {MAX_GPS_WEEK}", opts.gps_week));
+    }
+    if opts.c_sb.matrix().iter().any(|v| !v.is_finite()) {
+        return bad("the sensor-to-body rotation is not finite".into());
+    }
+    Ok(())
+}
+
 /// How a file states heights.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum HeightDatum {
@@ -299,18 +325,44 @@ pub(crate) struct Line<'a> {
 }
 
 /// Iterate the non-empty lines of `text` with their 1-based numbers, `\r` stripped.
+///
+/// A byte scan rather than `str::split('\n')`: for lines of 50-300 bytes the char searcher's setup costs more
+/// than the scan (measured: the split was a third of the read time of a 35 000-line IMU file).
 pub(crate) fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
-    text.split('\n').enumerate().map(|(i, l)| (i + 1, l.strip_suffix('\r').unwrap_or(l))).filter(|(_, l)| {
-        let t = l.trim();
-        !t.is_empty()
+    let mut start = 0usize;
+    let mut no = 0usize;
+    let bytes = text.as_bytes();
+    std::iter::from_fn(move || {
+        while start < bytes.len() {
+            let end = bytes[start..].iter().position(|&b| b == b'\n').map_or(bytes.len(), |i| start + i);
+            // '\n' is ASCII, so both ends are char boundaries.
+            let l = &text[start..end];
+            start = end + 1;
+            no += 1;
+            let l = l.strip_suffix('\r').unwrap_or(l);
+            if !l.trim_ascii().is_empty() {
+                return Some((no, l));
+            }
+        }
+        None
     })
 }
 
-/// Split `line` into `buf` (cleared first).
+/// Split `line` into `buf` (cleared first); comma-separated fields are trimmed of ASCII white space.
 pub(crate) fn split_into<'a>(line: &'a str, sep: Sep, buf: &mut Vec<&'a str>) {
     buf.clear();
     match sep {
-        Sep::Comma => buf.extend(line.split(',').map(str::trim)),
+        Sep::Comma => {
+            let mut start = 0;
+            for (i, &b) in line.as_bytes().iter().enumerate() {
+                if b == b',' {
+                    // ',' is ASCII: `start` and `i` are char boundaries.
+                    buf.push(line[start..i].trim_ascii());
+                    start = i + 1;
+                }
+            }
+            buf.push(line[start..].trim_ascii());
+        }
         Sep::Whitespace => buf.extend(line.split_ascii_whitespace()),
     }
 }
@@ -393,6 +445,9 @@ impl<'a> Line<'a> {
 
     /// A time from a GPS week and seconds of week (`sow` must be finite and within `[0, 604800]`).
     pub fn week_sow(&self, week: u32, sow_s: f64, field: &'static str) -> Result<GpsTime, Error> {
+        if week > MAX_GPS_WEEK {
+            return Err(self.parse_error("gps_week", &week.to_string(), "GPS week beyond 10000 (year 2171)"));
+        }
         if !(0.0..=604_800.0).contains(&sow_s) {
             return Err(self.parse_error(field, &format!("{sow_s}"), "seconds of week outside [0, 604800]"));
         }
@@ -499,6 +554,7 @@ pub(crate) fn rates_to_samples(
     rows: &[RateRow],
     opts: &ImuReadOptions,
 ) -> Result<ImuData, Error> {
+    check_options(file, opts)?;
     if rows.is_empty() {
         return Err(Error::Empty { file: file.to_path_buf() });
     }

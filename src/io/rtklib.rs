@@ -75,8 +75,8 @@ fn calendar_time(l: &Line<'_>, date: &str, time: &str) -> Result<GpsTime, Error>
 ///
 /// Header lines (`%`) are skipped; a column header naming UTC/JST times or ECEF/ENU coordinates is rejected
 /// (this reader does not convert them). Heights are converted with `datum` (drive_0708's file has heights
-/// above MSL). Columns: time (2 fields `date time` or `week tow`), lat, lon [deg], height [m], Q, ns, sdn, sde,
-/// sdu, sdne, sdeu, sdun [m], age, ratio, and optionally vn, ve, vu [m/s, north-east-up], sdvn, sdve, sdvu.
+/// above MSL). Columns: time (2 fields `date time` or `week tow`), lat, lon (deg), height (m), Q, ns, sdn, sde,
+/// sdu, sdne, sdeu, sdun (m), age, ratio, and optionally vn, ve, vu (m/s, north-east-up), sdvn, sdve, sdvu.
 /// `sigma_ned_m` is `[sdn, sde, sdu]` (the vertical sigma is the same up or down).
 pub fn read_pos(path: &Path, datum: HeightDatum) -> Result<Vec<GnssFix>, Error> {
     let text = read_text(path)?;
@@ -126,7 +126,7 @@ pub fn read_pos(path: &Path, datum: HeightDatum) -> Result<Vec<GnssFix>, Error> 
         let time = if l.fields[0].contains('/') {
             calendar_time(l, l.fields[0], l.fields[1])?
         } else {
-            let week = l.whole(0, "week", 100_000)?;
+            let week = l.whole(0, "week", super::MAX_GPS_WEEK)?;
             let tow = l.f64(1, "tow")?;
             l.week_sow(week, tow, "tow")?
         };
@@ -248,7 +248,7 @@ fn rate_row(l: &Line<'_>, first: usize, time: GpsTime) -> Result<RateRow, Error>
     Ok(RateRow { line: l.no, time, f_mps2: a * STANDARD_GRAVITY_MPS2, omega_radps: w * core::f64::consts::PI / 180.0 })
 }
 
-/// `imu_1934_raw_gpst.csv`: acceleration [g] and rate [deg/s] with GPST week and time of week, converted to SI
+/// `imu_1934_raw_gpst.csv`: acceleration (g) and rate (deg/s) with GPST week and time of week, converted to SI
 /// and to body-frame increments (`opts.c_sb`, `opts.time_offset_s`: drive_0708 needs -0.125 s); the interval of
 /// each sample is the difference of consecutive time tags. A repeated or backwards tag is an error naming the
 /// line.
@@ -257,7 +257,7 @@ pub fn read_drive0708_imu_gpst(path: &Path, opts: &ImuReadOptions) -> Result<Imu
     check_header(path, &text, &GPST_COLS)?;
     let rows = parse_table(path, &text, Sep::Comma, 1, &[], |l| {
         l.require(&GPST_COLS)?;
-        let week = l.whole(1, "gps_week", 100_000)?;
+        let week = l.whole(1, "gps_week", super::MAX_GPS_WEEK)?;
         let tow = l.f64(2, "gps_tow_s")?;
         let time = l.week_sow(week, tow, "gps_tow_s")?;
         rate_row(l, 3, time)
@@ -265,7 +265,7 @@ pub fn read_drive0708_imu_gpst(path: &Path, opts: &ImuReadOptions) -> Result<Imu
     rates_to_samples(path, "gps_tow_s", &rows, opts)
 }
 
-/// `imu_1934.csv` (no header: acc x, y, z [g], gyro x, y, z [deg/s], IMU ms counter) with its RTKLIB time-tag
+/// `imu_1934.csv` (no header: acc x, y, z (g), gyro x, y, z (deg/s), IMU ms counter) with its RTKLIB time-tag
 /// file. The first and last lines of a `str2str` capture are cut mid-line, so both are dropped. The counter is
 /// mapped linearly onto GPST so that the first kept sample falls at the tag start time and the last at the start
 /// plus the last tag tick (drive_0708: scale 1.000292, the IMU's clock runs slow against the logger's). Then as

@@ -265,7 +265,7 @@ pub fn parse_solution(file: &Path, text: &str) -> Result<Vec<SolutionRow>, Error
     check_header(file, text, &HEADER)?;
     let rows = parse_table(file, text, Sep::Comma, 1, &[], |l| {
         l.require(&HEADER)?;
-        let week = l.whole(0, "gps_week", 100_000)?;
+        let week = l.whole(0, "gps_week", super::MAX_GPS_WEEK)?;
         let sow_ns = seconds_to_ns(l.fields[1])
             .filter(|ns| *ns < NS_PER_WEEK)
             .ok_or_else(|| l.parse_error("gps_sow_s", l.fields[1], "not seconds of week in [0, 604800)"))?;
