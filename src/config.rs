@@ -348,6 +348,29 @@ impl GnssConfig {
     pub fn antenna_lever_arm_b_m(&self) -> Vector3<f64> {
         Vector3::from(self.antenna_lever_arm_m)
     }
+
+    /// The position sigmas the filter should use for reported ones: scaled by `position_sigma_scale`, then
+    /// no smaller than `min_position_sigma_m`, m.
+    pub fn effective_sigma_ned_m(&self, reported_m: &Vector3<f64>) -> Vector3<f64> {
+        reported_m.map(|s| (s * self.position_sigma_scale).max(self.min_position_sigma_m))
+    }
+}
+
+/// Every input of a run, read.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunInputs {
+    /// IMU samples (body frame, time offset applied) and the gaps found.
+    pub imu: io::ImuData,
+    /// GNSS fixes (ellipsoidal heights, GNSS time offset applied).
+    pub gnss: Vec<io::GnssFix>,
+    /// Separate GNSS velocities, if configured.
+    pub gnss_velocity: Option<Vec<io::GnssVelocity>>,
+    /// The reference, if configured.
+    pub reference: Option<Vec<io::ReferencePoint>>,
+    /// Wheel speeds, if configured.
+    pub wheel_speed: Option<Vec<io::WheelSpeed>>,
+    /// Raw observations, if configured.
+    pub raw_obs: Option<Vec<io::kingston::ObsEpoch>>,
 }
 
 /// The wheel pickoff.
@@ -687,6 +710,33 @@ impl RunConfig {
             Some(Heights::Msl) => HeightDatum::Msl { undulation_m: self.inputs.geoid_undulation_m.unwrap_or(0.0) },
             _ => HeightDatum::Ellipsoid,
         }
+    }
+
+    /// Read every configured input, the IMU and the raw observations (the two large files) in parallel with the
+    /// rest.
+    pub fn read_inputs(&self) -> Result<RunInputs, Error> {
+        let ((imu, raw_obs), (gnss, (gnss_velocity, (reference, wheel_speed)))) = rayon::join(
+            || rayon::join(|| self.read_imu(), || self.read_raw_obs()),
+            || {
+                rayon::join(
+                    || self.read_gnss(),
+                    || {
+                        rayon::join(
+                            || self.read_gnss_velocity(),
+                            || rayon::join(|| self.read_reference(), || self.read_wheel_speed()),
+                        )
+                    },
+                )
+            },
+        );
+        Ok(RunInputs {
+            imu: imu?,
+            gnss: gnss?,
+            gnss_velocity: gnss_velocity?,
+            reference: reference?,
+            wheel_speed: wheel_speed?,
+            raw_obs: raw_obs?,
+        })
     }
 
     /// The options the IMU reader needs.

@@ -715,7 +715,7 @@ fn config_unknown_keys_are_named() {
         let cfg = write(&dir, "bad.toml", &MINIMAL.replace(from, to));
         let e = RunConfig::from_file_with_data_dir(&cfg, Some(data.clone())).unwrap_err();
         let msg = e.to_string();
-        assert!(msg.contains(key) && msg.contains("bad.toml"), "{key}: {msg}");
+        assert!(msg.contains(key) && msg.contains("bad.toml") && msg.contains("line "), "{key}: {msg}");
     }
     // a wrong enum value or state count names what is allowed
     let cfg = write(&dir, "bad.toml", &MINIMAL.replace("states = 18", "states = 12"));
@@ -896,10 +896,19 @@ fn shipped_configs_load_and_read() {
             if name.starts_with("kingston") { (h - 39.6).abs() < 3.0 } else { (h - 1584.5).abs() < 3.0 },
             "{name}: {h}"
         );
-        c.read_gnss_velocity().unwrap();
-        c.read_reference().unwrap();
-        c.read_wheel_speed().unwrap();
-        c.read_raw_obs().unwrap();
+        let all = c.read_inputs().unwrap();
+        assert_eq!(all.imu, imu);
+        assert_eq!(all.gnss.len(), gnss.len());
+        assert!(all.reference.is_some_and(|r| r.len() > 2000), "{name}");
+        if name.starts_with("kingston") {
+            assert_eq!(all.raw_obs.map(|o| o.len()), Some(3523));
+            assert_eq!(all.wheel_speed.map(|w| w.len()), Some(3532));
+            assert_eq!(all.gnss_velocity.map(|v| v.len()), Some(3533));
+        } else {
+            // RTK fixes report 1 cm; the configured floor is 2 cm
+            let s = c.gnss.effective_sigma_ned_m(&gnss[0].sigma_ned_m);
+            assert_relative_eq!(s, Vector3::repeat(0.02));
+        }
     }
 }
 
