@@ -174,6 +174,13 @@ impl SimulatedDrive {
         self.truth_state(t).euler()
     }
 
+    /// The truth as a reference solution at `t`: geodetic position, NED velocity (m/s) and Euler attitude of
+    /// the IMU (what a SPAN-type reference file holds).
+    pub fn reference(&self, t: GpsTime) -> (ins_core::Geodetic, Vector3<f64>, Euler) {
+        let s = self.truth_state(t);
+        (s.geodetic(), s.vel_ned_mps(), s.euler())
+    }
+
     /// GPS time of the first motion.
     pub fn first_motion(&self) -> GpsTime {
         self.config.start.add_seconds(self.trajectory.first_motion_s())

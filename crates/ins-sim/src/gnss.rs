@@ -369,6 +369,19 @@ pub struct GnssFix {
     pub vel_sigma_ned_mps: Vector3<f64>,
 }
 
+impl GnssFix {
+    /// The antenna position as geodetic coordinates (ellipsoidal height).
+    pub fn geodetic(&self) -> earth::Geodetic {
+        earth::ecef_to_geodetic(&self.pos_e_m)
+    }
+
+    /// The antenna velocity in NED at the fix position, m/s.
+    pub fn vel_ned_mps(&self) -> Vector3<f64> {
+        let g = self.geodetic();
+        earth::c_ne(g.lat_rad, g.lon_rad).transpose() * self.vel_e_mps
+    }
+}
+
 /// GNSS fix simulation settings (white noise, reported sigma = true sigma).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FixConfig {
@@ -445,6 +458,13 @@ pub struct WheelSpeed {
     pub speed_mps: f64,
     /// Nominal 1-sigma of the speed, m/s (noise and quantisation).
     pub sigma_mps: f64,
+}
+
+impl WheelSpeed {
+    /// The middle of the interval (the time the mean speed best represents).
+    pub fn mid_time(&self) -> GpsTime {
+        self.time.add_seconds(-0.5 * self.dt_s)
+    }
 }
 
 /// Odometer settings.

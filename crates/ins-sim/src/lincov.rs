@@ -16,10 +16,16 @@
 //! filter with only that noise switched on and a zero start covariance. `Phi(t, t0)` is the product of the
 //! filter's 1 s transitions ([`ins_kf::ErrorStateFilter::transition`]).
 //!
-//! Sizes: the layout has 33 states (9 navigation, 2 x 3 biases, 2 x 3 scale factors, 2 x 6 misalignments).
-//! Matrices of that size are what ins-kf itself handles with nalgebra; faer is not used here (see the crate
-//! report: at 33 x 33 a product costs a few microseconds either way, and the analysis is dominated by the
-//! 100 Hz accumulation of the dynamics, not by matrix products).
+//! Sizes, and why not faer: the layout has 33 states (9 navigation, 2 x 3 biases, 2 x 3 scale factors,
+//! 2 x 6 misalignments). `benches/lincov.rs` measured (2-core machine, sequential) `Phi P Phi^T` at 5.4 us
+//! with nalgebra and 3.7 us with faer for n = 33, 33 / 22 us at 66, 199 / 151 us at 132 and 1.69 / 1.60 ms at
+//! 264: faer is 1.3 to 1.5 times faster up to 132 states and level at 264. But one 60 s convergence plus a
+//! 10 s outage of this analysis takes 32 ms, of which the matrix products are about 0.2 ms; the rest is the
+//! 100 Hz exact increments and ins-kf's dynamics accumulation. faer would save under 1 %, so the analysis
+//! stays on the filter's own nalgebra matrices.
+//!
+//! The analysis assumes the filter estimates all 33 states (an optimal filter for this error model). The
+//! paper's 15- and 18-state filters leave scale factors and misalignments unestimated, so they do worse.
 
 use std::sync::Arc;
 
@@ -164,6 +170,10 @@ pub struct Share {
     pub horizontal_var_m2: Vec<f64>,
     /// Mean vertical variance, m^2.
     pub vertical_var_m2: Vec<f64>,
+    /// For a block: the mean horizontal variance that knowing the block exactly at the outage start would
+    /// remove, m^2 (conditioning `P0` on it: `Phi P0[:, B] P0[B, B]^-1 P0[B, :] Phi^T`); zero for the noise
+    /// shares. Unlike the marginal shares this accounts for the correlations the filter has built up.
+    pub removed_if_known_var_m2: Vec<f64>,
 }
 
 /// The result: total and shares, averaged over outage starts.
@@ -195,19 +205,31 @@ impl std::fmt::Display for OutageAnalysis {
             s.x, s.y, s.z
         )?;
         let tot = self.total_ned_var_m2[last].x + self.total_ned_var_m2[last].y;
-        writeln!(f, "{:<28} {:>12} {:>10} {:>12}", "share", "horiz. 1-sig", "% of var", "vert. 1-sig")?;
+        writeln!(
+            f,
+            "{:<28} {:>12} {:>10} {:>12} {:>18}",
+            "share (alone)", "horiz. 1-sig", "% of var", "vert. 1-sig", "% removed if known"
+        )?;
         for sh in &self.shares {
             let h = sh.horizontal_var_m2[last];
             let v = sh.vertical_var_m2[last];
+            let k = sh.removed_if_known_var_m2[last];
+            let known = if k > 0.0 { format!("{:.1}%", 100.0 * k / tot) } else { "-".to_string() };
             writeln!(
                 f,
-                "{:<28} {:>12.3} {:>9.1}% {:>12.3}",
+                "{:<28} {:>12.3} {:>9.1}% {:>12.3} {:>18}",
                 sh.label,
                 h.signum() * h.abs().sqrt(),
                 100.0 * h / tot,
-                v.signum() * v.abs().sqrt()
+                v.signum() * v.abs().sqrt(),
+                known
             )?;
         }
+        writeln!(
+            f,
+            "(1-sigma horizontal = sqrt(var_N + var_E); negative = a negative variance share, the cross terms: \
+             the filter has learned the tilt and the accelerometer bias together, their sum well, each alone poorly)"
+        )?;
         Ok(())
     }
 }
@@ -289,6 +311,7 @@ pub fn outage_analysis<T: Trajectory + ?Sized>(
     let nshare = ids.len() + 1 + noise_sets.len();
     let mut hvar = vec![vec![0.0; outage_n]; nshare];
     let mut vvar = vec![vec![0.0; outage_n]; nshare];
+    let mut known = vec![vec![0.0; outage_n]; nshare];
     let mut total = vec![Vector3::zeros(); outage_n];
     let noise_filters: Vec<ErrorStateFilter> = noise_sets
         .iter()
@@ -344,10 +367,16 @@ pub fn outage_analysis<T: Trajectory + ?Sized>(
                 let (off, d) = free.layout().range(*id).ok_or(Error::Filter { reason: format!("no block {id:?}") })?;
                 let ph = phi_cum.view((0, off), (3, d)).into_owned();
                 let pb = p0.view((off, off), (d, d)).into_owned();
-                let m = ned_cov(&(&ph * pb * ph.transpose()), &c);
+                let m = ned_cov(&(&ph * &pb * ph.transpose()), &c);
                 explained += m;
                 hvar[b][j] += m[(0, 0)] + m[(1, 1)];
                 vvar[b][j] += m[(2, 2)];
+                // Conditioning on the block: Phi P0[:, B] P0[B, B]^-1 P0[B, :] Phi^T (position rows).
+                let a = phi_cum.rows(0, 3) * p0.columns(off, d);
+                if let Some(ch) = pb.clone().cholesky() {
+                    let r = ned_cov(&(&a * ch.solve(&a.transpose())), &c);
+                    known[b][j] += r[(0, 0)] + r[(1, 1)];
+                }
             }
             let full = ned_cov(&(phi_cum.rows(0, 3) * &p0 * phi_cum.rows(0, 3).transpose()), &c);
             let cross = full - explained;
@@ -368,6 +397,7 @@ pub fn outage_analysis<T: Trajectory + ?Sized>(
             label: l.to_string(),
             horizontal_var_m2: hvar[i].iter().map(|v| v / no).collect(),
             vertical_var_m2: vvar[i].iter().map(|v| v / no).collect(),
+            removed_if_known_var_m2: known[i].iter().map(|v| v / no).collect(),
         });
     }
     Ok(OutageAnalysis { times_s, total_ned_var_m2: total.iter().map(|v| v / no).collect(), shares })
