@@ -49,9 +49,7 @@ fn main() {
         );
     }
     println!("true gyro bias {:?}", drive.imu_errors);
-    let mut cfg = NavConfig::siimu01();
-    cfg.antenna_lever_b_m = drive.config.lever_arm_b_m;
-    cfg.dd.phase_sign = gins::sim::phase_sign(&drive);
+    let mut cfg = gins::sim::nav_config(&drive);
     for set in [ins_kf::StateSet::Bias15, ins_kf::StateSet::ZColumn18] {
         cfg.state_set = set;
         let t = std::time::Instant::now();
@@ -59,7 +57,11 @@ fn main() {
             &rec,
             Navigator::new(cfg.clone()).unwrap(),
             rec.imu[0].t_end,
-            &gins::sweep::Variant::ALL,
+            &std::env::var("VARIANT")
+                .ok()
+                .and_then(|v| gins::sweep::Variant::parse(&v))
+                .map(|v| vec![v])
+                .unwrap_or(gins::sweep::Variant::ALL.to_vec()),
             &Default::default(),
         )
         .unwrap();

@@ -3,9 +3,12 @@
 
 pub mod config;
 pub mod io;
+pub mod load;
 pub mod metrics;
 pub mod nav;
+pub mod paper;
 pub mod plot;
+pub mod report;
 pub mod run;
 pub mod sim;
 pub mod stats;

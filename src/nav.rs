@@ -15,8 +15,9 @@
 //!    the paper does.
 //! 3. *Aligning* ([`AlignmentMode::NineFirst`], the paper's procedure): only the 9 navigation states are
 //!    estimated until the heading is validated: the last `validation_epochs` position updates were all
-//!    accepted with a mean NIS below the gate's 99 % point, and INS heading agreed with the GNSS velocity
-//!    direction within `heading_tolerance_rad` at each of the last `validation_epochs` epochs with speed.
+//!    accepted with a mean NIS per degree of freedom below 3, and the median of |INS heading - GNSS velocity
+//!    direction| over the last `validation_epochs` epochs with speed is within `heading_tolerance_rad`.
+//!    During this phase the attitude and velocity process noise also cover the unestimated turn-on biases.
 //!    Then the bias and extra blocks join with their priors (*Navigating*).
 //!    [`AlignmentMode::AllStates`] estimates every state from the start (the paper's Table 11 comparison).
 
@@ -187,8 +188,8 @@ pub struct NavConfig {
     pub use_gnss_velocity: bool,
     /// GNSS velocity sigma floor, m/s.
     pub velocity_sigma_floor_mps: f64,
-    /// Non-holonomic constraint sigma (m/s) if used at every GNSS epoch while moving.
-    pub nhc_sigma_mps: Option<f64>,
+    /// Non-holonomic constraint sigma, m/s (lateral and vertical; used where the run's policy says so).
+    pub nhc_sigma_mps: f64,
     /// Zero-velocity update sigma (m/s) if used while the IMU says the vehicle is at rest.
     pub zupt_sigma_mps: Option<f64>,
     /// Wheel speed sigma, m/s.
@@ -236,7 +237,7 @@ impl NavConfig {
             position_sigma_scale: 1.0,
             use_gnss_velocity: false,
             velocity_sigma_floor_mps: 0.03,
-            nhc_sigma_mps: None,
+            nhc_sigma_mps: 0.1,
             zupt_sigma_mps: Some(0.02),
             wheel_sigma_mps: 0.05,
             dd: TdcpConfig::new(PhaseSign::SameAsRange, SatStateEpoch::TransmitTimeTransmitFrame),
@@ -253,13 +254,28 @@ impl NavConfig {
         }
     }
 
-    fn layout_config(&self, pos_sigma_m: f64, vel_sigma_mps: f64, att_sigma_rad: Vector3<f64>) -> LayoutConfig {
+    /// The filter's layout settings. With `consider_biases` (the 9-state phase, where the biases are not
+    /// estimated) the attitude and velocity noise also cover the unestimated turn-on biases: a constant bias
+    /// `b` grows the error by `b t`, which a random walk of PSD `b^2 * 1 s` matches over the 1 s filter
+    /// interval. Without it a 10 mg accelerometer bias drives the 9-state filter off the fixes.
+    fn layout_config(
+        &self,
+        pos_sigma_m: f64,
+        vel_sigma_mps: f64,
+        att_sigma_rad: Vector3<f64>,
+        consider_biases: bool,
+    ) -> LayoutConfig {
+        let (ga, va) = if consider_biases {
+            (self.imu.gyro_bias.sigma.powi(2), self.imu.accel_bias.sigma.powi(2))
+        } else {
+            (0.0, 0.0)
+        };
         LayoutConfig {
             position_sigma_m: pos_sigma_m,
             velocity_sigma_mps: vel_sigma_mps,
             attitude_sigma_rad: att_sigma_rad,
-            arw_psd_rad2ps: self.imu.gyro_arw_rad_per_sqrt_s.powi(2),
-            vrw_psd_m2ps3: self.imu.accel_vrw_mps_per_sqrt_s.powi(2),
+            arw_psd_rad2ps: self.imu.gyro_arw_rad_per_sqrt_s.powi(2) + ga,
+            vrw_psd_m2ps3: self.imu.accel_vrw_mps_per_sqrt_s.powi(2) + va,
             gyro_bias: self.imu.gyro_bias,
             accel_bias: self.imu.accel_bias,
             gyro_z_column: self.imu.gyro_z_column,
@@ -409,7 +425,8 @@ pub struct Navigator {
     last_w_b: Vector3<f64>,
     rest: RestDetector,
     heading_known: bool,
-    track_agree: usize,
+    /// |INS heading - GNSS track| of the latest moving epochs (the validation window).
+    track_diff: std::collections::VecDeque<f64>,
     nis_hist: std::collections::VecDeque<f64>,
     dd_start: Option<DdStart>,
     dd_tag: u32,
@@ -426,6 +443,7 @@ impl Navigator {
             ("position_sigma_scale", cfg.position_sigma_scale),
             ("velocity_sigma_floor_mps", cfg.velocity_sigma_floor_mps),
             ("wheel_sigma_mps", cfg.wheel_sigma_mps),
+            ("nhc_sigma_mps", cfg.nhc_sigma_mps),
             ("heading_tolerance_rad", cfg.heading_tolerance_rad),
             ("static_window_s", cfg.static_window_s),
         ] {
@@ -447,7 +465,7 @@ impl Navigator {
             last_w_b: Vector3::zeros(),
             rest: RestDetector::default(),
             heading_known: false,
-            track_agree: 0,
+            track_diff: Default::default(),
             nis_hist: Default::default(),
             dd_start: None,
             dd_tag: 0,
@@ -581,11 +599,11 @@ impl Navigator {
         let p_e = c_ne * p_ned * c_ne.transpose();
         let att_sigma = Vector3::new(p_e[(0, 0)].sqrt(), p_e[(1, 1)].sqrt(), p_e[(2, 2)].sqrt());
         let pos_sigma = sigma_ned_m.max().max(self.cfg.position_sigma_floor_m) * self.cfg.position_sigma_scale.max(1.0);
-        let lc = self.cfg.layout_config(pos_sigma, 0.5, att_sigma);
         let set = match self.cfg.alignment {
             AlignmentMode::NineFirst if !matches!(self.status, Status::Navigating) => StateSet::Nav9,
             _ => self.cfg.state_set,
         };
+        let lc = self.cfg.layout_config(pos_sigma, 0.5, att_sigma, set == StateSet::Nav9);
         let mut blocks = lc.blocks(set)?;
         if set != StateSet::Nav9 {
             blocks.extend(self.extra_blocks()?);
@@ -762,10 +780,9 @@ impl Navigator {
         }
         if speed >= self.cfg.track_min_speed_mps {
             let h = self.state().map(|s| s.euler().heading_rad).unwrap_or(0.0);
-            if wrap_pi(h - track).abs() <= self.cfg.heading_tolerance_rad {
-                self.track_agree += 1;
-            } else {
-                self.track_agree = 0;
+            self.track_diff.push_back(wrap_pi(h - track).abs());
+            while self.track_diff.len() > self.cfg.validation_epochs.max(1) {
+                self.track_diff.pop_front();
             }
         }
         if self.cfg.use_gnss_velocity {
@@ -823,12 +840,25 @@ impl Navigator {
         }
         let n = self.cfg.validation_epochs.max(1);
         let consistent = self.nis_hist.len() >= n && self.nis_hist.iter().sum::<f64>() / (n as f64) < 3.0;
-        if consistent && self.track_agree >= n {
-            let lc = self.cfg.layout_config(1.0, 1.0, Vector3::repeat(0.01));
-            let mut blocks = lc.blocks(self.cfg.state_set)?.split_off(3);
-            blocks.extend(self.extra_blocks()?);
+        // Heading agreement over the window: the median, so that the sideslip of a tight turn or a noisy
+        // low-speed track does not hold validation back indefinitely.
+        let agree = self.track_diff.len() >= n && {
+            let mut v: Vec<f64> = self.track_diff.iter().copied().collect();
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2] <= self.cfg.heading_tolerance_rad
+        };
+        if consistent && agree {
+            // The full layout with the ordinary noise (no bias consideration any more), the 9 states'
+            // covariance kept and the new blocks' priors.
+            let lc = self.cfg.layout_config(1.0, 1.0, Vector3::repeat(0.01), false);
+            let mut all = lc.blocks(self.cfg.state_set)?;
+            all.extend(self.extra_blocks()?);
             if let Some(kf) = self.kf.as_mut() {
-                kf.expand(blocks)?;
+                let mut grown = kf.clone();
+                grown.expand(all[3..].to_vec())?;
+                let mut full = ErrorStateFilter::new(StateLayout::new(all)?, self.cfg.filter)?;
+                full.set_covariance(grown.covariance().clone())?;
+                *kf = full;
             }
             self.status = Status::Navigating;
         }
@@ -861,7 +891,7 @@ impl Navigator {
 
     /// Apply the non-holonomic constraint at the current epoch (if configured and moving).
     pub fn nhc(&mut self) -> Result<bool, NavError> {
-        let Some(sigma) = self.cfg.nhc_sigma_mps else { return Ok(false) };
+        let sigma = self.cfg.nhc_sigma_mps;
         if !matches!(self.status, Status::Aligning | Status::Navigating) {
             return Ok(false);
         }

@@ -55,7 +55,15 @@ pub fn recording(drive: &SimulatedDrive) -> Recording {
             })
         })
         .collect();
-    let wheel = drive.wheel.iter().map(|w| WheelSpeed { time: w.time, speed_mps: w.speed_mps }).collect();
+    // The filter runs at 1 Hz (the paper's Kalman filter task): the odometer interval ending at each whole
+    // second is used, time-tagged at its midpoint, where its mean speed is the instantaneous speed to
+    // second order.
+    let wheel = drive
+        .wheel
+        .iter()
+        .filter(|w| w.time.floor_second() == w.time)
+        .map(|w| WheelSpeed { time: w.time.add_seconds(-0.5 * w.dt_s), speed_mps: w.speed_mps })
+        .collect();
     let reference = drive
         .fixes
         .iter()
@@ -83,4 +91,20 @@ pub fn phase_sign(drive: &SimulatedDrive) -> gnss_obs::PhaseSign {
         Some(ins_sim::gnss::PhaseSign::RangeDecreasing) => gnss_obs::PhaseSign::OppositeToRange,
         _ => gnss_obs::PhaseSign::SameAsRange,
     }
+}
+
+/// Navigator settings that match a simulated drive: the SiIMU01 defaults with the drive's lever arms,
+/// odometer noise and carrier-phase conventions.
+pub fn nav_config(drive: &SimulatedDrive) -> crate::nav::NavConfig {
+    let mut c = crate::nav::NavConfig::siimu01();
+    c.antenna_lever_b_m = drive.config.lever_arm_b_m;
+    if let Some(w) = &drive.config.wheel {
+        c.wheel_lever_b_m = w.lever_arm_b_m;
+        // Noise plus quantisation (one tick per metre per interval, uniform) of one 0.1 s interval.
+        let q = 1.0 / (w.ticks_per_m * (1.0 / w.rate_hz));
+        c.wheel_sigma_mps = (w.noise_mps.powi(2) + q * q / 12.0).sqrt();
+    }
+    c.dd.phase_sign = phase_sign(drive);
+    c.dd.sat_state_epoch = gnss_obs::tdcp::SatStateEpoch::TransmitTimeTransmitFrame;
+    c
 }

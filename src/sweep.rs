@@ -271,9 +271,23 @@ pub fn sweep(
     let end = rec.imu.last().map(|s| s.t_end).unwrap_or(t0);
     let starts = outage_starts(t0, end, cfg);
     let base = Policy::gnss_only();
-    let cps = checkpoints(rec, nav, &fixes, &starts, &base, cfg)?;
+    let cps = checkpoints(rec, nav.clone(), &fixes, &starts, &base, cfg)?;
+    // Wheel variants start from a continuous run that used the wheel too, so that the odometer scale factor
+    // is estimated before the outage (a 0.4 % scale error is 6 cm/s at 15 m/s).
+    let wheel_cps = if variants.iter().any(|v| v.wheel()) && !rec.wheel.is_empty() {
+        let mut c = nav.config().clone();
+        c.odometer_scale.get_or_insert(ins_kf::ErrorModel::random_walk(0.01, 1e-9));
+        let policy = Policy { wheel: true, ..base.clone() };
+        Some(checkpoints(rec, Navigator::new(c)?, &fixes, &starts, &policy, cfg)?)
+    } else {
+        None
+    };
     let mut results = Vec::new();
     for &v in variants {
+        let cps = match (&wheel_cps, v.wheel()) {
+            (Some(w), true) => w,
+            _ => &cps,
+        };
         let rows: Vec<Option<OutageResult>> = cps
             .par_iter()
             .zip(starts.par_iter())

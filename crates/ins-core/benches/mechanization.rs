@@ -1,6 +1,8 @@
 //! One ECEF mechanization step (two-sample coning/sculling, J2 gravity twice, Coriolis).
 
-use criterion::{Criterion, Throughput, black_box, criterion_group, criterion_main};
+use std::hint::black_box;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use ins_core::{Euler, Geodetic, GpsTime, ImuSample, Mechanizer, NavState};
 use nalgebra::Vector3;
 

@@ -116,10 +116,19 @@ pub fn c_ne(lat_rad: f64, lon_rad: f64) -> Matrix3<f64> {
     Matrix3::new(-sl * co, -so, -cl * co, -sl * so, co, -cl * so, cl, 0.0, -sl)
 }
 
+/// The quaternion of [`c_ne`] in closed form: `C_n^e = Rz(lon) Ry(-lat - pi/2)` (no iterative matrix
+/// conversion).
+pub fn q_ne(lat_rad: f64, lon_rad: f64) -> UnitQuaternion<f64> {
+    let (s1, c1) = (math::sin(0.5 * lon_rad), math::cos(0.5 * lon_rad));
+    let th = -0.5 * (lat_rad + core::f64::consts::FRAC_PI_2);
+    let (s2, c2) = (math::sin(th), math::cos(th));
+    // q_z(lon) * q_y(th2) with q_z = (c1, 0, 0, s1), q_y = (c2, 0, s2, 0).
+    UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(c1 * c2, -s1 * s2, c1 * s2, s1 * c2))
+}
+
 /// The rotation NED -> ECEF at a geodetic position, frame-tagged.
 pub fn rot_ned_to_ecef(g: &Geodetic) -> Rot<Ned, Ecef> {
-    let m = c_ne(g.lat_rad, g.lon_rad);
-    Rot::assume_from_to(UnitQuaternion::from_matrix(&m))
+    Rot::assume_from_to(q_ne(g.lat_rad, g.lon_rad))
 }
 
 /// Gravitational acceleration (mass attraction only) in ECEF with the J2 term, m/s^2 (Groves eq. 2.142).
@@ -181,6 +190,15 @@ mod tests {
             // equipotential of the J2 field to first order in the flattening.
             let down = c_ne(g.lat_rad, g.lon_rad).column(2).into_owned();
             assert!(gv.normalize().cross(&down).norm() < 2e-5);
+        }
+    }
+
+    #[test]
+    fn closed_form_ned_quaternion_matches_the_dcm() {
+        for (lat, lon) in [(0.0, 0.0), (0.7, -1.3), (-1.5, 3.0), (1.5707963, 0.2), (-0.3, -3.1)] {
+            let q = q_ne(lat, lon);
+            assert_relative_eq!(q.to_rotation_matrix().into_inner(), c_ne(lat, lon), epsilon = 1e-14);
+            assert_relative_eq!(q.quaternion().norm(), 1.0, epsilon = 1e-15);
         }
     }
 

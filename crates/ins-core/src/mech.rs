@@ -31,12 +31,11 @@ pub struct NavState {
 impl NavState {
     /// A state from geodetic position, NED velocity (m/s) and Euler attitude against NED.
     pub fn from_geodetic(time: GpsTime, pos: &Geodetic, vel_ned_mps: &Vector3<f64>, att: &Euler) -> Self {
-        let c_ne = earth::c_ne(pos.lat_rad, pos.lon_rad);
-        let q_ne = UnitQuaternion::from_matrix(&c_ne);
+        let q_ne = earth::q_ne(pos.lat_rad, pos.lon_rad);
         Self {
             time,
             pos_e_m: earth::geodetic_to_ecef(pos),
-            vel_e_mps: c_ne * vel_ned_mps,
+            vel_e_mps: q_ne * vel_ned_mps,
             att_be: q_ne * att.to_quaternion(),
         }
     }
@@ -49,7 +48,7 @@ impl NavState {
     /// The rotation NED -> ECEF at the current position, as a unit quaternion.
     pub fn q_ne(&self) -> UnitQuaternion<f64> {
         let g = self.geodetic();
-        UnitQuaternion::from_matrix(&earth::c_ne(g.lat_rad, g.lon_rad))
+        earth::q_ne(g.lat_rad, g.lon_rad)
     }
 
     /// Velocity in NED at the current position, m/s.

@@ -117,7 +117,7 @@ impl Trajectory for TurnTrajectory {
         let v_n = Vector3::new(sp * c, sp * s, 0.0);
         let a_n = Vector3::new(self.accel_mps2 * c - sp * r * s, self.accel_mps2 * s + sp * r * c, 0.0);
         let c_ne = earth::c_ne(self.origin.lat_rad, self.origin.lon_rad);
-        let q_ne = UnitQuaternion::from_matrix(&c_ne);
+        let q_ne = earth::q_ne(self.origin.lat_rad, self.origin.lon_rad);
         let q_bn = UnitQuaternion::from_euler_angles(0.0, 0.0, psi);
         TruthPoint {
             pos_e_m: earth::geodetic_to_ecef(&self.origin) + c_ne * p_n,
@@ -140,12 +140,11 @@ pub struct Static {
 
 impl Trajectory for Static {
     fn at(&self, _t_s: f64) -> TruthPoint {
-        let c_ne = earth::c_ne(self.position.lat_rad, self.position.lon_rad);
         TruthPoint {
             pos_e_m: earth::geodetic_to_ecef(&self.position),
             vel_e_mps: Vector3::zeros(),
             acc_e_mps2: Vector3::zeros(),
-            att_be: UnitQuaternion::from_matrix(&c_ne) * self.att_bn,
+            att_be: earth::q_ne(self.position.lat_rad, self.position.lon_rad) * self.att_bn,
             omega_eb_b_radps: Vector3::zeros(),
         }
     }

@@ -1,0 +1,178 @@
+//! From a run configuration to a [`Recording`] and a [`NavConfig`]: the readers' output in the navigator's
+//! conventions, and the configuration's noise model in the filter's.
+
+use std::sync::Arc;
+
+use gnss_obs::tdcp::{ObsEpoch, SatObs, SatStateEpoch};
+use gnss_obs::{PhaseSign, SvId};
+use ins_core::GpsTime;
+use ins_kf::{ErrorModel, StateSet as KfStateSet};
+
+use crate::config::{self, AlignmentMode as CfgAlign, ExtraState, RunConfig, StateSet};
+use crate::io::{self, Error};
+use crate::nav::{AlignmentMode, HeadingInit, ImuNoise, NavConfig};
+use crate::run::{Policy, Recording, ReferencePointKind};
+
+/// GPS L1 carrier wavelength, m (c / 1575.42 MHz).
+pub const L1_WAVELENGTH_M: f64 = gnss_obs::SPEED_OF_LIGHT_MPS / 1_575.42e6;
+
+/// Everything a run needs.
+#[derive(Clone, Debug)]
+pub struct LoadedRun {
+    /// The configuration it came from.
+    pub config: RunConfig,
+    /// The inputs.
+    pub recording: Recording,
+    /// The navigator settings.
+    pub nav: NavConfig,
+    /// Which measurements the full run uses.
+    pub policy: Policy,
+    /// IMU gaps the reader found (start time, length s).
+    pub imu_gaps: Vec<(GpsTime, f64)>,
+}
+
+/// The navigator settings a configuration describes.
+pub fn nav_config(c: &RunConfig) -> NavConfig {
+    let si = c.imu.noise.to_si();
+    let d = std::f64::consts::PI / 180.0;
+    let mut n = NavConfig::siimu01();
+    n.imu = ImuNoise {
+        gyro_arw_rad_per_sqrt_s: si.gyro_arw_rad_per_sqrt_s,
+        accel_vrw_mps_per_sqrt_s: si.accel_vrw_mps_per_sqrt_s,
+        gyro_bias: ErrorModel {
+            sigma: si.initial_gyro_bias_sigma_radps,
+            tau_s: Some(si.gyro_bias_tau_s),
+            psd: 2.0 * si.gyro_bias_sigma_radps.powi(2) / si.gyro_bias_tau_s,
+        },
+        accel_bias: ErrorModel {
+            sigma: si.initial_accel_bias_sigma_mps2,
+            tau_s: Some(si.accel_bias_tau_s),
+            psd: 2.0 * si.accel_bias_sigma_mps2.powi(2) / si.accel_bias_tau_s,
+        },
+        gyro_z_column: ErrorModel::random_constant(si.initial_gyro_z_column_sigma.unwrap_or(1e-3)),
+    };
+    n.state_set = match c.filter.states {
+        StateSet::Nine => KfStateSet::Nav9,
+        StateSet::Fifteen => KfStateSet::Bias15,
+        StateSet::Eighteen => KfStateSet::ZColumn18,
+    };
+    n.odometer_scale = c.extra(ExtraState::OdometerScale).then(|| ErrorModel::random_walk(0.02, 1e-8));
+    n.lever_arm_state = c.extra(ExtraState::AntennaLeverArm).then(|| ErrorModel::random_constant(0.5));
+    n.antenna_lever_b_m = c.gnss.antenna_lever_arm_b_m();
+    if let Some(w) = &c.wheel {
+        n.wheel_lever_b_m = w.lever_arm_b_m();
+        n.wheel_sigma_mps = w.speed_sigma_mps;
+    }
+    n.gate_probability = Some(c.filter.gate_chi2.unwrap_or(0.9999));
+    n.position_sigma_floor_m = c.gnss.min_position_sigma_m.max(1e-3);
+    n.position_sigma_scale = c.gnss.position_sigma_scale;
+    n.use_gnss_velocity = c.measurements.velocity;
+    n.zupt_sigma_mps = c.measurements.zupt.then_some(0.02);
+    let min_speed = c.alignment.min_speed_mps.unwrap_or(3.0);
+    let sigma = c.alignment.initial_heading_sigma_deg.unwrap_or(5.0) * d;
+    n.alignment = match c.alignment.mode {
+        CfgAlign::AllStates => AlignmentMode::AllStates,
+        CfgAlign::NineFirst | CfgAlign::GnssVelocityHeading => AlignmentMode::NineFirst,
+    };
+    n.heading = match (c.alignment.initial_heading_deg, c.alignment.mode) {
+        (Some(h), _) => HeadingInit::Given { heading_rad: h * d, sigma_rad: sigma },
+        _ => HeadingInit::GnssVelocity { min_speed_mps: min_speed, sigma_rad: sigma },
+    };
+    n.track_min_speed_mps = min_speed;
+    n.dd.phase_sign = PhaseSign::OppositeToRange;
+    n.dd.sat_state_epoch = SatStateEpoch::TransmitTimeReceiveFrame;
+    n
+}
+
+/// Kingston raw observations as double-difference input (L1 ADR in the NovAtel sign).
+pub fn carrier_epochs(raw: &[io::kingston::ObsEpoch]) -> Vec<Arc<ObsEpoch>> {
+    raw.iter()
+        .map(|e| {
+            Arc::new(ObsEpoch {
+                time: e.time,
+                sats: e
+                    .sats
+                    .iter()
+                    .map(|s| SatObs {
+                        sv: SvId(s.sv as u16),
+                        phase_cycles: s.adr_l1_cycles,
+                        phase_sigma_cycles: s.sigma_adr_l1_cycles.max(1e-3),
+                        wavelength_m: L1_WAVELENGTH_M,
+                        cn0_dbhz: s.cn0_l1_dbhz,
+                        lock_time_s: s.lock_time_l1_s,
+                        sat_pos_e_m: s.sat_pos_e_m,
+                        sat_vel_e_mps: s.sat_vel_e_mps,
+                        sat_clock_s: s.sat_clock_s,
+                    })
+                    .collect(),
+            })
+        })
+        .collect()
+}
+
+/// Which optional inputs to read (the 8 MB of raw observations are only needed for double differences).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// Read the raw carrier-phase observations.
+    pub carrier: bool,
+    /// Read the wheel speeds.
+    pub wheel: bool,
+}
+
+impl LoadOptions {
+    /// What the configuration's measurement switches use.
+    pub fn for_config(c: &RunConfig) -> Self {
+        Self { carrier: c.measurements.double_differences, wheel: c.measurements.wheel_speed }
+    }
+
+    /// Everything configured (for the outage sweep's variants).
+    pub fn all() -> Self {
+        Self { carrier: true, wheel: true }
+    }
+}
+
+/// Read the inputs of a configuration.
+pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
+    let imu = c.read_imu()?;
+    let fixes = c.read_gnss()?;
+    let velocities = c.read_gnss_velocity()?.unwrap_or_default();
+    let reference = c.read_reference()?.unwrap_or_default();
+    let mut wheel = if what.wheel { c.read_wheel_speed()?.unwrap_or_default() } else { Vec::new() };
+    if let Some(w) = &c.wheel {
+        for x in &mut wheel {
+            x.time = x.time.add_seconds(w.time_offset_s);
+        }
+    }
+    let carrier =
+        if what.carrier { c.read_raw_obs()?.map(|r| carrier_epochs(&r)).unwrap_or_default() } else { Vec::new() };
+    let reference_point = c.inputs.reference.as_ref().map(|r| match r.format {
+        config::ReferenceFormat::RtklibPos => ReferencePointKind::Antenna,
+        _ => ReferencePointKind::Imu,
+    });
+    let m = &c.measurements;
+    let policy = Policy {
+        positions: m.position,
+        velocities: true,
+        carrier: m.double_differences.then_some(None),
+        wheel: m.wheel_speed,
+        nhc: m.nhc,
+    };
+    let imu_gaps = imu.gaps.iter().map(|g| (g.start, g.length_s)).collect();
+    Ok(LoadedRun {
+        config: c.clone(),
+        recording: Recording {
+            name: c.name.clone().unwrap_or_else(|| "run".into()),
+            imu: imu.samples,
+            fixes,
+            velocities,
+            velocity_sigma_mps: c.gnss.velocity_sigma_mps.unwrap_or(0.1),
+            carrier,
+            wheel,
+            reference,
+            reference_point,
+        },
+        nav: nav_config(c),
+        policy,
+        imu_gaps,
+    })
+}

@@ -1,0 +1,185 @@
+//! A full run over a recording and its comparison with a reference: the solution rows, time to steady state,
+//! position differences and attitude differences with the mounting offset removed (the paper's Table 10).
+
+use ins_core::attitude::wrap_pi;
+use ins_core::{GpsTime, earth};
+use nalgebra::{Matrix3, Vector3};
+
+use crate::io::{FilterStatus, SolutionRow};
+use crate::metrics::{self, AttitudeComparison, HeadingEpoch};
+use crate::nav::{NavCounters, NavError, Navigator, Solution, Status};
+use crate::run::{Policy, Recording, ReferencePointKind, Session, nearest};
+use crate::stats::rms;
+
+/// What a full run gives.
+#[derive(Clone, Debug)]
+pub struct RunOutput {
+    /// One row per GNSS epoch once the navigator is initialised.
+    pub rows: Vec<SolutionRow>,
+    /// INS heading against GNSS track at each epoch.
+    pub headings: Vec<HeadingEpoch>,
+    /// What the navigator did.
+    pub counters: NavCounters,
+    /// First motion (GNSS speed above the track threshold).
+    pub first_motion: Option<GpsTime>,
+    /// When the full state set came in.
+    pub full_from: Option<GpsTime>,
+    /// Measurement errors met (count) and the first messages.
+    pub measurement_errors: (u64, Vec<String>),
+}
+
+impl RunOutput {
+    /// The paper's time to steady state (2 deg, 10 consecutive epochs), s from first motion.
+    pub fn ttss_s(&self, tolerance_rad: f64, min_speed_mps: f64) -> Option<f64> {
+        metrics::time_to_steady_state(&self.headings, self.first_motion?, tolerance_rad, 10, min_speed_mps)
+    }
+}
+
+/// A solution row from the navigator's solution (roll/pitch/heading sigmas from the NED attitude covariance
+/// rotated into the heading frame).
+pub fn to_row(t: GpsTime, s: &Solution, full_set_biases: bool) -> SolutionRow {
+    let e = s.nav.euler();
+    let (sh, ch) = e.heading_rad.sin_cos();
+    // Tilt about the body's forward axis is roll, about its right axis pitch (to first order).
+    let sn = s.sigma_att_ned_rad;
+    let roll_sig = ((ch * sn.x).powi(2) + (sh * sn.y).powi(2)).sqrt();
+    let pitch_sig = ((sh * sn.x).powi(2) + (ch * sn.y).powi(2)).sqrt();
+    let nan3 = Vector3::repeat(f64::NAN);
+    SolutionRow {
+        time: t,
+        position: s.nav.geodetic(),
+        vel_ned_mps: s.nav.vel_ned_mps(),
+        euler: e,
+        sigma_pos_ned_m: s.sigma_pos_ned_m,
+        sigma_vel_ned_mps: s.sigma_vel_ned_mps,
+        sigma_euler_rad: Vector3::new(roll_sig, pitch_sig, sn.z),
+        status: match s.status {
+            Status::Initializing => FilterStatus::Aligning,
+            Status::Aligning => FilterStatus::NineState,
+            Status::Navigating => FilterStatus::Full,
+        },
+        gyro_bias_radps: if full_set_biases { s.gyro_bias_radps } else { nan3 },
+        accel_bias_mps2: if full_set_biases { s.accel_bias_mps2 } else { nan3 },
+    }
+}
+
+/// The GNSS velocity (NED) at `t` from the recording's fixes or separate velocities.
+fn gnss_velocity_at(rec: &Recording, t: GpsTime) -> Option<Vector3<f64>> {
+    nearest(&rec.fixes, t, |f| f.time, 1e-6)
+        .and_then(|f| f.vel_ned_mps)
+        .or_else(|| nearest(&rec.velocities, t, |v| v.time, 1e-6).map(|v| v.vel_ned_mps))
+}
+
+/// Run the navigator over the whole recording with a policy.
+pub fn run_full(rec: &Recording, nav: Navigator, policy: &Policy) -> Result<RunOutput, NavError> {
+    let mut s = Session::new(nav);
+    let mut rows = Vec::new();
+    let mut headings = Vec::new();
+    let mut full_from = None;
+    let end = rec.imu.last().map(|x| x.t_end).unwrap_or_default();
+    let fixes = rec.fixes.clone();
+    s.run_until(rec, end, policy, &fixes, &mut |nav, t| {
+        let Some(sol) = nav.solution() else { return };
+        if sol.status == Status::Navigating && full_from.is_none() {
+            full_from = Some(t);
+        }
+        rows.push(to_row(t, &sol, sol.status == Status::Navigating));
+        if let Some(v) = gnss_velocity_at(rec, t) {
+            headings.push(HeadingEpoch {
+                time: t,
+                ins_heading_rad: sol.nav.euler().heading_rad,
+                track_rad: v.y.atan2(v.x),
+                speed_mps: v.xy().norm(),
+            });
+        }
+    })?;
+    Ok(RunOutput {
+        rows,
+        headings,
+        counters: *s.nav.counters(),
+        first_motion: s.nav.first_motion(),
+        full_from,
+        measurement_errors: (s.log.measurement_errors, s.log.first_messages.clone()),
+    })
+}
+
+/// A solution compared with a reference.
+#[derive(Clone, Debug)]
+pub struct Comparison {
+    /// Epochs with a reference.
+    pub count: usize,
+    /// RMS of the position differences north, east, up, m.
+    pub rms_neu_m: [f64; 3],
+    /// Mean of the position differences north, east, up, m.
+    pub mean_neu_m: [f64; 3],
+    /// 95th percentile of the horizontal difference, m.
+    pub p95_horizontal_m: f64,
+    /// Attitude differences with the constant mounting offset removed, if the reference has attitude.
+    pub attitude: Option<AttitudeComparison>,
+}
+
+/// Compare solution rows with the reference from `from` on. For an antenna reference the rows' IMU
+/// positions are moved to the antenna with their own attitude and `antenna_lever_b_m`.
+pub fn compare(
+    rows: &[SolutionRow],
+    antenna_lever_b_m: &Vector3<f64>,
+    rec: &Recording,
+    from: GpsTime,
+) -> Option<Comparison> {
+    let kind = rec.reference_point.unwrap_or(ReferencePointKind::Imu);
+    let mut d = [Vec::new(), Vec::new(), Vec::new()];
+    let mut horiz = Vec::new();
+    let mut pairs = Vec::new();
+    for row in rows {
+        if row.time < from {
+            continue;
+        }
+        let Some(r) = rec.reference_at(row.time) else { continue };
+        let imu = earth::geodetic_to_ecef(&row.position);
+        let p = match kind {
+            ReferencePointKind::Antenna => {
+                let q_ne = earth::q_ne(row.position.lat_rad, row.position.lon_rad);
+                imu + q_ne * row.euler.to_quaternion() * antenna_lever_b_m
+            }
+            ReferencePointKind::Imu => imu,
+        };
+        let n = earth::ned_offset_m(&r.position, &p);
+        d[0].push(n.x);
+        d[1].push(n.y);
+        d[2].push(-n.z);
+        horiz.push(n.xy().norm());
+        if r.euler.roll_rad.is_finite() {
+            pairs.push((row.euler.to_quaternion(), r.euler.to_quaternion()));
+        }
+    }
+    if d[0].is_empty() {
+        return None;
+    }
+    horiz.sort_by(f64::total_cmp);
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    Some(Comparison {
+        count: d[0].len(),
+        rms_neu_m: [rms(&d[0]), rms(&d[1]), rms(&d[2])],
+        mean_neu_m: [mean(&d[0]), mean(&d[1]), mean(&d[2])],
+        p95_horizontal_m: crate::stats::percentile_sorted(&horiz, 0.95),
+        attitude: metrics::compare_attitude(&pairs),
+    })
+}
+
+/// Heading stability: the std of INS heading minus GNSS track over moving epochs after `from`, rad
+/// (sideslip and the mounting yaw are in it).
+pub fn heading_track_std_rad(out: &RunOutput, from: GpsTime, min_speed_mps: f64) -> Option<f64> {
+    let d: Vec<f64> = out
+        .headings
+        .iter()
+        .filter(|h| h.time >= from && h.speed_mps >= min_speed_mps)
+        .map(|h| wrap_pi(h.ins_heading_rad - h.track_rad))
+        .collect();
+    (!d.is_empty()).then(|| crate::stats::mean_std(&d).1)
+}
+
+/// Rotation of a NED covariance into NED from ECEF (helper for reports).
+pub fn ecef_to_ned_cov(p_e: &Matrix3<f64>, lat_rad: f64, lon_rad: f64) -> Matrix3<f64> {
+    let c = earth::c_ne(lat_rad, lon_rad);
+    c.transpose() * p_e * c
+}
