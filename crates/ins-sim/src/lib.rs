@@ -5,8 +5,14 @@
 //! whole navigator can be run and judged on data whose truth is known: [`trajectory`] (routes, exact
 //! position / velocity / attitude at any time), [`imu`] (SiIMU01, HG1700-class and consumer-MEMS error models,
 //! Allan deviation), [`gnss`] (RTK fixes, a Kepler GPS constellation, carrier phases, wheel speed) and
-//! [`drive`] (the bundle). **The error budget** reproduces the paper's INS ERROR ANALYSIS,
-//! Tables 3 to 6, in closed form and checks each row by simulation through `ins_core::Mechanizer`.
+//! [`drive`] (the bundle), [`adapt`] (the carrier phases as gnss-obs `ObsEpoch`s, the IMU samples as a
+//! SiIMU01 byte stream through the imu-siimu01 encoder). **The error budget**: [`budget`] reproduces the
+//! paper's INS ERROR ANALYSIS, Tables 3 to 6, in closed form beside the printed figures
+//! ([`budget_report`]); [`budget_sim`] checks each row by simulation through `ins_core::Mechanizer`;
+//! [`lincov`] is a linear covariance analysis of the outage error growth on the ins-kf filter, with each
+//! source's share.
+//!
+//! Examples: `cargo run -p ins-sim --example budget [-- --simulate]`, `--example lincov`, `--example drive`.
 //!
 //! ## Conventions (identical in every gins crate)
 //! - **Units**: SI inside; a bare `f64` in a public signature carries its unit in its name (`dt_s`,
