@@ -611,6 +611,35 @@ fn solution_malformed() {
 }
 
 #[test]
+fn large_files_parse_in_chunks_with_exact_line_numbers() {
+    // 40 000 rows (about 2 MB): parsed in parallel chunks; rows stay in order and errors keep their line.
+    let dir = scratch();
+    let n = 40_000;
+    let row = |k: usize| format!("{:.3},0.01,0.02,9.80,1e-5,2e-5,3e-5\r\n", 152143.0 + 0.1 * k as f64);
+    let head = "gps_sow_s,fx_mps2,fy_mps2,fz_mps2,wx_rads,wy_rads,wz_rads\r\n";
+    let good: String = std::iter::once(head.to_string()).chain((0..n).map(row)).collect();
+    let p = write(&dir, "big.csv", &good);
+    let d = kingston::read_imu(&p, &kingston_opts()).unwrap();
+    assert_eq!(d.samples.len(), n);
+    assert!(d.gaps.is_empty());
+    assert!(d.samples.windows(2).all(|w| (w[1].t_end - w[0].t_end - 0.1).abs() < 1e-9));
+    for bad_row in [1, 9_999, 23_456, n - 1] {
+        let text: String = std::iter::once(head.to_string())
+            .chain((0..n).map(|k| if k == bad_row { row(k).replace("9.80", "9.8x") } else { row(k) }))
+            .collect();
+        let p = write(&dir, "big-bad.csv", &text);
+        let e = kingston::read_imu(&p, &kingston_opts()).unwrap_err();
+        assert_names(&e, &p, bad_row + 2, "fz_mps2");
+    }
+    // the first error in file order wins, whichever chunk finishes first
+    let text: String = std::iter::once(head.to_string())
+        .chain((0..n).map(|k| if k == 30_000 || k == 5_000 { row(k).replace("0.02", "x") } else { row(k) }))
+        .collect();
+    let p = write(&dir, "big-two.csv", &text);
+    assert_names(&kingston::read_imu(&p, &kingston_opts()).unwrap_err(), &p, 5_002, "fy_mps2");
+}
+
+#[test]
 fn wrong_header_is_named() {
     let dir = scratch();
     let p = write(&dir, "imu.csv", "t,fx,fy,fz,wx,wy,wz\n152143.09,0,0,9.8,0,0,0\n");

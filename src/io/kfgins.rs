@@ -22,7 +22,7 @@ use super::{
 
 const COMMENTS: [char; 2] = ['#', '%'];
 
-fn table<T>(path: &Path, f: impl FnMut(&Line<'_>) -> Result<T, Error>) -> Result<Vec<T>, Error> {
+fn table<T: Send>(path: &Path, f: impl Fn(&Line<'_>) -> Result<T, Error> + Sync) -> Result<Vec<T>, Error> {
     let text = read_text(path)?;
     let rows = parse_table(path, &text, Sep::Whitespace, 0, &COMMENTS, f)?;
     if rows.is_empty() {

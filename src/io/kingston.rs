@@ -70,10 +70,10 @@ const OBS_COLS: [&str; 29] = [
     "tropo_corr_m",
 ];
 
-fn table<T>(
+fn table<T: Send>(
     path: &Path,
     cols: &[&'static str],
-    mut f: impl FnMut(&Line<'_>) -> Result<(usize, T), Error>,
+    f: impl Fn(&Line<'_>) -> Result<(usize, T), Error> + Sync,
 ) -> Result<Vec<(usize, T)>, Error> {
     let text = read_text(path)?;
     check_header(path, &text, cols)?;

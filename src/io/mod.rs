@@ -28,6 +28,7 @@ use std::path::{Path, PathBuf};
 
 use ins_core::{Euler, Geodetic, GpsTime, ImuSample};
 use nalgebra::{Rotation3, Vector3};
+use rayon::prelude::*;
 
 pub mod hygiene;
 pub mod kfgins;
@@ -325,12 +326,17 @@ pub(crate) struct Line<'a> {
 }
 
 /// Iterate the non-empty lines of `text` with their 1-based numbers, `\r` stripped.
+pub(crate) fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    lines_after(text, 0)
+}
+
+/// As [`lines`], for a text whose first line is line `lines_before + 1` of its file.
 ///
 /// A byte scan rather than `str::split('\n')`: for lines of 50-300 bytes the char searcher's setup costs more
-/// than the scan (measured: the split was a third of the read time of a 35 000-line IMU file).
-pub(crate) fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+/// than the scan (the split was a third of the read time of a 35 000-line IMU file).
+pub(crate) fn lines_after(text: &str, lines_before: usize) -> impl Iterator<Item = (usize, &str)> {
     let mut start = 0usize;
-    let mut no = 0usize;
+    let mut no = lines_before;
     let bytes = text.as_bytes();
     std::iter::from_fn(move || {
         while start < bytes.len() {
@@ -474,20 +480,82 @@ pub(crate) fn check_header(file: &Path, text: &str, expected: &[&str]) -> Result
     Ok(())
 }
 
+/// Texts longer than this are parsed in parallel chunks.
+const PARALLEL_MIN_BYTES: usize = 1 << 18;
+
 /// Parse every data line of a text table with `f`, skipping `skip_header` leading non-empty lines and lines
-/// starting with any of `comment` characters.
-pub(crate) fn parse_table<T>(
+/// starting with any of `comment` characters. Rows come back in file order; the error is the first in file
+/// order.
+///
+/// Large texts are cut at line ends into one chunk per rayon thread (two per core) and parsed in parallel:
+/// the lines are independent, and checks that need the previous row (time order) run afterwards on the rows.
+pub(crate) fn parse_table<T: Send>(
     file: &Path,
     text: &str,
     sep: Sep,
     skip_header: usize,
     comment: &[char],
-    mut f: impl FnMut(&Line<'_>) -> Result<T, Error>,
+    f: impl Fn(&Line<'_>) -> Result<T, Error> + Sync,
+) -> Result<Vec<T>, Error> {
+    // Skip the header lines: the body starts after the line end of the last of them.
+    let (body, lines_before) = if skip_header == 0 {
+        (text, 0)
+    } else {
+        match lines(text).nth(skip_header - 1) {
+            Some((no, l)) => {
+                // `l` is a sub-slice of `text`: its end offset is its start offset plus its length.
+                let end = l.as_ptr() as usize - text.as_ptr() as usize + l.len();
+                let start = text[end..].find('\n').map_or(text.len(), |i| end + i + 1);
+                (&text[start..], no)
+            }
+            None => return Ok(Vec::new()),
+        }
+    };
+    let chunks = 2 * rayon::current_num_threads();
+    if body.len() < PARALLEL_MIN_BYTES || chunks < 2 {
+        return parse_chunk(file, body, lines_before, sep, comment, &f);
+    }
+    let mut bounds = vec![0usize];
+    for k in 1..chunks {
+        let target = (body.len() * k / chunks).max(*bounds.last().unwrap_or(&0));
+        let b = body[target..].find('\n').map_or(body.len(), |i| target + i + 1);
+        if b > *bounds.last().unwrap_or(&0) && b < body.len() {
+            bounds.push(b);
+        }
+    }
+    bounds.push(body.len());
+    let pieces: Vec<&str> = bounds.windows(2).map(|w| &body[w[0]..w[1]]).collect();
+    let newlines: Vec<usize> = pieces.par_iter().map(|p| p.bytes().filter(|&b| b == b'\n').count()).collect();
+    let mut firsts = Vec::with_capacity(pieces.len());
+    let mut acc = lines_before;
+    for n in &newlines {
+        firsts.push(acc);
+        acc += n;
+    }
+    let parts: Vec<Result<Vec<T>, Error>> = pieces
+        .par_iter()
+        .zip(firsts.par_iter())
+        .map(|(p, first)| parse_chunk(file, p, *first, sep, comment, &f))
+        .collect();
+    let mut out = Vec::with_capacity(parts.iter().map(|p| p.as_ref().map_or(0, Vec::len)).sum());
+    for p in parts {
+        out.extend(p?);
+    }
+    Ok(out)
+}
+
+fn parse_chunk<T>(
+    file: &Path,
+    text: &str,
+    lines_before: usize,
+    sep: Sep,
+    comment: &[char],
+    f: &(impl Fn(&Line<'_>) -> Result<T, Error> + Sync),
 ) -> Result<Vec<T>, Error> {
     let mut out = Vec::with_capacity(text.len() / 64);
     let mut buf: Vec<&str> = Vec::with_capacity(32);
-    for (no, l) in lines(text).skip(skip_header) {
-        if l.trim_start().starts_with(comment) {
+    for (no, l) in lines_after(text, lines_before) {
+        if !comment.is_empty() && l.trim_start().starts_with(comment) {
             continue;
         }
         split_into(l, sep, &mut buf);

@@ -18,7 +18,7 @@ use nalgebra::Vector3;
 use super::kingston::check_lat_lon;
 use super::{
     Error, GnssFix, HeightDatum, ImuData, ImuReadOptions, Line, RateRow, Sep, check_header, check_increasing, lines,
-    parse_table, rates_to_samples, read_text, seconds_to_ns, split_into,
+    parse_table, rates_to_samples, read_text, seconds_to_ns,
 };
 
 /// Standard gravity, m/s^2, the unit "g" of the drive_0708 accelerometer output.
@@ -274,34 +274,31 @@ pub fn read_drive0708_imu_raw(csv: &Path, tag: &Path, opts: &ImuReadOptions) -> 
     let tag = read_time_tag(tag)?;
     let text = read_text(csv)?;
     const NAMES: [&str; 7] = ["acc_x_g", "acc_y_g", "acc_z_g", "gyro_x_dps", "gyro_y_dps", "gyro_z_dps", "imu_ms"];
-    let all: Vec<(usize, &str)> = lines(&text).collect();
-    if all.len() < 4 {
-        return Err(Error::Empty { file: csv.to_path_buf() });
-    }
-    let kept = &all[1..all.len() - 1];
-    let mut buf = Vec::with_capacity(8);
-    let mut parsed: Vec<(RateRow, u32)> = Vec::with_capacity(kept.len());
-    for &(no, text_line) in kept {
-        split_into(text_line, Sep::Comma, &mut buf);
-        let l = Line { file: csv, no, fields: &buf };
+    // Drop the last non-empty line (cut mid-line by the capture); `parse_table` drops the first as a header.
+    let body_end = text.trim_end().rfind('\n').unwrap_or(0);
+    let parsed = parse_table(csv, &text[..body_end], Sep::Comma, 1, &[], |l| {
         l.require(&NAMES)?;
         let ms = l.whole(6, "imu_ms", u32::MAX)?;
-        if let Some((prev, prev_ms)) = parsed.last() {
-            if ms <= *prev_ms {
-                let order = if ms == *prev_ms { super::TimeOrder::Duplicate } else { super::TimeOrder::Backwards };
-                return Err(Error::TimeOrder {
-                    file: csv.to_path_buf(),
-                    line: no,
-                    field: "imu_ms",
-                    order,
-                    time: GpsTime::from_nanos(ms as i64 * 1_000_000),
-                    previous: GpsTime::from_nanos(*prev_ms as i64 * 1_000_000),
-                    previous_line: prev.line,
-                });
-            }
-        }
         // The time is filled in below, once the counter span is known.
-        parsed.push((rate_row(&l, 0, GpsTime::EPOCH)?, ms));
+        Ok((rate_row(l, 0, GpsTime::EPOCH)?, ms))
+    })?;
+    if parsed.len() < 2 {
+        return Err(Error::Empty { file: csv.to_path_buf() });
+    }
+    for w in parsed.windows(2) {
+        let ((prev, prev_ms), (row, ms)) = (&w[0], &w[1]);
+        if ms <= prev_ms {
+            let order = if ms == prev_ms { super::TimeOrder::Duplicate } else { super::TimeOrder::Backwards };
+            return Err(Error::TimeOrder {
+                file: csv.to_path_buf(),
+                line: row.line,
+                field: "imu_ms",
+                order,
+                time: GpsTime::from_nanos(*ms as i64 * 1_000_000),
+                previous: GpsTime::from_nanos(*prev_ms as i64 * 1_000_000),
+                previous_line: prev.line,
+            });
+        }
     }
     let ms0 = parsed[0].1;
     let span_ms = (parsed[parsed.len() - 1].1 - ms0) as f64;
