@@ -181,6 +181,17 @@ impl SimulatedDrive {
         (s.geodetic(), s.vel_ned_mps(), s.euler())
     }
 
+    /// The IMU samples as a SiIMU01 serial byte stream (sensor axes = body axes, no output latency), with
+    /// the receive time of each frame's first byte.
+    pub fn siimu01_stream(&self) -> Result<crate::adapt::SiImuStream, Error> {
+        crate::adapt::siimu01_stream(&self.imu, &imu_siimu01::Mounting::identity(), 0, 25.0)
+    }
+
+    /// The carrier epochs as gnss-obs observation epochs (use with [`crate::adapt::tdcp_config`]).
+    pub fn obs_epochs(&self) -> Vec<gnss_obs::ObsEpoch> {
+        self.carrier.iter().map(CarrierEpoch::to_obs_epoch).collect()
+    }
+
     /// GPS time of the first motion.
     pub fn first_motion(&self) -> GpsTime {
         self.config.start.add_seconds(self.trajectory.first_motion_s())
