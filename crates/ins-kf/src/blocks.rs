@@ -21,6 +21,19 @@ pub enum Coupling {
     Accel,
 }
 
+/// The shape of a coupled block's sensor Jacobian, so the filter can skip the per-step
+/// [`StateBlock::sensor_jacobian`] call for the common cases.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum SensorStructure {
+    /// Anything: the filter calls [`StateBlock::sensor_jacobian`] at every IMU step.
+    General,
+    /// A bias triad: state `j` is the bias of axis `j` (`d(dw)/dx_j = e_j`), `dim() == 3`.
+    Bias,
+    /// Elements of the error matrix: state `j` is `M(i, k)` for the `j`-th pair `(i, k)`
+    /// (`d(dw)/dx_j = e_i * input_k`).
+    Elements(Vec<(usize, usize)>),
+}
+
 /// The estimated parameters a closed-loop correction may change besides the INS state and the IMU
 /// compensation. Every value here is an *estimate*; its error state is *estimate minus truth*, so a
 /// correction subtracts.
@@ -79,6 +92,11 @@ pub trait StateBlock: fmt::Debug + Send + Sync {
     fn sensor_jacobian(&self, input: &Vector3<f64>, out: &mut [Vector3<f64>]) {
         let _ = input;
         out.iter_mut().for_each(|c| *c = Vector3::zeros());
+    }
+    /// The shape of [`StateBlock::sensor_jacobian`], if it is one of the common ones (default
+    /// [`SensorStructure::General`]). Must agree with `sensor_jacobian`.
+    fn sensor_structure(&self) -> SensorStructure {
+        SensorStructure::General
     }
     /// Subtract the estimated error `dx` (length `dim()`) from whatever the block estimates (for sensor
     /// blocks: let the compensation absorb it). Do not call `imu.refresh()`; the filter does.
@@ -271,6 +289,9 @@ impl StateBlock for BiasBlock {
             Sensor::Accel => Coupling::Accel,
         }
     }
+    fn sensor_structure(&self) -> SensorStructure {
+        SensorStructure::Bias
+    }
     fn sensor_jacobian(&self, _input: &Vector3<f64>, out: &mut [Vector3<f64>]) {
         out[0] = Vector3::x();
         out[1] = Vector3::y();
@@ -345,6 +366,9 @@ impl StateBlock for MatrixBlock {
             Sensor::Gyro => Coupling::Gyro,
             Sensor::Accel => Coupling::Accel,
         }
+    }
+    fn sensor_structure(&self) -> SensorStructure {
+        SensorStructure::Elements(self.elements.clone())
     }
     fn sensor_jacobian(&self, input: &Vector3<f64>, out: &mut [Vector3<f64>]) {
         for (o, &(i, j)) in out.iter_mut().zip(&self.elements) {

@@ -6,7 +6,9 @@ use std::sync::Arc;
 use ins_core::{ImuCompensation, ImuSample, NavState, earth, skew};
 use nalgebra::{Cholesky, DMatrix, DVector, Matrix3, SVector, Vector3};
 
-use crate::blocks::{AuxParams, CloneBlock, CorrectionTarget, Coupling, NAV_STATES, StateBlock, StateLayout};
+use crate::blocks::{
+    AuxParams, CloneBlock, CorrectionTarget, Coupling, NAV_STATES, SensorStructure, StateBlock, StateLayout,
+};
 use crate::chi2::chi_square_quantile;
 use crate::{BlockId, Error, Measurement};
 
@@ -27,13 +29,13 @@ pub struct FilterConfig {
     /// When the covariance is propagated (default: every 1 s; an update always propagates first).
     pub propagation: PropagationInterval,
     /// Length of the sub-steps, s, over which the IMU-rate dynamics are averaged before they are applied to
-    /// the transition with a fourth-order Runge-Kutta step (default 0.1 s; 0 = every IMU step).
+    /// the transition with a fourth-order Runge-Kutta step (default 0.25 s, as accurate as every step, measured; 0 = every IMU step).
     pub dynamics_substep_s: f64,
 }
 
 impl Default for FilterConfig {
     fn default() -> Self {
-        Self { propagation: PropagationInterval::Seconds(1.0), dynamics_substep_s: 0.1 }
+        Self { propagation: PropagationInterval::Seconds(1.0), dynamics_substep_s: 0.25 }
     }
 }
 
@@ -95,6 +97,18 @@ struct SensorState {
     index: usize,
     coupling: Coupling,
     decay_per_s: f64,
+    jac: Jac,
+}
+
+/// How one coupled state's body-frame Jacobian is formed at each step.
+#[derive(Clone, Copy, Debug)]
+enum Jac {
+    /// `e_i`.
+    Axis(usize),
+    /// `e_i * input_k`.
+    Element(usize, usize),
+    /// Through the block's `sensor_jacobian`.
+    General,
 }
 
 /// The transition of the dynamic core (9 navigation states + the coupled sensor states) accumulated since
@@ -130,11 +144,22 @@ impl Accumulator {
             if c == Coupling::None {
                 continue;
             }
-            coupled_blocks.push((s.block.clone(), sensors.len()));
             let decay = s.block.correlation_time_s().map_or(0.0, |t| 1.0 / t);
-            maxd = maxd.max(s.block.dim());
-            for k in 0..s.block.dim() {
-                sensors.push(SensorState { index: s.offset + k, coupling: c, decay_per_s: decay });
+            let d = s.block.dim();
+            let structure = s.block.sensor_structure();
+            let jacs: Vec<Jac> = match structure {
+                SensorStructure::Bias if d == 3 => (0..3).map(Jac::Axis).collect(),
+                SensorStructure::Elements(e) if e.len() == d && e.iter().all(|&(i, k)| i < 3 && k < 3) => {
+                    e.iter().map(|&(i, k)| Jac::Element(i, k)).collect()
+                }
+                _ => {
+                    coupled_blocks.push((s.block.clone(), sensors.len()));
+                    maxd = maxd.max(d);
+                    vec![Jac::General; d]
+                }
+            };
+            for (k, jac) in jacs.into_iter().enumerate() {
+                sensors.push(SensorState { index: s.offset + k, coupling: c, decay_per_s: decay, jac });
             }
         }
         let m = sensors.len();
@@ -183,16 +208,29 @@ impl Accumulator {
         let fe = c * s.dv_mps;
         self.sub_fe += fe;
         self.sub_fe_t += fe * t_mid;
-        let w = s.dtheta_rad / dt;
-        let f = s.dv_mps / dt;
-        for (blk, first) in &self.coupled_blocks {
-            let d = blk.dim();
-            let input = if blk.coupling() == Coupling::Gyro { &w } else { &f };
-            blk.sensor_jacobian(input, &mut self.scratch[..d]);
-            for k in 0..d {
-                let b = c * (self.scratch[k] * dt);
-                self.sub_b[first + k] += b;
-                self.sub_b_t[first + k] += b * t_mid;
+        // Built-in shapes: C e_i dt (bias), C e_i (input_k dt) (matrix element), with input dt = dtheta or dv.
+        for (j, st) in self.sensors.iter().enumerate() {
+            let input = if st.coupling == Coupling::Gyro { &s.dtheta_rad } else { &s.dv_mps };
+            let b = match st.jac {
+                Jac::Axis(i) => c.column(i) * dt,
+                Jac::Element(i, k) => c.column(i) * input[k],
+                Jac::General => continue,
+            };
+            self.sub_b[j] += b;
+            self.sub_b_t[j] += b * t_mid;
+        }
+        if !self.coupled_blocks.is_empty() {
+            let w = s.dtheta_rad / dt;
+            let f = s.dv_mps / dt;
+            for (blk, first) in &self.coupled_blocks {
+                let d = blk.dim();
+                let input = if blk.coupling() == Coupling::Gyro { &w } else { &f };
+                blk.sensor_jacobian(input, &mut self.scratch[..d]);
+                for k in 0..d {
+                    let b = c * (self.scratch[k] * dt);
+                    self.sub_b[first + k] += b;
+                    self.sub_b_t[first + k] += b * t_mid;
+                }
             }
         }
     }
@@ -293,6 +331,10 @@ pub struct ErrorStateFilter {
     p: DMatrix<f64>,
     dx: DVector<f64>,
     acc: Accumulator,
+    /// Continuous process-noise PSD per state (diagonal of `Q_c`), cached from the layout.
+    qc: Vec<f64>,
+    /// `(p, dof, threshold)` of the chi-square gates used so far (the quantile costs microseconds).
+    gates: Vec<(f64, usize, f64)>,
     // Work buffers for the propagation.
     phi: DMatrix<f64>,
     tmp: DMatrix<f64>,
@@ -319,6 +361,8 @@ impl ErrorStateFilter {
         }
         let acc = Accumulator::new(&layout);
         Ok(Self {
+            qc: noise_psds(&layout),
+            gates: Vec::new(),
             layout,
             config,
             p,
@@ -451,38 +495,48 @@ impl ErrorStateFilter {
         }
         self.build_phi(t);
         let n = self.dim();
-        // Q_c diagonal.
-        let mut qc = DVector::zeros(n);
-        for s in self.layout.slots() {
-            for (k, q) in s.block.noise_psd().into_iter().enumerate() {
-                qc[s.offset + k] = q;
-            }
-        }
         // P <- Phi P Phi^T.
         self.tmp.gemm(1.0, &self.phi, &self.p, 0.0);
         self.phi.transpose_to(&mut self.phi_t);
         self.p.gemm(1.0, &self.tmp, &self.phi_t, 0.0);
-        // + (Phi Q_c Phi^T + Q_c) T/2: Phi diag(q) Phi^T, summing only over the noisy states.
+        // + (Phi Q_c Phi^T + Q_c) T/2, Q_c diagonal: a rank-one term per noisy state, over the non-zero
+        // entries of its column of Phi (at most the nine navigation rows and itself).
+        let mut support = [0usize; NAV_STATES + 1];
+        for (i, v) in support.iter_mut().enumerate().take(NAV_STATES) {
+            *v = i;
+        }
         for k in 0..n {
-            let q = qc[k];
+            let q = self.qc[k];
             if q == 0.0 {
                 continue;
             }
+            let w = 0.5 * t * q;
             let c = self.phi.column(k);
-            for j in 0..n {
-                let cj = c[j] * q * 0.5 * t;
-                if cj == 0.0 {
-                    continue;
-                }
-                for i in 0..n {
+            // Phi's column k is non-zero only in the navigation rows and (for k >= 9) its own row.
+            support[NAV_STATES] = k;
+            let len = if k < NAV_STATES { NAV_STATES } else { NAV_STATES + 1 };
+            for &j in &support[..len] {
+                let cj = c[j] * w;
+                for &i in &support[..len] {
                     self.p[(i, j)] += c[i] * cj;
                 }
             }
-            self.p[(k, k)] += 0.5 * t * q;
+            self.p[(k, k)] += w;
         }
         symmetrize(&mut self.p);
         self.dx = &self.phi * &self.dx;
         self.acc.restart();
+    }
+
+    fn gate_threshold(&mut self, p: f64, dof: usize) -> Result<f64, Error> {
+        if let Some(g) = self.gates.iter().find(|g| g.0 == p && g.1 == dof) {
+            return Ok(g.2);
+        }
+        let x = chi_square_quantile(p, dof)?;
+        if self.gates.len() < 64 {
+            self.gates.push((p, dof, x));
+        }
+        Ok(x)
     }
 
     /// Build the full `H` and check the measurement. Returns `H`.
@@ -541,12 +595,14 @@ impl ErrorStateFilter {
         let h = self.jacobian(m)?;
         let threshold = match gate {
             Gate::None => f64::INFINITY,
-            Gate::ChiSquare(p) => chi_square_quantile(p, m.innovation.len())?,
+            Gate::ChiSquare(p) => self.gate_threshold(p, m.innovation.len())?,
         };
         self.propagate_covariance();
         let r = &m.innovation - &h * &self.dx;
-        let pht = &self.p * h.transpose();
-        let mut s = &h * &pht + &m.noise_cov;
+        let h_t = h.transpose();
+        // H P (m x n); S = H P H^T + R.
+        let hp = &h * &self.p;
+        let mut s = &hp * &h_t + &m.noise_cov;
         symmetrize(&mut s);
         let chol = Cholesky::new(s.clone()).ok_or(Error::NotPositiveDefinite { quantity: "innovation covariance" })?;
         let nis = r.dot(&chol.solve(&r));
@@ -565,17 +621,20 @@ impl ErrorStateFilter {
                 dx: DVector::zeros(n),
             });
         }
-        // K^T = S^-1 (P H^T)^T.
-        let k = chol.solve(&pht.transpose()).transpose();
+        // K^T = S^-1 H P.
+        let k_t = chol.solve(&hp);
+        let k = k_t.transpose();
         let ddx = &k * &r;
-        // Joseph form via low rank: A = I - K H; A P = P - K (H P) = P - K pht^T; (A P) A^T = Y - (Y H^T) K^T.
-        let y = &self.p - &k * pht.transpose();
-        let yht = &y * h.transpose();
-        let mut pn = &y - &yht * k.transpose();
+        // Joseph form through the low-rank factors: Y = (I - K H) P = P - K (H P);
+        // P' = Y (I - K H)^T + K R K^T = Y - (Y H^T) K^T + (K R) K^T.
+        self.tmp.copy_from(&self.p);
+        self.tmp.gemm(-1.0, &k, &hp, 1.0);
+        let yht = &self.tmp * &h_t;
         let kr = &k * &m.noise_cov;
-        pn += &kr * k.transpose();
-        symmetrize(&mut pn);
-        self.p = pn;
+        self.p.copy_from(&self.tmp);
+        self.p.gemm(-1.0, &yht, &k_t, 1.0);
+        self.p.gemm(1.0, &kr, &k_t, 1.0);
+        symmetrize(&mut self.p);
         self.dx += &ddx;
         Ok(UpdateReport { label: m.label, innovation: r, innovation_cov: s, nis, threshold, rejected: false, dx: ddx })
     }
@@ -608,6 +667,7 @@ impl ErrorStateFilter {
     fn install(&mut self, layout: StateLayout, p: DMatrix<f64>, dx: DVector<f64>) {
         let n = layout.dim();
         self.acc = Accumulator::new(&layout);
+        self.qc = noise_psds(&layout);
         self.layout = layout;
         self.p = p;
         self.dx = dx;
@@ -715,6 +775,16 @@ impl ErrorStateFilter {
         *aux = a2;
         Ok(())
     }
+}
+
+fn noise_psds(layout: &StateLayout) -> Vec<f64> {
+    let mut q = vec![0.0; layout.dim()];
+    for s in layout.slots() {
+        for (k, v) in s.block.noise_psd().into_iter().enumerate() {
+            q[s.offset + k] = v;
+        }
+    }
+    q
 }
 
 fn symmetrize(p: &mut DMatrix<f64>) {

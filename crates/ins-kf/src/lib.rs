@@ -28,7 +28,7 @@
 //! ## How the filter runs
 //! - [`ErrorStateFilter::accumulate`] at every IMU step (navigation state at the step's start, compensated
 //!   sample): the step's `C_b^e`, `f^e dt` and sensor couplings are summed; every
-//!   [`FilterConfig::dynamics_substep_s`] (default 0.1 s) the averaged `F` advances the transition of the
+//!   [`FilterConfig::dynamics_substep_s`] (default 0.25 s) the averaged `F` advances the transition of the
 //!   dynamic core (9 navigation states + coupled sensor states) with a fourth-order Runge-Kutta step.
 //! - [`ErrorStateFilter::propagate_covariance`] (automatically per [`FilterConfig::propagation`], and before
 //!   every update or layout change) applies `P <- Phi P Phi^T + Q_d`.
@@ -107,7 +107,7 @@ mod filter;
 
 pub use blocks::{
     AuxParams, BiasBlock, CorrectionTarget, Coupling, ErrorModel, LayoutConfig, MatrixBlock, NAV_STATES, NavBlock,
-    ParamBlock, Sensor, Slot, StateBlock, StateLayout, StateSet,
+    ParamBlock, Sensor, SensorStructure, Slot, StateBlock, StateLayout, StateSet,
 };
 pub use chi2::{chi_square_cdf, chi_square_quantile};
 pub use error::Error;

@@ -117,7 +117,7 @@ fn nav0() -> NavState {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
 
     #[test]
     fn covariance_stays_psd_and_kept_states_keep_covariance(ops in prop::collection::vec(op(), 1..25)) {

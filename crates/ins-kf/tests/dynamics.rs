@@ -270,5 +270,9 @@ fn substep_length_costs_little() {
     let (_, fine) = worst_relative(&analytic_phi(&l, &c, 0.1).rows(0, 9).into_owned(), &num, &d);
     let (_, coarse) = worst_relative(&analytic_phi(&l, &c, 1.0).rows(0, 9).into_owned(), &num, &d);
     println!("worst relative error: every step {every:.2e}, substep 0.1 s {fine:.2e}, 1 s {coarse:.2e}");
+    for sub in [0.2, 0.25, 0.5] {
+        let (_, e) = worst_relative(&analytic_phi(&l, &c, sub).rows(0, 9).into_owned(), &num, &d);
+        println!("substep {sub} s: {e:.2e}");
+    }
     assert!(every < 1e-3 && fine < 1e-3 && coarse < 5e-3);
 }
