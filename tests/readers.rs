@@ -601,6 +601,27 @@ fn solution_round_trip() {
 }
 
 #[test]
+fn solution_row_from_state() {
+    let here = Geodetic::from_degrees(40.0966, -105.1474, 1584.5);
+    let t = GpsTime::from_week_sow(2374, 243300.25).unwrap();
+    let e = Euler::from_degrees(1.0, -2.0, 185.0);
+    let s = ins_core::NavState::from_geodetic(t, &here, &Vector3::new(3.0, -4.0, 0.5), &e);
+    let r = SolutionRow::from_state(&s, FilterStatus::NineState);
+    assert_eq!(r.time, t);
+    assert_relative_eq!(r.position.lat_rad, here.lat_rad, epsilon = 1e-12);
+    assert_relative_eq!(r.position.height_m, here.height_m, epsilon = 1e-6);
+    assert_relative_eq!(r.vel_ned_mps, Vector3::new(3.0, -4.0, 0.5), epsilon = 1e-9);
+    assert_relative_eq!(ins_core::attitude::wrap_pi(r.euler.heading_rad - e.heading_rad), 0.0, epsilon = 1e-12);
+    assert!(r.sigma_pos_ned_m.x.is_nan() && r.gyro_bias_radps.z.is_nan());
+    // NaNs are written as `nan` and read back as NaN
+    let mut text = solution::HEADER.join(",") + "\n";
+    solution::format_row(&mut text, &r);
+    assert!(text.contains(",9-state,nan,nan,nan,"), "{text}");
+    let back = solution::parse_solution(Path::new("mem"), &text).unwrap();
+    assert!(back[0].sigma_euler_rad.iter().all(|v| v.is_nan()));
+}
+
+#[test]
 fn solution_malformed() {
     run_case(&case("solution"));
     let dir = scratch();

@@ -23,6 +23,25 @@
 //! - [`kfgins`]: the KF-GINS text formats (IMU increments, GNSS positions with sigmas, truth `.nav`);
 //! - [`solution`]: the per-epoch solution CSV gins writes (and reads back for comparisons);
 //! - [`hygiene`]: checks of an IMU stream (gaps, duplicate and backwards time stamps).
+//!
+//! ```
+//! use gins::io::{kfgins, sensor_to_body, ImuReadOptions};
+//! let dir = std::env::temp_dir().join(format!("gins-io-doc-{}", std::process::id()));
+//! std::fs::create_dir_all(&dir)?;
+//! // KF-GINS increments at 200 Hz from a sensor mounted upside down (x forward, y left, z up).
+//! let path = dir.join("imu.txt");
+//! std::fs::write(&path, "456300.000 0 0 1e-5 0 0 0.049\n456300.005 0 0 1e-5 0 0 0.049\n")?;
+//! let opts = ImuReadOptions { c_sb: sensor_to_body(std::f64::consts::PI, 0.0, 0.0), gps_week: 2017, ..Default::default() };
+//! let imu = kfgins::read_imu(&path, &opts)?;
+//! assert_eq!(imu.samples.len(), 2);
+//! assert!((imu.samples[1].dv_mps.z + 0.049).abs() < 1e-12); // up in the sensor is -down in FRD
+//! assert!((imu.samples[1].dt_s - 0.005).abs() < 1e-12);
+//! // A damaged line is an error that names the file, the line and the field.
+//! std::fs::write(&path, "456300.000 0 0 1e-5 0 0 0.049\n456300.005 0 0 abc 0 0 0.049\n")?;
+//! let msg = kfgins::read_imu(&path, &opts).unwrap_err().to_string();
+//! assert!(msg.contains("imu.txt:2") && msg.contains("`dtheta_z`") && msg.contains("abc"), "{msg}");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use std::path::{Path, PathBuf};
 

@@ -37,7 +37,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
-use ins_core::{Euler, Geodetic, GpsTime, NS_PER_WEEK};
+use ins_core::{Euler, Geodetic, GpsTime, NS_PER_WEEK, NavState};
 use nalgebra::Vector3;
 
 use super::{Error, Line, Sep, check_header, check_increasing, parse_table, read_text, seconds_to_ns};
@@ -137,6 +137,26 @@ pub struct SolutionRow {
     pub gyro_bias_radps: Vector3<f64>,
     /// Estimated accelerometer biases (body x, y, z), m/s^2 (NaN when not estimated).
     pub accel_bias_mps2: Vector3<f64>,
+}
+
+impl SolutionRow {
+    /// A row holding the navigation state, with every sigma and bias NaN ("not estimated") for the caller to
+    /// fill in from the filter.
+    pub fn from_state(state: &NavState, status: FilterStatus) -> Self {
+        let nan = Vector3::repeat(f64::NAN);
+        Self {
+            time: state.time,
+            position: state.geodetic(),
+            vel_ned_mps: state.vel_ned_mps(),
+            euler: state.euler(),
+            sigma_pos_ned_m: nan,
+            sigma_vel_ned_mps: nan,
+            sigma_euler_rad: nan,
+            status,
+            gyro_bias_radps: nan,
+            accel_bias_mps2: nan,
+        }
+    }
 }
 
 const RADPS_PER_DEG_PER_H: f64 = core::f64::consts::PI / 180.0 / 3600.0;
