@@ -21,7 +21,7 @@ usage:
   gins compare CONFIG [--solution FILE]
                                 compare a solution CSV with the configuration's reference
   gins sweep CONFIG [--variants 0sv,2sv,3sv,wp,2sv_wp,3sv_wp,nhc,nhc_wp] [--states 15,18]
-                    [--length S] [--step S] [--drift] [--out DIR]
+                    [--length S] [--step S] [--drift | --drift-velocity] [--out DIR]
                                 the outage sweep of ../shared/bench/SWEEP-PROTOCOL.md
   gins budget                   the paper's error budget (Tables 5 and 6) next to its printed figures
   gins help                     this text
@@ -180,7 +180,7 @@ fn cmd_compare(args: &[String]) -> Result<(), String> {
 
 fn cmd_sweep(args: &[String]) -> Result<(), String> {
     let (run, rest) = load_config(args, true)?;
-    check_options(rest, &["--variants", "--states", "--length", "--step", "--out"], &["--drift"])?;
+    check_options(rest, &["--variants", "--states", "--length", "--step", "--out"], &["--drift", "--drift-velocity"])?;
     let variants: Vec<Variant> = match option(rest, "--variants")? {
         Some(list) => list
             .split(',')
@@ -205,7 +205,12 @@ fn cmd_sweep(args: &[String]) -> Result<(), String> {
     if !(cfg.outage_s > 0.0 && cfg.step_s > 0.0) {
         return Err("--length and --step must be positive".into());
     }
-    let kind = if rest.iter().any(|a| a == "--drift") { ErrorKind::Drift } else { ErrorKind::EndError };
+    let velocity_drift = rest.iter().any(|a| a == "--drift-velocity");
+    if velocity_drift {
+        cfg.drift_reference = sweep::DriftReference::Velocity;
+    }
+    let kind =
+        if velocity_drift || rest.iter().any(|a| a == "--drift") { ErrorKind::Drift } else { ErrorKind::EndError };
     let out_dir = option(rest, "--out")?.map(PathBuf::from).unwrap_or_else(|| {
         run.config
             .output
@@ -216,7 +221,15 @@ fn cmd_sweep(args: &[String]) -> Result<(), String> {
             .join(format!("sweep-{}", run.recording.name))
     });
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
-    let t0 = run.recording.imu.first().map(|s| s.t_start()).ok_or("no IMU samples")?;
+    // T0: the first whole GPS second with a fix after the IMU starts (outages then start on fix epochs).
+    let imu0 = run.recording.imu.first().map(|s| s.t_start()).ok_or("no IMU samples")?;
+    let t0 = run
+        .recording
+        .fixes
+        .iter()
+        .map(|f| f.time.add_nanos(500_000_000).floor_second())
+        .find(|&t| t > imu0)
+        .ok_or("no GNSS fix after the IMU starts")?;
     let mut named = Vec::new();
     let t = Instant::now();
     for n in states {

@@ -123,11 +123,31 @@ pub struct SweepConfig {
     pub warmup_s: f64,
     /// Only outages that start while the navigator is in its full state set are counted (others skipped).
     pub require_navigating: bool,
+    /// What the drift is measured against.
+    pub drift_reference: DriftReference,
+}
+
+/// The reference displacement over an outage that the drift is measured against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DriftReference {
+    /// The protocol's: `p_ref(t_k + L) - p_ref(t_k)`.
+    Position,
+    /// The reference velocity integrated over the outage (composite Simpson / trapezoid at the reference
+    /// rate). For references whose positions step at their own GNSS updates (NovAtel INSPVA in Kingston:
+    /// 0.34 m RMS over 10 s even at rest) while their velocity is smooth. Beyond the protocol; reported as
+    /// such.
+    Velocity,
 }
 
 impl Default for SweepConfig {
     fn default() -> Self {
-        Self { outage_s: 10.0, step_s: 1.0, warmup_s: 120.0, require_navigating: true }
+        Self {
+            outage_s: 10.0,
+            step_s: 1.0,
+            warmup_s: 120.0,
+            require_navigating: true,
+            drift_reference: DriftReference::Position,
+        }
     }
 }
 
@@ -197,6 +217,37 @@ pub fn outage_satellites(
     tdcp::select_satellites(&epochs, k, lock_tol_s)
 }
 
+/// The reference's displacement over `[t0, t1]` from its velocity (NED at the start), by composite Simpson
+/// over equally spaced reference epochs (trapezoid if their number is odd); `None` if an epoch is missing.
+pub fn reference_displacement_ned(rec: &Recording, t0: GpsTime, t1: GpsTime) -> Option<nalgebra::Vector3<f64>> {
+    let i0 = rec.reference.partition_point(|r| r.time < t0.add_seconds(-0.02));
+    let i1 = rec.reference.partition_point(|r| r.time <= t1.add_seconds(0.02));
+    let pts = rec.reference.get(i0..i1)?;
+    if pts.len() < 2
+        || pts[0].time.seconds_since(t0).abs() > 0.02
+        || pts[pts.len() - 1].time.seconds_since(t1).abs() > 0.02
+    {
+        return None;
+    }
+    let n = pts.len() - 1;
+    let h = t1.seconds_since(t0) / n as f64;
+    for w in pts.windows(2) {
+        if (w[1].time.seconds_since(w[0].time) - h).abs() > 0.02 {
+            return None;
+        }
+    }
+    let v = |i: usize| pts[i].vel_ned_mps;
+    if n % 2 == 0 {
+        let mut acc = v(0) + v(n);
+        for i in 1..n {
+            acc += v(i) * if i % 2 == 1 { 4.0 } else { 2.0 };
+        }
+        Some(acc * (h / 3.0))
+    } else {
+        Some((1..=n).map(|i| (v(i - 1) + v(i)) * (0.5 * h)).sum())
+    }
+}
+
 /// Run one outage from its checkpoint (the session at `t_start`, all GNSS used up to and including it).
 fn run_outage(
     checkpoint: &Session,
@@ -230,10 +281,27 @@ fn run_outage(
     let _ = s.nav.end_carrier();
     let Some(e) = error_neu(&s.nav, rec, t_end) else { return Ok(None) };
     let sig = s.nav.position_sigma_ned_m().unwrap_or_default();
+    let drift = match cfg.drift_reference {
+        DriftReference::Position => [e[0] - e0[0], e[1] - e0[1], e[2] - e0[2]],
+        DriftReference::Velocity => {
+            let kind = rec.reference_point.unwrap_or(ReferencePointKind::Imu);
+            let (Some(p0), Some(p1), Some(r0), Some(disp)) = (
+                nav_point(&checkpoint.nav, kind),
+                nav_point(&s.nav, kind),
+                rec.reference_at(t_start),
+                reference_displacement_ned(rec, t_start, t_end),
+            ) else {
+                return Ok(None);
+            };
+            let c_en = earth::c_ne(r0.position.lat_rad, r0.position.lon_rad).transpose();
+            let d = c_en * (p1 - p0) - disp;
+            [d.x, d.y, -d.z]
+        }
+    };
     Ok(Some(OutageResult {
         start_sow_s: t_start.sow_s(),
         end_error_neu_m: e,
-        drift_neu_m: [e[0] - e0[0], e[1] - e0[1], e[2] - e0[2]],
+        drift_neu_m: drift,
         sigma_neu_m: [sig.x, sig.y, sig.z],
     }))
 }
