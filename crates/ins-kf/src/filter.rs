@@ -598,11 +598,54 @@ impl ErrorStateFilter {
             Gate::ChiSquare(p) => self.gate_threshold(p, m.innovation.len())?,
         };
         self.propagate_covariance();
-        let r = &m.innovation - &h * &self.dx;
+        self.update_dense(m.label, &m.innovation, &h, &m.noise_cov, threshold)
+    }
+
+    /// Update row by row: the rows are first decorrelated with the Cholesky factor `L` of `R`
+    /// (`dz' = L^-1 dz`, `H' = L^-1 H`, `R' = I`), then each row is a scalar update with its own gate
+    /// (one degree of freedom) and its own report. Equivalent to [`ErrorStateFilter::update`] when nothing
+    /// is rejected (to rounding); a rejected row leaves the others in. Checks as `update`; on an error in
+    /// the measurement nothing changes.
+    pub fn update_sequential(&mut self, m: &Measurement, gate: Gate) -> Result<Vec<UpdateReport>, Error> {
+        let h = self.jacobian(m)?;
+        let threshold = match gate {
+            Gate::None => f64::INFINITY,
+            Gate::ChiSquare(p) => self.gate_threshold(p, 1)?,
+        };
+        let l = Cholesky::new(m.noise_cov.clone())
+            .ok_or(Error::NotPositiveDefinite { quantity: "measurement noise covariance" })?
+            .l();
+        let dz = l
+            .solve_lower_triangular(&m.innovation)
+            .ok_or(Error::NotPositiveDefinite { quantity: "measurement noise covariance" })?;
+        let hd = l
+            .solve_lower_triangular(&h)
+            .ok_or(Error::NotPositiveDefinite { quantity: "measurement noise covariance" })?;
+        self.propagate_covariance();
+        let one = DMatrix::identity(1, 1);
+        let mut out = Vec::with_capacity(dz.len());
+        for i in 0..dz.len() {
+            let hi = hd.rows(i, 1).into_owned();
+            let zi = DVector::from_element(1, dz[i]);
+            out.push(self.update_dense(m.label, &zi, &hi, &one, threshold)?);
+        }
+        Ok(out)
+    }
+
+    /// The update proper, on a checked measurement with the covariance already propagated.
+    fn update_dense(
+        &mut self,
+        label: &'static str,
+        innovation: &DVector<f64>,
+        h: &DMatrix<f64>,
+        noise_cov: &DMatrix<f64>,
+        threshold: f64,
+    ) -> Result<UpdateReport, Error> {
+        let r = innovation - h * &self.dx;
         let h_t = h.transpose();
         // H P (m x n); S = H P H^T + R.
-        let hp = &h * &self.p;
-        let mut s = &hp * &h_t + &m.noise_cov;
+        let hp = h * &self.p;
+        let mut s = &hp * &h_t + noise_cov;
         symmetrize(&mut s);
         let chol = Cholesky::new(s.clone()).ok_or(Error::NotPositiveDefinite { quantity: "innovation covariance" })?;
         let nis = r.dot(&chol.solve(&r));
@@ -612,7 +655,7 @@ impl ErrorStateFilter {
         let n = self.dim();
         if nis > threshold {
             return Ok(UpdateReport {
-                label: m.label,
+                label,
                 innovation: r,
                 innovation_cov: s,
                 nis,
@@ -630,13 +673,13 @@ impl ErrorStateFilter {
         self.tmp.copy_from(&self.p);
         self.tmp.gemm(-1.0, &k, &hp, 1.0);
         let yht = &self.tmp * &h_t;
-        let kr = &k * &m.noise_cov;
+        let kr = &k * noise_cov;
         self.p.copy_from(&self.tmp);
         self.p.gemm(-1.0, &yht, &k_t, 1.0);
         self.p.gemm(1.0, &kr, &k_t, 1.0);
         symmetrize(&mut self.p);
         self.dx += &ddx;
-        Ok(UpdateReport { label: m.label, innovation: r, innovation_cov: s, nis, threshold, rejected: false, dx: ddx })
+        Ok(UpdateReport { label, innovation: r, innovation_cov: s, nis, threshold, rejected: false, dx: ddx })
     }
 
     /// Add blocks at the end of the layout with their priors (from [`StateBlock::prior_sigma`], uncorrelated

@@ -326,3 +326,44 @@ fn gate_rejects_outliers_and_leaves_the_filter_untouched() {
     assert!((r.nis - nis).abs() < 1e-12);
     assert!(kf.block_sigma(BlockId::Position).unwrap().iter().all(|s| *s < 0.1));
 }
+
+/// Sequential rows (decorrelated through the Cholesky factor of R) give the batch result, and gate per row.
+#[test]
+fn sequential_update_equals_batch() {
+    let mut a = filter15();
+    // Correlate the states first with one update on position and attitude.
+    let pre = Measurement {
+        label: "pre",
+        innovation: DVector::from_column_slice(&[1.0, -2.0]),
+        jacobian: vec![
+            (BlockId::Position, DMatrix::from_row_slice(2, 3, &[1.0, 0.0, 0.0, 0.0, 1.0, 1.0])),
+            (BlockId::Attitude, DMatrix::from_row_slice(2, 3, &[0.0, 5.0, 0.0, 0.0, 0.0, 9.0])),
+        ],
+        noise_cov: DMatrix::from_row_slice(2, 2, &[1.0, 0.3, 0.3, 2.0]),
+    };
+    a.update(&pre, Gate::None).unwrap();
+    let mut b = a.clone();
+    let m = Measurement {
+        label: "corr",
+        innovation: DVector::from_column_slice(&[0.5, 0.2, -0.4]),
+        jacobian: vec![
+            (BlockId::Position, DMatrix::identity(3, 3)),
+            (BlockId::Velocity, DMatrix::identity(3, 3) * 2.0),
+        ],
+        noise_cov: DMatrix::from_row_slice(3, 3, &[0.5, 0.1, 0.0, 0.1, 0.4, -0.05, 0.0, -0.05, 0.3]),
+    };
+    let rb = a.update(&m, Gate::None).unwrap();
+    let rs = b.update_sequential(&m, Gate::None).unwrap();
+    assert_eq!(rs.len(), 3);
+    let scale = a.covariance().abs().max();
+    assert!((a.covariance() - b.covariance()).abs().max() < 1e-12 * scale);
+    assert!((a.error_state() - b.error_state()).norm() < 1e-12 * a.error_state().norm());
+    // Batch NIS = sum of the sequential (decorrelated, conditioned) NIS values.
+    let sum: f64 = rs.iter().map(|r| r.nis).sum();
+    assert!((rb.nis - sum).abs() < 1e-10 * rb.nis);
+
+    // One outlier row is rejected alone.
+    let mut c = filter15();
+    let out = c.update_sequential(&pos_fix([0.5, 500.0, -0.3], 1.0), Gate::ChiSquare(0.999)).unwrap();
+    assert_eq!(out.iter().map(|r| r.rejected).collect::<Vec<_>>(), vec![false, true, false]);
+}
