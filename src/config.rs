@@ -638,7 +638,8 @@ impl RunConfig {
                 return Err(self.bad(format!("`{k}` = {v}: must be finite")));
             }
         }
-        if self.imu.time_offset_s.abs() > 10.0 || self.gnss.time_offset_s.abs() > 10.0 {
+        let wheel_offset_s = self.wheel.map_or(0.0, |w| w.time_offset_s);
+        if [self.imu.time_offset_s, self.gnss.time_offset_s, wheel_offset_s].iter().any(|o| o.abs() > 10.0) {
             return Err(self.bad("time offsets over 10 s are not offsets but wrong files".into()));
         }
         for (k, o) in [
