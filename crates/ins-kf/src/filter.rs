@@ -333,6 +333,8 @@ pub struct ErrorStateFilter {
     acc: Accumulator,
     /// Continuous process-noise PSD per state (diagonal of `Q_c`), cached from the layout.
     qc: Vec<f64>,
+    /// `(index, 1 / tau)` of the decoupled Gauss-Markov states, cached from the layout.
+    decoupled_decay: Vec<(usize, f64)>,
     /// `(p, dof, threshold)` of the chi-square gates used so far (the quantile costs microseconds).
     gates: Vec<(f64, usize, f64)>,
     // Work buffers for the propagation.
@@ -362,6 +364,7 @@ impl ErrorStateFilter {
         let acc = Accumulator::new(&layout);
         Ok(Self {
             qc: noise_psds(&layout),
+            decoupled_decay: decoupled_decay(&layout),
             gates: Vec::new(),
             layout,
             config,
@@ -434,8 +437,26 @@ impl ErrorStateFilter {
     /// and `sample` the *compensated* increments over it (what the mechanizer integrates). Cheap (a few
     /// tens of ns); the covariance is propagated per [`FilterConfig::propagation`].
     pub fn accumulate(&mut self, nav: &NavState, sample: &ImuSample) -> Result<(), Error> {
-        sample.validate()?;
-        nav.validate()?;
+        // Cheap check first (one sum): finite numbers, a valid interval, a unit quaternion. Only if it fails
+        // do the full ins-core checks run, to name the culprit.
+        let q = nav.att_be.quaternion();
+        let sum = sample.dt_s
+            + sample.dtheta_rad.sum()
+            + sample.dv_mps.sum()
+            + nav.pos_e_m.sum()
+            + nav.vel_e_mps.sum()
+            + q.coords.sum();
+        let quick = sum.is_finite()
+            && sample.dt_s > 0.0
+            && sample.dt_s <= ins_core::MAX_SAMPLE_INTERVAL_S
+            && (q.norm_squared() - 1.0).abs() < 1e-6;
+        if !quick {
+            sample.validate()?;
+            nav.validate()?;
+            if !sum.is_finite() {
+                return Err(Error::NonFinite { quantity: "navigation state or IMU sample", value: sum });
+            }
+        }
         self.acc.add(nav, sample);
         if self.acc.sub_dt >= self.config.dynamics_substep_s {
             self.acc.flush_substep();
@@ -460,16 +481,9 @@ impl ErrorStateFilter {
     fn build_phi(&mut self, t: f64) {
         self.phi.fill(0.0);
         self.phi.fill_diagonal(1.0);
-        // Decoupled blocks: exp(-T / tau) on the diagonal.
-        for s in self.layout.slots() {
-            if s.block.coupling() == Coupling::None {
-                if let Some(tau) = s.block.correlation_time_s() {
-                    let e = (-t / tau).exp();
-                    for k in 0..s.block.dim() {
-                        self.phi[(s.offset + k, s.offset + k)] = e;
-                    }
-                }
-            }
+        // Decoupled Gauss-Markov states: exp(-T / tau) on the diagonal.
+        for &(i, rate) in &self.decoupled_decay {
+            self.phi[(i, i)] = (-t * rate).exp();
         }
         // The dynamic core.
         for (col, v) in self.acc.nav_rows.iter().enumerate() {
@@ -711,6 +725,7 @@ impl ErrorStateFilter {
         let n = layout.dim();
         self.acc = Accumulator::new(&layout);
         self.qc = noise_psds(&layout);
+        self.decoupled_decay = decoupled_decay(&layout);
         self.layout = layout;
         self.p = p;
         self.dx = dx;
@@ -778,46 +793,55 @@ impl ErrorStateFilter {
     /// compensation is refreshed, `dx` is set to zero and the covariance transformed with the reset Jacobian:
     /// identity except `d psi_new / d psi = I - [psi_hat x] / 2` (the second-order term of composing the
     /// correction rotation with the remaining error). The other states are additive, so their reset Jacobian
-    /// is exactly the identity. On error nothing changes.
+    /// is exactly the identity. On error (a non-finite estimate, a correction ins-core refuses) nothing
+    /// changes, except that a pending propagation has been applied.
     pub fn apply_correction(
         &mut self,
         nav: &mut NavState,
         imu: &mut ImuCompensation,
         aux: &mut AuxParams,
     ) -> Result<(), Error> {
+        self.propagate_covariance();
         check_finite_slice("error estimate", self.dx.as_slice())?;
-        let pending = self.pending_s() > 0.0;
-        let mut probe = self.clone();
-        if pending {
-            probe.propagate_covariance();
-        }
         let (mut n2, mut i2, mut a2) = (*nav, *imu, aux.clone());
         {
             let mut t = CorrectionTarget { nav: &mut n2, imu: &mut i2, aux: &mut a2 };
-            for s in probe.layout.slots() {
+            for s in self.layout.slots() {
                 let d = s.block.dim();
-                s.block.apply_correction(&probe.dx.as_slice()[s.offset..s.offset + d], &mut t)?;
+                s.block.apply_correction(&self.dx.as_slice()[s.offset..s.offset + d], &mut t)?;
             }
         }
         i2.refresh()?;
         n2.att_be.renormalize();
         n2.validate()?;
-        // Reset Jacobian on the attitude rows and columns.
-        let (o, _) = probe.layout.range(BlockId::Attitude).ok_or(Error::UnknownBlock { block: BlockId::Attitude })?;
-        let psi = Vector3::new(probe.dx[o], probe.dx[o + 1], probe.dx[o + 2]);
+        // Reset Jacobian on the attitude rows and columns (the navigation blocks lead: attitude is 6..9).
+        let o = 6;
+        let n = self.dim();
+        let psi = Vector3::new(self.dx[o], self.dx[o + 1], self.dx[o + 2]);
         let j = Matrix3::identity() - 0.5 * skew(&psi);
-        let rows = j * probe.p.view((o, 0), (3, probe.dim()));
-        probe.p.view_mut((o, 0), (3, rows.ncols())).copy_from(&rows);
-        let cols = probe.p.view((0, o), (probe.dim(), 3)) * j.transpose();
-        probe.p.view_mut((0, o), (cols.nrows(), 3)).copy_from(&cols);
-        symmetrize(&mut probe.p);
-        probe.dx.fill(0.0);
-        *self = probe;
+        let rows = j * self.p.view((o, 0), (3, n));
+        self.p.view_mut((o, 0), (3, n)).copy_from(&rows);
+        let cols = self.p.view((0, o), (n, 3)) * j.transpose();
+        self.p.view_mut((0, o), (n, 3)).copy_from(&cols);
+        symmetrize(&mut self.p);
+        self.dx.fill(0.0);
         *nav = n2;
         *imu = i2;
         *aux = a2;
         Ok(())
     }
+}
+
+fn decoupled_decay(layout: &StateLayout) -> Vec<(usize, f64)> {
+    let mut out = Vec::new();
+    for s in layout.slots() {
+        if s.block.coupling() == Coupling::None {
+            if let Some(tau) = s.block.correlation_time_s() {
+                out.extend((0..s.block.dim()).map(|k| (s.offset + k, 1.0 / tau)));
+            }
+        }
+    }
+    out
 }
 
 fn noise_psds(layout: &StateLayout) -> Vec<f64> {

@@ -207,3 +207,43 @@ fn corrected_solution_is_uncorrected_minus_propagated_estimate_to_second_order()
         assert!(ratio > 1.6 && ratio < 2.4, "group {g}: ratio {ratio}, {residuals:?}");
     }
 }
+
+/// A block whose correction fails (as ins-core refusing a singular compensation would): the error comes back
+/// and nothing changes, although the navigation blocks before it had already corrected their copies.
+#[derive(Debug)]
+struct Refuses;
+
+impl ins_kf::StateBlock for Refuses {
+    fn id(&self) -> BlockId {
+        BlockId::User("refuses")
+    }
+    fn dim(&self) -> usize {
+        1
+    }
+    fn prior_sigma(&self) -> Vec<f64> {
+        vec![1.0]
+    }
+    fn apply_correction(&self, dx: &[f64], _t: &mut ins_kf::CorrectionTarget<'_>) -> Result<(), ins_kf::Error> {
+        Err(ins_kf::Error::NonPositive { quantity: "test correction", value: dx[0] })
+    }
+}
+
+#[test]
+fn refused_correction_changes_nothing() {
+    let mut kf = filter_with_estimate(&error_vector(1.0));
+    kf.expand(vec![std::sync::Arc::new(Refuses)]).unwrap();
+    let before = kf.clone();
+    let t0 = GpsTime::from_week_sow(2000, 0.0).unwrap();
+    let mut nav =
+        NavState::from_geodetic(t0, &Geodetic::from_degrees(10.0, 20.0, 0.0), &Vector3::zeros(), &Default::default());
+    let mut imu = ImuCompensation::default();
+    let mut aux = AuxParams::default();
+    let (nav0, imu0) = (nav, imu);
+    let r = kf.apply_correction(&mut nav, &mut imu, &mut aux);
+    assert!(matches!(r, Err(ins_kf::Error::NonPositive { .. })), "{r:?}");
+    assert_eq!(kf.error_state(), before.error_state());
+    assert_eq!(kf.covariance(), before.covariance());
+    assert_eq!(nav, nav0);
+    assert_eq!(imu, imu0);
+    assert_eq!(aux, AuxParams::default());
+}
