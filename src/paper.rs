@@ -1,6 +1,559 @@
 //! The main job: the paper's Tables 7 to 11 reproduced on simulated drives.
+//!
+//! Six drives are simulated with ins-sim, as in the paper: four medium-dynamics (MD, turns every 30 s) and two
+//! low-dynamics (LD, turns every 2 minutes), each from a fixed seed, shortened (see [`PaperConfig`]) so that the
+//! whole job runs in a few seconds. Each drive goes through exactly the code a recording does
+//! ([`crate::sim::recording`], [`crate::sweep::sweep`], [`crate::report::run_full`]) and is judged against the
+//! simulation's truth (at the IMU). The tables are printed next to the paper's figures, each with a note on
+//! what differs from the paper and why.
+//!
+//! Definitions used throughout:
+//! - *End error*: the protocol's `p_nav(t_k + 10 s) - p_ref(t_k + 10 s)`, north/east/up
+//!   (`../shared/bench/SWEEP-PROTOCOL.md`); T0 is the first fix (a whole second), first outage at T0 + 120 s,
+//!   one outage per second, only outages that start with the full state set in.
+//! - *HptoP* (the paper's "horizontal error peak to peak", not defined there): `max - min` over a run's
+//!   outages of the horizontal end-error magnitude `sqrt(eN^2 + eE^2)`.
+//! - *All* rows: RMS over all outages of all runs pooled. The paper's own "All" row is the arithmetic mean
+//!   of its per-run rows (0.483 = mean of 0.648, 0.473, 0.633, 0.549, 0.294, 0.299 in Table 7; its HptoP
+//!   3.712 likewise), so the mean of the runs is printed too.
+//! - *TTSS*: [`crate::report::RunOutput::ttss_s`], the paper's: from first motion to the first of 10
+//!   consecutive epochs with the INS heading within 2 deg of the GNSS track (speeds >= 3 m/s).
+
+use std::fmt::Write as _;
+
+use ins_kf::StateSet;
+use ins_sim::{DriveConfig, SimulatedDrive};
+use rayon::prelude::*;
+
+use crate::metrics::AttitudeComparison;
+use crate::nav::{AlignmentMode, HeadingInit, NavConfig, Navigator};
+use crate::report;
+use crate::run::{Policy, Recording};
+use crate::stats::{ErrorKind, OutageResult, SweepSummary};
+use crate::sweep::{self, SweepConfig, Variant};
+
+/// The partial-coverage variants of the paper's Table 9, in its order.
+pub const TABLE9_VARIANTS: [Variant; 6] =
+    [Variant::Sv0, Variant::Sv2, Variant::Sv3, Variant::Wp, Variant::Sv2Wp, Variant::Sv3Wp];
+
+/// The TTSS tolerance, rad (the paper: 2 deg).
+const TTSS_TOLERANCE_RAD: f64 = 2.0 * std::f64::consts::PI / 180.0;
+/// Slowest speed at which the GNSS track counts for TTSS, m/s.
+const TTSS_MIN_SPEED_MPS: f64 = 3.0;
+
+/// One drive of the job: dynamics, seed, the initial heading error of the pull-in alignments.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriveSpec {
+    /// The paper's run label ("1:MD", ...).
+    pub label: &'static str,
+    /// Medium (true) or low dynamics.
+    pub dynamics: Dynamics,
+    /// Simulation seed.
+    pub seed: u64,
+    /// Initial heading error of the Table 11 alignments (`HeadingInit::Given`), rad.
+    pub heading_error_rad: f64,
+}
+
+/// The paper's two kinds of drive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dynamics {
+    /// Turns every 30 s or so (runs 1-4).
+    Medium,
+    /// Turns every 2 minutes or so (runs 5-6).
+    Low,
+}
+
+/// What the job simulates and how.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PaperConfig {
+    /// The drives (the paper: 4 MD, 2 LD).
+    pub drives: Vec<DriveSpec>,
+    /// Length of an MD drive, s (the preset: 1200).
+    pub md_duration_s: f64,
+    /// Length of an LD drive, s (the preset: 1800).
+    pub ld_duration_s: f64,
+    /// The outage sweep.
+    pub sweep: SweepConfig,
+    /// Heading sigma given with the wrong initial heading of Table 11, rad.
+    pub heading_sigma_rad: f64,
+}
+
+impl Default for PaperConfig {
+    /// The six drives, MD 600 s and LD 900 s (half the presets, so the job takes seconds), 1-s sweep steps,
+    /// initial heading errors of 30 to 90 deg of either sign with a 180 deg sigma.
+    fn default() -> Self {
+        let d = std::f64::consts::PI / 180.0;
+        let spec =
+            |label, dynamics, seed, err_deg: f64| DriveSpec { label, dynamics, seed, heading_error_rad: err_deg * d };
+        Self {
+            drives: vec![
+                spec("1:MD", Dynamics::Medium, 101, 45.0),
+                spec("2:MD", Dynamics::Medium, 102, -60.0),
+                spec("3:MD", Dynamics::Medium, 103, 90.0),
+                spec("4:MD", Dynamics::Medium, 104, -30.0),
+                spec("5:LD", Dynamics::Low, 105, 75.0),
+                spec("6:LD", Dynamics::Low, 106, -50.0),
+            ],
+            md_duration_s: 600.0,
+            ld_duration_s: 900.0,
+            sweep: SweepConfig::default(),
+            heading_sigma_rad: 180.0 * d,
+        }
+    }
+}
+
+impl PaperConfig {
+    /// The drive configuration (shortened preset) of one drive.
+    pub fn drive_config(&self, spec: &DriveSpec) -> DriveConfig {
+        let mut c = match spec.dynamics {
+            Dynamics::Medium => DriveConfig::medium_dynamics(),
+            Dynamics::Low => DriveConfig::low_dynamics(),
+        };
+        c.route.duration_s = match spec.dynamics {
+            Dynamics::Medium => self.md_duration_s,
+            Dynamics::Low => self.ld_duration_s,
+        };
+        c
+    }
+}
+
+/// Time to steady state of one drive under the three alignments of Table 11, s from first motion (`None`:
+/// not reached before the end of the drive).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ttss {
+    /// All 15 states from the start, heading pulled in from the wrong initial heading.
+    pub all_states_s: Option<f64>,
+    /// 9 states first (the paper's procedure), same wrong initial heading.
+    pub nine_first_s: Option<f64>,
+    /// 9 states first with the heading from the GNSS velocity direction (the fast path).
+    pub fast_path_s: Option<f64>,
+}
+
+/// Everything the tables need from one drive.
+#[derive(Clone, Debug)]
+pub struct DriveResult {
+    /// The run label.
+    pub label: &'static str,
+    /// Length of the drive after first motion, s (the bound on a TTSS that is not reached).
+    pub moving_s: f64,
+    /// 0 SV sweep with 15 states (Table 7).
+    pub sv0_15: sweep::VariantResult,
+    /// The Table 9 variants with 18 states (its 0 SV is Table 8).
+    pub states18: Vec<sweep::VariantResult>,
+    /// Full-GNSS attitude against the truth, mounting offset removed (Table 10).
+    pub attitude: Option<AttitudeComparison>,
+    /// Table 11.
+    pub ttss: Ttss,
+}
+
+impl DriveResult {
+    /// The 18-state result of a variant.
+    pub fn variant18(&self, v: Variant) -> Option<&sweep::VariantResult> {
+        self.states18.iter().find(|r| r.variant == v)
+    }
+}
+
+/// Simulate the drives in parallel (deterministic: each from its own seed).
+pub fn simulate(cfg: &PaperConfig) -> Result<Vec<SimulatedDrive>, String> {
+    cfg.drives
+        .par_iter()
+        .map(|s| SimulatedDrive::simulate(&cfg.drive_config(s), s.seed).map_err(|e| format!("{}: {e}", s.label)))
+        .collect()
+}
+
+/// The sweep's T0 on a simulated drive: the first fix, on a whole second.
+fn t0(rec: &Recording) -> Result<ins_core::GpsTime, String> {
+    rec.fixes.first().map(|f| f.time.floor_second()).ok_or_else(|| format!("{}: no fixes", rec.name))
+}
+
+fn navigator(cfg: NavConfig) -> Result<Navigator, String> {
+    Navigator::new(cfg).map_err(|e| e.to_string())
+}
+
+/// Sweep `variants` with a state set.
+fn sweep_with(
+    rec: &Recording,
+    base: &NavConfig,
+    set: StateSet,
+    variants: &[Variant],
+    cfg: &SweepConfig,
+) -> Result<Vec<sweep::VariantResult>, String> {
+    let nav = navigator(NavConfig { state_set: set, ..base.clone() })?;
+    sweep::sweep(rec, nav, t0(rec)?, variants, cfg).map_err(|e| format!("{}: sweep: {e}", rec.name))
+}
+
+/// TTSS of one full-GNSS run with an alignment procedure and heading initialisation (15 states, as the
+/// paper's Table 11).
+fn ttss_with(
+    rec: &Recording,
+    base: &NavConfig,
+    alignment: AlignmentMode,
+    heading: HeadingInit,
+) -> Result<Option<f64>, String> {
+    let nav = navigator(NavConfig { state_set: StateSet::Bias15, alignment, heading, ..base.clone() })?;
+    let out = report::run_full(rec, nav, &Policy::gnss_only()).map_err(|e| format!("{}: run: {e}", rec.name))?;
+    Ok(out.ttss_s(TTSS_TOLERANCE_RAD, TTSS_MIN_SPEED_MPS))
+}
+
+/// Table 10: the full-GNSS 18-state run against the truth, from the first outage start on (T0 + warm-up,
+/// and not before the full state set is in), when both "had reached steady state" as the paper asks.
+fn attitude(rec: &Recording, base: &NavConfig, warmup_s: f64) -> Result<Option<AttitudeComparison>, String> {
+    let out = report::run_full(rec, navigator(base.clone())?, &Policy::gnss_only())
+        .map_err(|e| format!("{}: run: {e}", rec.name))?;
+    let from = t0(rec)?.add_seconds(warmup_s);
+    let from = out.full_from.map_or(from, |f| f.max(from));
+    Ok(report::compare(&out.rows, &base.antenna_lever_b_m, rec, from).and_then(|c| c.attitude))
+}
+
+/// Run every test of the paper on one simulated drive.
+pub fn evaluate(drive: &SimulatedDrive, spec: &DriveSpec, cfg: &PaperConfig) -> Result<DriveResult, String> {
+    let mut rec = crate::sim::recording(drive);
+    rec.name = spec.label.to_string();
+    let base = crate::sim::nav_config(drive);
+    let sv0_15 = sweep_with(&rec, &base, StateSet::Bias15, &[Variant::Sv0], &cfg.sweep)?.remove(0);
+    let states18 = sweep_with(&rec, &base, StateSet::ZColumn18, &TABLE9_VARIANTS, &cfg.sweep)?;
+    let attitude = attitude(&rec, &base, cfg.sweep.warmup_s)?;
+    let t_first = rec.fixes.first().map(|f| f.time).ok_or("no fixes")?;
+    let given = HeadingInit::Given {
+        heading_rad: drive.truth_euler(t_first).heading_rad + spec.heading_error_rad,
+        sigma_rad: cfg.heading_sigma_rad,
+    };
+    let ttss = Ttss {
+        all_states_s: ttss_with(&rec, &base, AlignmentMode::AllStates, given)?,
+        nine_first_s: ttss_with(&rec, &base, AlignmentMode::NineFirst, given)?,
+        fast_path_s: ttss_with(&rec, &base, AlignmentMode::NineFirst, base.heading)?,
+    };
+    let end = drive.imu.last().map(|s| s.t_end).unwrap_or(t_first);
+    Ok(DriveResult {
+        label: spec.label,
+        moving_s: end.seconds_since(drive.first_motion()),
+        sv0_15,
+        states18,
+        attitude,
+        ttss,
+    })
+}
+
+/// Simulate and evaluate every drive (in parallel; the result is in the drives' order and deterministic).
+pub fn run(cfg: &PaperConfig) -> Result<Vec<DriveResult>, String> {
+    let drives = simulate(cfg)?;
+    drives.par_iter().zip(cfg.drives.par_iter()).map(|(d, s)| evaluate(d, s, cfg)).collect()
+}
+
+/// One table row of outage statistics.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OutageRow {
+    /// The protocol's summary (RMS N/E/U and horizontal, 1-sigma shares, ...).
+    pub summary: SweepSummary,
+    /// Horizontal end error peak to peak (max - min of its magnitude), m.
+    pub hptop_m: f64,
+}
+
+impl OutageRow {
+    /// The row of a set of outages.
+    pub fn new(outages: &[OutageResult], skipped: usize) -> Self {
+        let h = outages.iter().map(|o| o.end_error_neu_m[0].hypot(o.end_error_neu_m[1]));
+        let (lo, hi) = h.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
+        Self {
+            summary: SweepSummary::from_outages(outages, skipped, ErrorKind::EndError),
+            hptop_m: if outages.is_empty() { f64::NAN } else { hi - lo },
+        }
+    }
+
+    /// All runs' outages pooled.
+    pub fn pooled<'a>(results: impl IntoIterator<Item = &'a sweep::VariantResult>) -> Self {
+        let mut all = Vec::new();
+        let mut skipped = 0;
+        for r in results {
+            all.extend_from_slice(&r.outages);
+            skipped += r.skipped;
+        }
+        Self::new(&all, skipped)
+    }
+}
+
+/// The pooled 18-state row of a variant over all drives.
+pub fn pooled18(results: &[DriveResult], v: Variant) -> OutageRow {
+    OutageRow::pooled(results.iter().filter_map(|r| r.variant18(v)))
+}
+
+/// The pooled 15-state 0 SV row over all drives.
+pub fn pooled15(results: &[DriveResult]) -> OutageRow {
+    OutageRow::pooled(results.iter().map(|r| &r.sv0_15))
+}
+
+/// Mean TTSS of one column over the drives that reached steady state, and how many did not.
+pub fn mean_ttss(results: &[DriveResult], column: impl Fn(&Ttss) -> Option<f64>) -> (f64, usize) {
+    let v: Vec<f64> = results.iter().filter_map(|r| column(&r.ttss)).collect();
+    (crate::stats::mean_std(&v).0, results.len() - v.len())
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// The tables.
+
+/// The paper's Table 7 (rows 1-6 and All: N, E, U, HptoP, m).
+const PAPER_T7: [(&str, [f64; 4]); 7] = [
+    ("1:MD", [0.648, 0.431, 0.209, 4.499]),
+    ("2:MD", [0.473, 0.437, 0.267, 3.250]),
+    ("3:MD", [0.633, 0.342, 0.195, 4.988]),
+    ("4:MD", [0.549, 0.464, 0.248, 3.910]),
+    ("5:LD", [0.294, 0.283, 0.160, 2.772]),
+    ("6:LD", [0.299, 0.296, 0.153, 2.851]),
+    ("All", [0.483, 0.376, 0.205, 3.712]),
+];
+/// The paper's Table 8.
+const PAPER_T8: [(&str, [f64; 4]); 7] = [
+    ("1:MD", [0.470, 0.333, 0.224, 3.898]),
+    ("2:MD", [0.362, 0.404, 0.248, 2.027]),
+    ("3:MD", [0.603, 0.333, 0.242, 4.706]),
+    ("4:MD", [0.468, 0.435, 0.233, 3.443]),
+    ("5:LD", [0.294, 0.296, 0.154, 2.623]),
+    ("6:LD", [0.279, 0.282, 0.154, 2.840]),
+    ("All", [0.428, 0.351, 0.213, 3.256]),
+];
+/// The paper's Table 9 (N, E, U, HptoP, m), in [`TABLE9_VARIANTS`] order.
+const PAPER_T9: [[f64; 4]; 6] = [
+    [0.466, 0.373, 0.296, 3.256],
+    [0.317, 0.208, 0.190, 2.750],
+    [0.204, 0.121, 0.153, 1.5715],
+    [0.309, 0.263, 0.211, 2.446],
+    [0.185, 0.123, 0.167, 1.7105],
+    [0.139, 0.098, 0.145, 1.305],
+];
+/// The paper's Table 10 (roll, pitch, yaw std, deg).
+const PAPER_T10: [(&str, [f64; 3]); 7] = [
+    ("1:MD", [0.070, 0.088, 0.116]),
+    ("2:MD", [0.093, 0.089, 0.156]),
+    ("3:MD", [0.110, 0.054, 0.218]),
+    ("4:MD", [0.060, 0.044, 0.112]),
+    ("5:LD", [0.037, 0.046, 0.253]),
+    ("6:LD", [0.039, 0.040, 0.161]),
+    ("All", [0.073, 0.064, 0.177]),
+];
+/// The paper's Table 11 (15 states, 9 states first; s).
+const PAPER_T11: [(&str, [f64; 2]); 7] = [
+    ("1:MD", [537.0, 157.0]),
+    ("2:MD", [460.0, 181.0]),
+    ("3:MD", [443.0, 47.0]),
+    ("4:MD", [30.0, 30.0]),
+    ("5:LD", [846.0, 351.0]),
+    ("6:LD", [885.0, 346.0]),
+    ("All", [533.0, 183.0]),
+];
+
+/// The paper's row for a label, if it has one.
+fn paper<const N: usize>(table: &[(&str, [f64; N])], label: &str) -> Option<[f64; N]> {
+    table.iter().find(|(l, _)| *l == label).map(|(_, v)| *v)
+}
+
+fn fmt_opt(x: Option<f64>, decimals: usize) -> String {
+    x.map_or_else(|| "-".to_string(), |v| format!("{v:.decimals$}"))
+}
+
+/// `ours (paper)` for each of N, E, U, HptoP, then the 1-sigma shares.
+fn outage_cells(row: &OutageRow, paper: Option<[f64; 4]>) -> String {
+    let s = &row.summary;
+    let ours = [s.rms_neu_m[0], s.rms_neu_m[1], s.rms_neu_m[2], row.hptop_m];
+    let cells: Vec<String> = (0..4).map(|i| format!("{:.3} ({})", ours[i], fmt_opt(paper.map(|p| p[i]), 3))).collect();
+    format!(
+        "{} | {:.3} | {:.0} / {:.0} / {:.0} % | {}",
+        cells.join(" | "),
+        s.rms_horizontal_m,
+        100.0 * s.within_sigma[0],
+        100.0 * s.within_sigma[1],
+        100.0 * s.within_sigma[2],
+        s.count
+    )
+}
+
+/// Mean of per-run rows (the paper's "All"): RMS N/E/U and HptoP.
+fn mean_of_rows(rows: &[OutageRow]) -> [f64; 4] {
+    let mut m = [0.0; 4];
+    for r in rows {
+        let s = &r.summary;
+        for (i, x) in [s.rms_neu_m[0], s.rms_neu_m[1], s.rms_neu_m[2], r.hptop_m].into_iter().enumerate() {
+            m[i] += x / rows.len() as f64;
+        }
+    }
+    m
+}
+
+/// Tables 7 and 8: per-run 0 SV outage statistics, the pooled All row and the mean of the runs.
+fn table_0sv<'a>(
+    title: &str,
+    per_run: impl Iterator<Item = (&'static str, &'a sweep::VariantResult)>,
+    paper_table: &[(&str, [f64; 4])],
+    note: &str,
+) -> String {
+    let mut s = format!(
+        "## {title}\n\n10-s outage end error, RMS, m: ours (paper)\n\n| run | N | E | U | HptoP | horiz | within 1 sigma N/E/U | outages |\n|---|---|---|---|---|---|---|---|\n"
+    );
+    let mut rows = Vec::new();
+    let mut all = Vec::new();
+    for (label, r) in per_run {
+        let row = OutageRow::new(&r.outages, r.skipped);
+        let _ = writeln!(s, "| {label} | {} |", outage_cells(&row, paper(paper_table, label)));
+        rows.push(row);
+        all.push(r);
+    }
+    let _ = writeln!(s, "| All (pooled) | {} |", outage_cells(&OutageRow::pooled(all), paper(paper_table, "All")));
+    let m = mean_of_rows(&rows);
+    let _ = writeln!(s, "| mean of runs | {:.3} | {:.3} | {:.3} | {:.3} | | | |", m[0], m[1], m[2], m[3]);
+    let _ = writeln!(s, "\n{note}\n");
+    s
+}
+
+fn table7(results: &[DriveResult]) -> String {
+    table_0sv(
+        "Table 7: complete outage, 0 SV, 15 states (no misalignment or scale states)",
+        results.iter().map(|r| (r.label, &r.sv0_15)),
+        &PAPER_T7,
+        "Note: simulated drives of half the paper's length against the exact truth (the paper: RTK control); \
+         the simulated SiIMU01 errors are the ins-sim preset, not the paper's units, so run-to-run figures differ; \
+         the paper's \"All\" is the mean of its runs, ours the pooled RMS (both shown).",
+    )
+}
+
+fn table8(results: &[DriveResult]) -> String {
+    table_0sv(
+        "Table 8: complete outage, 0 SV, 18 states (gyro x/y-into-z misalignments and z scale estimated)",
+        results.iter().filter_map(|r| r.variant18(Variant::Sv0).map(|v| (r.label, v))),
+        &PAPER_T8,
+        "Note: as Table 7; the gain of the 3 extra states depends on the simulated z-column errors (ins-sim's \
+         draw per seed), so its size need not match the paper's per run.",
+    )
+}
+
+fn table9(results: &[DriveResult]) -> String {
+    let mut s = String::from(
+        "## Table 9: partial coverage, 18 states, all runs pooled\n\nRMS end error, m: ours (paper)\n\n| SVs | N | E | U | HptoP | horiz | within 1 sigma N/E/U | outages | horiz reduction vs 0 SV: ours (paper) |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let h = |p: &[f64; 4]| p[0].hypot(p[1]);
+    let h0 = pooled18(results, Variant::Sv0).summary.rms_horizontal_m;
+    for (v, p) in TABLE9_VARIANTS.iter().zip(PAPER_T9.iter()) {
+        let row = pooled18(results, *v);
+        let ours = 100.0 * (1.0 - row.summary.rms_horizontal_m / h0);
+        let theirs = 100.0 * (1.0 - h(p) / h(&PAPER_T9[0]));
+        let _ = writeln!(s, "| {} | {} | {ours:.0} % ({theirs:.0} %) |", v.label(), outage_cells(&row, Some(*p)));
+    }
+    s.push_str(
+        "\nNote: HptoP here is over all runs pooled (the paper's 0 SV HptoP is the mean of its runs); the \
+         double differences use the simulated constellation's 2 or 3 satellites of highest C/N0 tracked through \
+         the outage, as the paper; the wheel is the simulated 10 Hz odometer with its scale factor estimated.\n\n",
+    );
+    s
+}
+
+fn table10(results: &[DriveResult]) -> String {
+    let mut s = String::from(
+        "## Table 10: attitude, full GNSS, 18 states, std of the difference after the constant offset is removed\n\n\
+         deg: ours against the simulation truth (paper against an HG1700)\n\n| run | roll | pitch | heading | epochs |\n|---|---|---|---|---|\n",
+    );
+    let mut sq = [0.0; 3];
+    let mut n = 0usize;
+    for r in results {
+        let p = paper(&PAPER_T10, r.label);
+        match &r.attitude {
+            Some(a) => {
+                let cells: Vec<String> = (0..3)
+                    .map(|i| format!("{:.3} ({})", a.std_rad[i].to_degrees(), fmt_opt(p.map(|p| p[i]), 3)))
+                    .collect();
+                let _ = writeln!(s, "| {} | {} | {} |", r.label, cells.join(" | "), a.count);
+                for i in 0..3 {
+                    sq[i] += a.std_rad[i].powi(2) * a.count as f64;
+                }
+                n += a.count;
+            }
+            None => {
+                let _ = writeln!(s, "| {} | - | - | - | 0 |", r.label);
+            }
+        }
+    }
+    let p = paper(&PAPER_T10, "All");
+    let cells: Vec<String> = (0..3)
+        .map(|i| format!("{:.3} ({})", (sq[i] / n.max(1) as f64).sqrt().to_degrees(), fmt_opt(p.map(|p| p[i]), 3)))
+        .collect();
+    let _ = writeln!(s, "| All (pooled) | {} | {n} |", cells.join(" | "));
+    s.push_str(
+        "\nNote: our reference is the exact truth, the paper's an HG1700/OEM4 solution good to 0.015/0.015/0.05 deg, \
+         whose own errors are in its figures; the offset removed here is the navigator's residual mean error.\n\n",
+    );
+    s
+}
+
+fn table11(results: &[DriveResult], cfg: &PaperConfig) -> String {
+    let mut s = String::from(
+        "## Table 11: time to steady state (heading within 2 deg of the GNSS track for 10 epochs), s from first motion\n\n\
+         ours (paper); pull-in from a wrong initial heading (error given, sigma given) unless fast path\n\n\
+         | run | initial heading error | 15 states from the start | 9 states first | 9 first, heading from GNSS velocity |\n|---|---|---|---|---|\n",
+    );
+    for (r, spec) in results.iter().zip(&cfg.drives) {
+        let p = paper(&PAPER_T11, r.label);
+        let cell = |x: Option<f64>, pi: Option<f64>| {
+            let ours = x.map_or_else(|| format!("> {:.0}", r.moving_s), |v| format!("{v:.0}"));
+            format!("{ours} ({})", fmt_opt(pi, 0))
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {:+.0} deg | {} | {} | {} |",
+            r.label,
+            spec.heading_error_rad.to_degrees(),
+            cell(r.ttss.all_states_s, p.map(|p| p[0])),
+            cell(r.ttss.nine_first_s, p.map(|p| p[1])),
+            fmt_opt(r.ttss.fast_path_s, 0),
+        );
+    }
+    let col = |(m, missing): (f64, usize)| {
+        if missing == 0 { format!("{m:.0}") } else { format!("{m:.0} ({missing} not reached)") }
+    };
+    let p = paper(&PAPER_T11, "All").unwrap_or([f64::NAN; 2]);
+    let _ = writeln!(
+        s,
+        "| All (mean) | | {} ({:.0}) | {} ({:.0}) | {} |",
+        col(mean_ttss(results, |t| t.all_states_s)),
+        p[0],
+        col(mean_ttss(results, |t| t.nine_first_s)),
+        p[1],
+        col(mean_ttss(results, |t| t.fast_path_s)),
+    );
+    let _ = writeln!(
+        s,
+        "\nNote: the paper starts from a random heading error of up to 180 deg; ours are the errors listed, with a \
+         {:.0} deg sigma; our drives are shorter (MD {:.0} s, LD {:.0} s), which bounds a TTSS that is not reached.\n",
+        cfg.heading_sigma_rad.to_degrees(),
+        cfg.md_duration_s,
+        cfg.ld_duration_s
+    );
+    s
+}
+
+/// The report text of all tables.
+pub fn report(results: &[DriveResult], cfg: &PaperConfig) -> String {
+    let mut s = format!(
+        "# The paper's Tables 7-11 on simulated drives\n\n{} drives (ins-sim SiIMU01 preset, RTK fixes 1 Hz, carrier \
+         phase, wheel), MD {:.0} s, LD {:.0} s, seeds {:?}; 10-s outages every {:.0} s from T0 + {:.0} s \
+         (../shared/bench/SWEEP-PROTOCOL.md); HptoP = max - min of the horizontal end-error magnitude.\n\n",
+        results.len(),
+        cfg.md_duration_s,
+        cfg.ld_duration_s,
+        cfg.drives.iter().map(|d| d.seed).collect::<Vec<_>>(),
+        cfg.sweep.step_s,
+        cfg.sweep.warmup_s,
+    );
+    s.push_str(&table7(results));
+    s.push_str(&table8(results));
+    s.push_str(&table9(results));
+    s.push_str(&table10(results));
+    s.push_str(&table11(results, cfg));
+    s
+}
 
 /// Run everything and return the report text.
 pub fn main_job() -> Result<String, String> {
-    Err("not yet".into())
+    let cfg = PaperConfig::default();
+    let t = std::time::Instant::now();
+    let results = run(&cfg)?;
+    // The time goes to stderr: the report itself is deterministic.
+    eprintln!("gins: the paper's tables computed in {:.1} s", t.elapsed().as_secs_f64());
+    Ok(report(&results, &cfg))
 }
