@@ -340,7 +340,6 @@ pub struct ErrorStateFilter {
     // Work buffers for the propagation.
     phi: DMatrix<f64>,
     tmp: DMatrix<f64>,
-    phi_t: DMatrix<f64>,
 }
 
 fn check_finite_slice(what: &'static str, v: &[f64]) -> Result<(), Error> {
@@ -373,7 +372,6 @@ impl ErrorStateFilter {
             acc,
             phi: DMatrix::zeros(n, n),
             tmp: DMatrix::zeros(n, n),
-            phi_t: DMatrix::zeros(n, n),
         })
     }
 
@@ -509,10 +507,29 @@ impl ErrorStateFilter {
         }
         self.build_phi(t);
         let n = self.dim();
-        // P <- Phi P Phi^T.
-        self.tmp.gemm(1.0, &self.phi, &self.p, 0.0);
-        self.phi.transpose_to(&mut self.phi_t);
-        self.p.gemm(1.0, &self.tmp, &self.phi_t, 0.0);
+        // P <- Phi P Phi^T, using Phi's structure: dense only in the nine navigation rows over the k core
+        // columns (navigation + coupled sensor states), diagonal elsewhere. 2 * 9 k n multiply-adds instead
+        // of 2 n^3 (18 states: 5.8k instead of 11.7k; 30 states with 18 in the core: 9.7k instead of 54k).
+        let k = NAV_STATES + self.acc.sensors.len();
+        let core = |a: usize, sensors: &[SensorState]| if a < NAV_STATES { a } else { sensors[a - NAV_STATES].index };
+        let phic = DMatrix::from_fn(NAV_STATES, k, |r, c| self.acc.nav_rows[c][r]);
+        let diag: Vec<f64> = (0..n).map(|i| self.phi[(i, i)]).collect();
+        // A = Phi P: scaled rows below the navigation block, Phi_c P_core above.
+        let pc = DMatrix::from_fn(k, n, |a, j| self.p[(core(a, &self.acc.sensors), j)]);
+        for j in 0..n {
+            for i in NAV_STATES..n {
+                self.tmp[(i, j)] = diag[i] * self.p[(i, j)];
+            }
+        }
+        self.tmp.rows_mut(0, NAV_STATES).gemm(1.0, &phic, &pc, 0.0);
+        // P' = A Phi^T: scaled columns right of the navigation block, A_core Phi_c^T on the left.
+        let ac = DMatrix::from_fn(n, k, |i, a| self.tmp[(i, core(a, &self.acc.sensors))]);
+        for j in NAV_STATES..n {
+            for i in 0..n {
+                self.p[(i, j)] = diag[j] * self.tmp[(i, j)];
+            }
+        }
+        self.p.columns_mut(0, NAV_STATES).gemm(1.0, &ac, &phic.transpose(), 0.0);
         // + (Phi Q_c Phi^T + Q_c) T/2, Q_c diagonal: a rank-one term per noisy state, over the non-zero
         // entries of its column of Phi (at most the nine navigation rows and itself).
         let mut support = [0usize; NAV_STATES + 1];
@@ -655,18 +672,28 @@ impl ErrorStateFilter {
         noise_cov: &DMatrix<f64>,
         threshold: f64,
     ) -> Result<UpdateReport, Error> {
-        let r = innovation - h * &self.dx;
-        let h_t = h.transpose();
+        // Measurement Jacobians are block-sparse (a position fix touches 3 of 18 columns): every product
+        // with H runs over its non-zero column ranges only.
+        let ranges = column_ranges(h);
+        let (m, n) = (h.nrows(), self.dim());
+        let mut hdx = DVector::zeros(m);
+        let mut hp = DMatrix::zeros(m, n);
+        for &(o, d) in &ranges {
+            hdx.gemv(1.0, &h.columns(o, d), &self.dx.rows(o, d), 1.0);
+            hp.gemm(1.0, &h.columns(o, d), &self.p.rows(o, d), 1.0);
+        }
+        let r = innovation - hdx;
         // H P (m x n); S = H P H^T + R.
-        let hp = h * &self.p;
-        let mut s = &hp * &h_t + noise_cov;
+        let mut s = noise_cov.clone();
+        for &(o, d) in &ranges {
+            s.gemm(1.0, &hp.columns(o, d), &h.columns(o, d).transpose(), 1.0);
+        }
         symmetrize(&mut s);
         let chol = Cholesky::new(s.clone()).ok_or(Error::NotPositiveDefinite { quantity: "innovation covariance" })?;
         let nis = r.dot(&chol.solve(&r));
         if !nis.is_finite() {
             return Err(Error::NonFinite { quantity: "normalised innovation squared", value: nis });
         }
-        let n = self.dim();
         if nis > threshold {
             return Ok(UpdateReport {
                 label,
@@ -686,7 +713,10 @@ impl ErrorStateFilter {
         // P' = Y (I - K H)^T + K R K^T = Y - (Y H^T) K^T + (K R) K^T.
         self.tmp.copy_from(&self.p);
         self.tmp.gemm(-1.0, &k, &hp, 1.0);
-        let yht = &self.tmp * &h_t;
+        let mut yht = DMatrix::zeros(n, m);
+        for &(o, d) in &ranges {
+            yht.gemm(1.0, &self.tmp.columns(o, d), &h.columns(o, d).transpose(), 1.0);
+        }
         let kr = &k * noise_cov;
         self.p.copy_from(&self.tmp);
         self.p.gemm(-1.0, &yht, &k_t, 1.0);
@@ -731,7 +761,6 @@ impl ErrorStateFilter {
         self.dx = dx;
         self.phi = DMatrix::zeros(n, n);
         self.tmp = DMatrix::zeros(n, n);
-        self.phi_t = DMatrix::zeros(n, n);
     }
 
     /// Remove blocks (not the navigation blocks); the covariance among the remaining states is kept
@@ -830,6 +859,20 @@ impl ErrorStateFilter {
         *aux = a2;
         Ok(())
     }
+}
+
+/// The contiguous runs `(first, len)` of columns of `h` that have a non-zero entry.
+fn column_ranges(h: &DMatrix<f64>) -> Vec<(usize, usize)> {
+    let mut out: Vec<(usize, usize)> = Vec::new();
+    for j in 0..h.ncols() {
+        if h.column(j).iter().any(|v| *v != 0.0) {
+            match out.last_mut() {
+                Some((o, d)) if *o + *d == j => *d += 1,
+                _ => out.push((j, 1)),
+            }
+        }
+    }
+    out
 }
 
 fn decoupled_decay(layout: &StateLayout) -> Vec<(usize, f64)> {

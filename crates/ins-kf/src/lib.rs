@@ -26,20 +26,35 @@
 //! its own first-order Gauss-Markov / random-constant / random-walk dynamics.
 //!
 //! ## How the filter runs
-//! - [`ErrorStateFilter::accumulate`] at every IMU step (navigation state at the step's start, compensated
-//!   sample): the step's `C_b^e`, `f^e dt` and sensor couplings are summed; every
-//!   [`FilterConfig::dynamics_substep_s`] (default 0.25 s) the averaged `F` advances the transition of the
-//!   dynamic core (9 navigation states + coupled sensor states) with a fourth-order Runge-Kutta step.
-//! - [`ErrorStateFilter::propagate_covariance`] (automatically per [`FilterConfig::propagation`], and before
-//!   every update or layout change) applies `P <- Phi P Phi^T + Q_d`.
-//! - [`ErrorStateFilter::update`]: Joseph form, Cholesky of `S`, NIS and an optional chi-square [`Gate`];
-//!   returns an [`UpdateReport`].
+//! - [`ErrorStateFilter::accumulate`] at every IMU step, with the navigation state at the step's *start* and
+//!   the *compensated* sample. It only sums (about 100 ns a step): the mid-step attitude
+//!   `C_b^e (I + [dtheta x] / 2)` (the mechanization's rotation term), `f^e dt` and the sensor-coupling
+//!   columns `C_b^e dw/dx dt`, with their first moments in time. Every [`FilterConfig::dynamics_substep_s`]
+//!   (default 0.25 s) the mean and linear trend of `F` over the sub-step advance the transition of the
+//!   dynamic core (9 navigation states + the coupled sensor states; the other states are diagonal) with one
+//!   fourth-order Runge-Kutta step.
+//! - [`ErrorStateFilter::propagate_covariance`] (automatically per [`FilterConfig::propagation`], default
+//!   every 1 s, and always before an update, a layout change or a correction) applies
+//!   `P <- Phi P Phi^T + Q_d`, `dx <- Phi dx`, with `Q_d = (Phi Q_c Phi^T + Q_c) T / 2` (trapezoid on the
+//!   accumulated transition, not `Q_c T`). `Q_c` is diagonal: angle / velocity random walk on the attitude /
+//!   velocity error (isotropic, so resolving the body-frame noise in ECEF changes nothing) and each block's
+//!   driving noise (`2 sigma^2 / tau` for a Gauss-Markov process of steady-state `sigma`).
+//! - [`ErrorStateFilter::update`]: all rows at once, Joseph form (through its low-rank factors), Cholesky of
+//!   `S`, NIS, an optional chi-square [`Gate`] (own quantile function, [`chi_square_quantile`]); returns an
+//!   [`UpdateReport`]. [`ErrorStateFilter::update_sequential`]: row by row after decorrelating with
+//!   `chol(R)`, each row gated on its own.
 //! - [`ErrorStateFilter::expand`] / [`ErrorStateFilter::reduce`] / [`ErrorStateFilter::clone_position`] /
-//!   [`ErrorStateFilter::drop_block`] change the layout, keeping the covariance of the states that stay.
-//! - [`ErrorStateFilter::apply_correction`]: closed loop and reset.
+//!   [`ErrorStateFilter::drop_block`] change the layout, keeping the covariance of the states that stay
+//!   exactly; new blocks come with their priors, clones with the position's covariance and
+//!   cross-covariances.
+//! - [`ErrorStateFilter::apply_correction`]: closed loop (`r -= dr`, `v -= dv`, `C <- exp(-[psi x]) C`,
+//!   `b += db`, `M += dM`, parameters `-= d`), then reset: `dx = 0` and `P <- J P J^T` with
+//!   `J = I - [psi_hat x] / 2` on the attitude block (second-order composition of the correction with the
+//!   remaining error) and identity elsewhere (those states are additive, so the reset is exact).
 //!
-//! Bad input (non-finite numbers, non-positive sigmas, unknown blocks, non-positive-definite `R` or `S`)
-//! gives an [`Error`] and leaves the filter untouched.
+//! Bad input (non-finite numbers, non-positive sigmas, unknown blocks, sizes, non-positive-definite `R` or
+//! `S`) gives an [`Error`] and leaves the filter untouched (an update or correction may have applied the
+//! pending propagation first; that is a propagation the filter owed anyway).
 //!
 //! ## Example: 15 states, one second of IMU data at rest, a position fix, closed loop
 //! ```

@@ -367,3 +367,51 @@ fn sequential_update_equals_batch() {
     let out = c.update_sequential(&pos_fix([0.5, 500.0, -0.3], 1.0), Gate::ChiSquare(0.999)).unwrap();
     assert_eq!(out.iter().map(|r| r.rejected).collect::<Vec<_>>(), vec![false, true, false]);
 }
+
+/// The structured propagation equals the dense `Phi P Phi^T` (no process noise here, so that is all of it),
+/// with decoupled Gauss-Markov and clone states in the layout too.
+#[test]
+fn structured_propagation_equals_dense() {
+    let mut c = cfg();
+    c.arw_psd_rad2ps = 0.0;
+    c.vrw_psd_m2ps3 = 0.0;
+    c.gyro_bias = ErrorModel { sigma: 1e-4, tau_s: Some(300.0), psd: 0.0 };
+    c.accel_bias = ErrorModel { sigma: 1e-2, tau_s: Some(100.0), psd: 0.0 };
+    let fc = FilterConfig { propagation: PropagationInterval::Manual, ..FilterConfig::default() };
+    let mut kf = ErrorStateFilter::new(StateLayout::standard(StateSet::ZColumn18, &c).unwrap(), fc).unwrap();
+    kf.expand(vec![Arc::new(
+        ParamBlock::odometer_scale(ErrorModel { sigma: 0.01, tau_s: Some(50.0), psd: 0.0 }).unwrap(),
+    )])
+    .unwrap();
+    kf.clone_position(1).unwrap();
+    // Correlate everything.
+    let n = kf.dim();
+    let m = Measurement {
+        label: "all",
+        innovation: DVector::from_fn(n, |i, _| (i as f64).sin()),
+        jacobian: kf
+            .layout()
+            .slots()
+            .iter()
+            .map(|s| {
+                (s.block.id(), DMatrix::from_fn(n, s.block.dim(), |i, j| ((i * 7 + j * 3 + s.offset) as f64).cos()))
+            })
+            .collect(),
+        noise_cov: DMatrix::identity(n, n) * 100.0,
+    };
+    kf.update(&m, Gate::None).unwrap();
+    let mut nav = nav0();
+    for _ in 0..100 {
+        let t_end = nav.time.add_nanos(10_000_000);
+        let s =
+            ImuSample::from_rates(t_end, 0.01, Vector3::new(0.01, -0.02, 0.2), Vector3::new(1.0, 2.0, -9.8)).unwrap();
+        kf.accumulate(&nav, &s).unwrap();
+        nav.time = t_end;
+    }
+    let p0 = kf.covariance().clone();
+    let phi = kf.transition();
+    let want = &phi * &p0 * phi.transpose();
+    kf.propagate_covariance();
+    let err = (kf.covariance() - &want).abs().max();
+    assert!(err < 1e-12 * want.abs().max(), "{err}");
+}
