@@ -241,7 +241,8 @@ fn cmd_sweep(args: &[String]) -> Result<(), String> {
             _ => return Err(format!("--states: {n} is not 9, 15 or 18")),
         };
         let nav = Navigator::new(nav_cfg).map_err(|e| e.to_string())?;
-        let res = sweep::sweep(&run.recording, nav, t0, &variants, &cfg).map_err(|e| e.to_string())?;
+        let res = sweep::sweep_with_policy(&run.recording, nav, t0, &variants, &cfg, &run.policy)
+            .map_err(|e| e.to_string())?;
         for r in res {
             let name = format!("{} states, {}", n, r.variant.label());
             let stem = format!("{}_{}", n, r.variant.slug());

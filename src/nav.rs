@@ -202,6 +202,9 @@ pub struct NavConfig {
     pub heading_tolerance_rad: f64,
     /// Consecutive epochs for validation (paper: 10).
     pub validation_epochs: usize,
+    /// While aligning with a heading from the track: re-seed the heading from the track when the median
+    /// disagreement over the validation window exceeds this, rad.
+    pub reseed_heading_rad: f64,
     /// Minimum speed for a GNSS track to be compared with the heading, m/s.
     pub track_min_speed_mps: f64,
     /// Longest IMU gap bridged by holding the last rates, s.
@@ -244,6 +247,7 @@ impl NavConfig {
             dd_max_interval_s: 2.5,
             heading_tolerance_rad: 2.0 * d,
             validation_epochs: 10,
+            reseed_heading_rad: 6.0 * d,
             track_min_speed_mps: 3.0,
             max_gap_s: 0.5,
             max_consecutive_rejections: 5,
@@ -346,6 +350,14 @@ pub struct NavCounters {
     pub late_rejected: u64,
     /// GNSS fixes applied without the gate after too many consecutive rejections.
     pub gate_overrides: u64,
+    /// Heading re-seeded from the GNSS track while aligning.
+    pub heading_reseeds: u64,
+}
+
+fn median(v: &std::collections::VecDeque<f64>) -> f64 {
+    let mut x: Vec<f64> = v.iter().copied().collect();
+    x.sort_by(f64::total_cmp);
+    x.get(x.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
 /// One epoch of the navigator's output.
@@ -784,6 +796,15 @@ impl Navigator {
             while self.track_diff.len() > self.cfg.validation_epochs.max(1) {
                 self.track_diff.pop_front();
             }
+            // Still aligning with a heading seeded from the track, and the heading has wandered off it (an
+            // unestimated gyro bias of hundreds of deg/h does that in seconds): seed it again.
+            if self.status == Status::Aligning
+                && matches!(self.cfg.heading, HeadingInit::GnssVelocity { .. })
+                && self.track_diff.len() >= self.cfg.validation_epochs.max(1)
+                && median(&self.track_diff) > self.cfg.reseed_heading_rad
+            {
+                self.reseed_heading(track)?;
+            }
         }
         if self.cfg.use_gnss_velocity {
             let sigma = sigma_ned_mps.map(|s| s.max(self.cfg.velocity_sigma_floor_mps));
@@ -807,6 +828,39 @@ impl Navigator {
             }
         }
         self.maybe_validate()
+    }
+
+    /// Set the heading to `heading_rad`, keeping roll, pitch, position and velocity, with the heading
+    /// variance of the initialisation and its correlations cleared.
+    fn reseed_heading(&mut self, heading_rad: f64) -> Result<(), NavError> {
+        let HeadingInit::GnssVelocity { sigma_rad, .. } = self.cfg.heading else { return Ok(()) };
+        let (Some(mech), Some(kf)) = (self.mech.as_mut(), self.kf.as_mut()) else { return Ok(()) };
+        let mut nav = *mech.state();
+        let e = nav.euler();
+        let q_ne = nav.q_ne();
+        nav.att_be = q_ne * Euler::new(e.roll_rad, e.pitch_rad, heading_rad).to_quaternion();
+        mech.correct(nav)?;
+        // Attitude covariance: the tilt part kept, heading (about local down) replaced.
+        let (o, _) =
+            kf.layout().range(BlockId::Attitude).ok_or(ins_kf::Error::UnknownBlock { block: BlockId::Attitude })?;
+        let c_ne = q_ne.to_rotation_matrix().into_inner();
+        let mut p = kf.covariance().clone();
+        let pa = c_ne.transpose() * p.fixed_view::<3, 3>(o, o) * c_ne;
+        let pn =
+            Matrix3::new(pa[(0, 0)], pa[(0, 1)], 0.0, pa[(1, 0)], pa[(1, 1)], 0.0, 0.0, 0.0, sigma_rad * sigma_rad);
+        for i in 0..p.nrows() {
+            for k in 0..3 {
+                if !(o..o + 3).contains(&i) {
+                    p[(i, o + k)] = 0.0;
+                    p[(o + k, i)] = 0.0;
+                }
+            }
+        }
+        p.fixed_view_mut::<3, 3>(o, o).copy_from(&(c_ne * pn * c_ne.transpose()));
+        kf.set_covariance(p)?;
+        self.track_diff.clear();
+        self.counters.heading_reseeds += 1;
+        Ok(())
     }
 
     fn start_with_attitude(
@@ -842,11 +896,7 @@ impl Navigator {
         let consistent = self.nis_hist.len() >= n && self.nis_hist.iter().sum::<f64>() / (n as f64) < 3.0;
         // Heading agreement over the window: the median, so that the sideslip of a tight turn or a noisy
         // low-speed track does not hold validation back indefinitely.
-        let agree = self.track_diff.len() >= n && {
-            let mut v: Vec<f64> = self.track_diff.iter().copied().collect();
-            v.sort_by(f64::total_cmp);
-            v[v.len() / 2] <= self.cfg.heading_tolerance_rad
-        };
+        let agree = self.track_diff.len() >= n && median(&self.track_diff) <= self.cfg.heading_tolerance_rad;
         if consistent && agree {
             // The full layout with the ordinary noise (no bias consideration any more), the 9 states'
             // covariance kept and the new blocks' priors.

@@ -327,7 +327,8 @@ pub fn checkpoints(
     Ok(out)
 }
 
-/// The sweep over all requested variants, checkpointed and parallel.
+/// The sweep over all requested variants, checkpointed and parallel, with GNSS positions and velocities in
+/// the continuous run ([`sweep_with_policy`] chooses).
 pub fn sweep(
     rec: &Recording,
     nav: Navigator,
@@ -335,11 +336,26 @@ pub fn sweep(
     variants: &[Variant],
     cfg: &SweepConfig,
 ) -> Result<Vec<VariantResult>, NavError> {
+    sweep_with_policy(rec, nav, t0, variants, cfg, &Policy::gnss_only())
+}
+
+/// The sweep over all requested variants, checkpointed and parallel. `base` is the continuous run's
+/// policy (GNSS positions and velocities, and NHC if the run uses it; carrier phase and wheel speed are the
+/// variants' business and are taken out of it).
+pub fn sweep_with_policy(
+    rec: &Recording,
+    nav: Navigator,
+    t0: GpsTime,
+    variants: &[Variant],
+    cfg: &SweepConfig,
+    base: &Policy,
+) -> Result<Vec<VariantResult>, NavError> {
     let fixes = rec.fixes_at_whole_seconds();
     let end = rec.imu.last().map(|s| s.t_end).unwrap_or(t0);
     let starts = outage_starts(t0, end, cfg);
-    let base = Policy::gnss_only();
+    let base = Policy { positions: true, carrier: None, wheel: false, ..base.clone() };
     let cps = checkpoints(rec, nav.clone(), &fixes, &starts, &base, cfg)?;
+    let base = &base;
     // Wheel variants start from a continuous run that used the wheel too, so that the odometer scale factor
     // is estimated before the outage (a 0.4 % scale error is 6 cm/s at 15 m/s).
     let wheel_cps = if variants.iter().any(|v| v.wheel()) && !rec.wheel.is_empty() {
@@ -375,11 +391,12 @@ pub fn sweep_naive(
     t0: GpsTime,
     variant: Variant,
     cfg: &SweepConfig,
+    base: &Policy,
 ) -> Result<VariantResult, NavError> {
     let fixes = rec.fixes_at_whole_seconds();
     let end = rec.imu.last().map(|s| s.t_end).unwrap_or(t0);
     let starts = outage_starts(t0, end, cfg);
-    let base = Policy::gnss_only();
+    let base = Policy { positions: true, carrier: None, wheel: false, ..base.clone() };
     let mut outages = Vec::new();
     let mut skipped = 0;
     for &t in &starts {

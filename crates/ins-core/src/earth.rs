@@ -95,9 +95,15 @@ pub fn ecef_to_geodetic(r_e_m: &Vector3<f64>) -> Geodetic {
     for _ in 0..8 {
         let s = math::sin(lat);
         let c = math::cos(lat);
-        let n = A_M / math::sqrt(1.0 - E2 * s * s);
-        h = p * c + z * s - A_M * math::sqrt(1.0 - E2 * s * s);
-        lat = math::atan2(z, p * (1.0 - E2 * n / (n + h)));
+        let w = math::sqrt(1.0 - E2 * s * s);
+        let n = A_M / w;
+        h = p * c + z * s - A_M * w;
+        let next = math::atan2(z, p * (1.0 - E2 * n / (n + h)));
+        let done = (next - lat).abs() < 1e-14;
+        lat = next;
+        if done {
+            break;
+        }
     }
     if p == 0.0 && z == 0.0 {
         return Geodetic { lat_rad: core::f64::consts::FRAC_PI_2, lon_rad: 0.0, height_m: -B_M };
