@@ -11,7 +11,8 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
+use criterion::measurement::{Measurement as CriterionMeasurement, ValueFormatter};
+use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, Par};
 use ins_core::truth::{self, Trajectory, TurnTrajectory};
@@ -71,9 +72,13 @@ fn fix() -> Measurement {
 }
 
 fn cycle(c: &mut Criterion) {
+    cycle_named(c, "cycle");
+}
+
+fn cycle_named<M: CriterionMeasurement + 'static>(c: &mut Criterion<M>, group: &str) {
     let steps = steps();
     let m = fix();
-    let mut g = c.benchmark_group("cycle");
+    let mut g = c.benchmark_group(group);
     for (name, set) in [("15", StateSet::Bias15), ("18", StateSet::ZColumn18)] {
         let mut kf =
             ErrorStateFilter::new(StateLayout::standard(set, &cfg()).unwrap(), FilterConfig::default()).unwrap();
@@ -149,7 +154,11 @@ fn inputs(n: usize) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
 }
 
 fn propagate(c: &mut Criterion) {
-    let mut g = c.benchmark_group("propagate");
+    propagate_named(c, "propagate");
+}
+
+fn propagate_named<M: CriterionMeasurement + 'static>(c: &mut Criterion<M>, group: &str) {
+    let mut g = c.benchmark_group(group);
     for n in [9usize, 18, 30] {
         let (phi, p0, q) = inputs(n);
         // nalgebra: the filter's own kernel (gemm into preallocated buffers).
@@ -185,9 +194,78 @@ fn propagate(c: &mut Criterion) {
     g.finish();
 }
 
+/// CPU time of this thread (`/proc/thread-self/schedstat`, time on a CPU in ns): on a shared 2-core machine
+/// wall time includes waiting for a core, which says nothing about the code. Reported as the `cpu/` groups;
+/// the scheduler's accounting can lag by up to a tick per reading, which averages out over the 2 s samples.
+struct CpuTime;
+
+fn thread_cpu_ns() -> u64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|v| v.parse().ok()))
+        .unwrap_or(0)
+}
+
+struct NsFormatter;
+
+impl ValueFormatter for NsFormatter {
+    fn scale_values(&self, typical: f64, values: &mut [f64]) -> &'static str {
+        let (div, unit) = if typical < 1e3 { (1.0, "ns") } else if typical < 1e6 { (1e3, "us") } else { (1e6, "ms") };
+        values.iter_mut().for_each(|v| *v /= div);
+        unit
+    }
+    fn scale_throughputs(&self, _typical: f64, _t: &Throughput, values: &mut [f64]) -> &'static str {
+        values.iter_mut().for_each(|v| *v = 1e9 / *v);
+        "iter/s"
+    }
+    fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
+        "ns"
+    }
+}
+
+impl CriterionMeasurement for CpuTime {
+    type Intermediate = u64;
+    type Value = u64;
+    fn start(&self) -> u64 {
+        thread_cpu_ns()
+    }
+    fn end(&self, i: u64) -> u64 {
+        thread_cpu_ns().saturating_sub(i)
+    }
+    fn add(&self, a: &u64, b: &u64) -> u64 {
+        a + b
+    }
+    fn zero(&self) -> u64 {
+        0
+    }
+    fn to_f64(&self, v: &u64) -> f64 {
+        *v as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        &NsFormatter
+    }
+}
+
+fn config<M: CriterionMeasurement>(c: Criterion<M>) -> Criterion<M> {
+    c.measurement_time(Duration::from_secs(2)).warm_up_time(Duration::from_millis(500)).sample_size(30)
+}
+
 criterion_group! {
-    name = benches;
-    config = Criterion::default().measurement_time(Duration::from_secs(2)).warm_up_time(Duration::from_millis(500)).sample_size(30);
+    name = wall;
+    config = config(Criterion::default());
     targets = cycle, propagate
 }
-criterion_main!(benches);
+criterion_group! {
+    name = cpu;
+    config = config(Criterion::default().with_measurement(CpuTime));
+    targets = cycle_cpu, propagate_cpu
+}
+
+/// The same benchmarks measured in thread CPU time, under the group names `cpu-cycle` / `cpu-propagate`.
+fn cycle_cpu(c: &mut Criterion<CpuTime>) {
+    cycle_named(c, "cpu-cycle");
+}
+fn propagate_cpu(c: &mut Criterion<CpuTime>) {
+    propagate_named(c, "cpu-propagate");
+}
+criterion_main!(wall, cpu);
