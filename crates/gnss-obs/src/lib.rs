@@ -54,12 +54,16 @@
 #![deny(missing_docs)]
 
 mod blocks;
+pub mod displacement;
 mod error;
 mod gnss;
 pub mod tdcp;
 mod vehicle;
 
 pub use blocks::{GyroBlocks, LeverArmBlock};
+pub use displacement::{
+    Displacement, DisplacementOptions, chained_displacement, chained_displacement_with, displacement, displacement_with,
+};
 pub use error::Error;
 pub use gnss::{FixPosition, GnssPosition, GnssVelocity};
 pub use tdcp::{

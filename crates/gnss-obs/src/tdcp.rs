@@ -102,7 +102,7 @@ pub enum PhaseSign {
 }
 
 impl PhaseSign {
-    fn factor(self) -> f64 {
+    pub(crate) fn factor(self) -> f64 {
         match self {
             PhaseSign::SameAsRange => 1.0,
             PhaseSign::OppositeToRange => -1.0,
@@ -240,7 +240,7 @@ impl TdcpConfig {
         }
     }
 
-    fn validate(&self) -> Result<(), Error> {
+    pub(crate) fn validate(&self) -> Result<(), Error> {
         let m = finite("elevation mask", self.elevation_mask_rad)?;
         if !(0.0..core::f64::consts::FRAC_PI_2).contains(&m) {
             return Err(Error::OutOfRange { quantity: "elevation mask", value: m, reason: "0 <= mask < pi/2" });
@@ -384,7 +384,7 @@ fn check_obs(o: &SatObs) -> Result<(), Error> {
     Ok(())
 }
 
-fn check_epoch(e: &ObsEpoch) -> Result<(), Error> {
+pub(crate) fn check_epoch(e: &ObsEpoch) -> Result<(), Error> {
     for (i, o) in e.sats.iter().enumerate() {
         check_obs(o)?;
         if e.sats[..i].iter().any(|p| p.sv == o.sv) {
