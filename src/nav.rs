@@ -73,6 +73,20 @@ pub enum NavError {
         /// How late it is, s.
         late_s: f64,
     },
+    /// A measurement value that cannot be used (non-finite, or a sigma that is not positive).
+    #[error("{what} at {time}: {field} = {value}: {reason}")]
+    BadMeasurement {
+        /// Which measurement.
+        what: &'static str,
+        /// Its time.
+        time: GpsTime,
+        /// The field.
+        field: &'static str,
+        /// The value.
+        value: f64,
+        /// Why it was refused.
+        reason: &'static str,
+    },
     /// A configuration value that cannot be used.
     #[error("configuration: {field} = {value}: {reason}")]
     Config {
@@ -654,6 +668,25 @@ impl Navigator {
     /// Apply a GNSS position fix at the current INS epoch (initialises the navigator at the first fix).
     /// Returns whether the fix was used (false: rejected by the gate, counted).
     pub fn gnss_position(&mut self, fix: &GnssFix) -> Result<bool, NavError> {
+        let bad = |field: &'static str, value: f64, reason: &'static str| NavError::BadMeasurement {
+            what: "GNSS position",
+            time: fix.time,
+            field,
+            value,
+            reason,
+        };
+        for (field, v) in
+            [("latitude", fix.position.lat_rad), ("longitude", fix.position.lon_rad), ("height", fix.position.height_m)]
+        {
+            if !v.is_finite() {
+                return Err(bad(field, v, "not finite"));
+            }
+        }
+        for v in fix.sigma_ned_m.iter() {
+            if !v.is_finite() || *v <= 0.0 {
+                return Err(bad("sigma", *v, "a position sigma must be finite and positive"));
+            }
+        }
         if self.mech.is_none() {
             if self.last_raw.is_none() {
                 return Ok(false);
