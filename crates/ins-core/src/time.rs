@@ -48,7 +48,11 @@ impl GpsTime {
         // Split into whole and fractional seconds before scaling so no precision is lost.
         let whole = math::floor(sow_s);
         let frac_ns = math::round((sow_s - whole) * 1e9) as i64;
-        Ok(Self { ns: week as i64 * NS_PER_WEEK + whole as i64 * 1_000_000_000 + frac_ns })
+        (week as i64)
+            .checked_mul(NS_PER_WEEK)
+            .and_then(|w| w.checked_add(whole as i64 * 1_000_000_000 + frac_ns))
+            .map(|ns| Self { ns })
+            .ok_or(Error::OutOfRange { quantity: "GPS week", value: week as f64 })
     }
 
     /// GPS week number (full).
@@ -68,14 +72,26 @@ impl GpsTime {
         (d / 1_000_000_000) as f64 + (d % 1_000_000_000) as f64 * 1e-9
     }
 
-    /// This time shifted by `dt_s` seconds (rounded to the nearest nanosecond).
+    /// This time shifted by `dt_s` seconds (rounded to the nearest nanosecond; saturating at the ends of the
+    /// representable range, about +-292 years, and a NaN shift is no shift). See [`GpsTime::checked_add_seconds`].
     pub fn add_seconds(self, dt_s: f64) -> Self {
-        Self { ns: self.ns + math::round(dt_s * 1e9) as i64 }
+        let d = math::round(dt_s * 1e9);
+        let d = if d.is_nan() { 0 } else { d as i64 };
+        Self { ns: self.ns.saturating_add(d) }
     }
 
-    /// The time shifted by whole nanoseconds.
+    /// This time shifted by `dt_s` seconds, or `None` if the shift is not finite or leaves the range.
+    pub fn checked_add_seconds(self, dt_s: f64) -> Option<Self> {
+        let d = dt_s * 1e9;
+        if !d.is_finite() || d.abs() > 9.0e18 {
+            return None;
+        }
+        self.ns.checked_add(math::round(d) as i64).map(|ns| Self { ns })
+    }
+
+    /// The time shifted by whole nanoseconds (saturating).
     pub const fn add_nanos(self, dns: i64) -> Self {
-        Self { ns: self.ns + dns }
+        Self { ns: self.ns.saturating_add(dns) }
     }
 
     /// The whole GPS second at or before this time.
@@ -118,6 +134,16 @@ mod tests {
         assert_eq!(t.as_nanos() % 1_000_000_000, 854_000_001);
         let dt = t.add_nanos(10_000_000) - t;
         assert!((dt - 0.01).abs() < 1e-15);
+    }
+
+    #[test]
+    fn huge_weeks_and_shifts_do_not_overflow() {
+        assert!(matches!(GpsTime::from_week_sow(4_000_000_000, 0.0), Err(Error::OutOfRange { .. })));
+        let t = GpsTime::from_week_sow(2000, 1.0).unwrap();
+        assert_eq!(t.checked_add_seconds(1e30), None);
+        assert_eq!(t.checked_add_seconds(f64::NAN), None);
+        assert_eq!(t.add_seconds(1e30).as_nanos(), i64::MAX);
+        assert_eq!(t.checked_add_seconds(0.5).unwrap().as_nanos() - t.as_nanos(), 500_000_000);
     }
 
     #[test]
