@@ -210,7 +210,13 @@ struct NsFormatter;
 
 impl ValueFormatter for NsFormatter {
     fn scale_values(&self, typical: f64, values: &mut [f64]) -> &'static str {
-        let (div, unit) = if typical < 1e3 { (1.0, "ns") } else if typical < 1e6 { (1e3, "us") } else { (1e6, "ms") };
+        let (div, unit) = if typical < 1e3 {
+            (1.0, "ns")
+        } else if typical < 1e6 {
+            (1e3, "us")
+        } else {
+            (1e6, "ms")
+        };
         values.iter_mut().for_each(|v| *v /= div);
         unit
     }

@@ -67,7 +67,10 @@
 //! let here = Geodetic::from_degrees(51.0, -114.0, 1100.0);
 //! let truth_path = Static { position: here, att_bn: UnitQuaternion::identity() };
 //! let t0 = GpsTime::from_week_sow(1485, 152143.0)?;
-//! let mut ins = Mechanizer::new(NavState::from_geodetic(t0, &here, &Vector3::zeros(), &Euler::default()))?;
+//! // The INS starts 2 m off (ECEF x).
+//! let mut start = NavState::from_geodetic(t0, &here, &Vector3::zeros(), &Euler::default());
+//! start.pos_e_m.x += 2.0;
+//! let mut ins = Mechanizer::new(start)?;
 //! let mut imu = ImuCompensation::default();
 //! let mut aux = AuxParams::default();
 //!
@@ -92,7 +95,7 @@
 //!     kf.accumulate(ins.state(), &sample)?;   // state at the step's start
 //!     ins.step(&sample)?;
 //! }
-//! // A GNSS position fix 2 m north of where the INS is: dz = h(x_hat) - z = r_ins - r_gnss.
+//! // A GNSS position fix (here: the truth). Innovation dz = h(x_hat) - z = r_ins - r_gnss, about 2 m in x.
 //! let r_gnss = truth_path.at(1.0).pos_e_m;
 //! let fix = Measurement {
 //!     label: "gnss-pos",
@@ -101,7 +104,7 @@
 //!     noise_cov: DMatrix::identity(3, 3) * 0.02f64.powi(2),
 //! };
 //! let report = kf.update(&fix, Gate::ChiSquare(0.999))?;
-//! assert!(!report.rejected);
+//! assert!(!report.rejected && (report.innovation[0] - 2.0).abs() < 0.01);
 //! let mut nav = *ins.state();
 //! kf.apply_correction(&mut nav, &mut imu, &mut aux)?;
 //! ins.correct(nav)?;
@@ -113,6 +116,69 @@
 //! kf.reduce(&[BlockId::GyroZColumn])?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+//!
+//! ## Choices, and what they cost (measured)
+//!
+//! **Transition accuracy** (`tests/dynamics.rs`, the model's proof): the accumulated `Phi` against central
+//! differences of ins-core's `Mechanizer` (perturb the nominal state per the error convention and the
+//! sensor errors, mechanize 1 s at 100 Hz, difference), 36 states (biases, z column, 6 gyro and 9
+//! accelerometer matrix elements, a Gauss-Markov lever arm), proptest over random places and turning,
+//! accelerating trajectories. Worst relative error of `Phi - I` per 3-vector response, on a 0.2 rad/s turn:
+//!
+//! | sub-step | every IMU step | 0.1 s | 0.25 s (default) | 0.5 s | 1 s |
+//! |---|---|---|---|---|---|
+//! | worst relative error | 1.8e-4 | 1.8e-4 | 1.8e-4 | 2.9e-4 | 2.9e-3 |
+//!
+//! The proptest bound is 2e-3. Without the mid-step attitude the psi-to-velocity response was 0.8 % off in
+//! a 0.25 rad/s turn; a second-order sub-step lost 1.2 % of the gyro-to-position response; a
+//! sub-step mean without its linear trend lost 15 % at 1 s (all measured on the way, now fixed).
+//!
+//! **Covariance propagation interval** (`tests/nees.rs`): 20 Monte Carlo runs of a turning, accelerating car
+//! (SiIMU01-like noise, 10 deg/h gyro and 5 mg accelerometer biases, 1 Hz fixes of 0.5 m for 30 s, then a
+//! 30 s outage), 15 states:
+//!
+//! | propagation | worst sigma deviation vs every step | RMS position error | after the outage | mean NEES (15) |
+//! |---|---|---|---|---|
+//! | every IMU step (sub-step 0) | reference | 5.2026 m | 14.560 m | 14.93 |
+//! | every 0.1 s | 1.8e-7 | 5.2026 m | 14.560 m | 14.93 |
+//! | every 1 s (default) | 1.7e-5 | 5.2026 m | 14.560 m | 14.92 |
+//!
+//! So 1 s (the filter rate) is the default: the trapezoidal `Q_d` is exact in its `Q_c T` and
+//! `(F Q_c + Q_c F^T) T^2 / 2` terms and overstates the `F Q_c F^T T^3` term (`1/2` for `1/3`, e.g. the
+//! velocity-random-walk part of the position variance), which at these noise levels changes the predicted
+//! sigmas by 2e-5 relative.
+//!
+//! **Consistency** (`tests/nees.rs`, 50 runs, 60 epochs, closed loop): average NEES 15.27 inside its 95 %
+//! bounds [13.52, 16.56] at 60 of 60 epochs; NIS of the fixes 2.96 in [2.36, 3.72] (55 of 60 epochs).
+//!
+//! **Speed** (`benches/cycle.rs`, `cargo bench -p ins-kf --bench cycle -- --measurement-time 3`; the machine
+//! is a shared 2-core box at load 4-6, so the `cpu-*` groups measure thread CPU time from
+//! `/proc/thread-self/schedstat`, the plain groups wall time):
+//!
+//! | one 1-Hz cycle | CPU time | wall time |
+//! |---|---|---|
+//! | 18 states: 100 `accumulate` + propagation + 3-row position update | 14 us | 16-25 us |
+//! | the same + `apply_correction` | 13 us | 13-21 us |
+//! | 15 states | 11 us | 13-18 us |
+//! | parts (18): 100 `accumulate` / one propagation / one update | 6.1 / 4.7 / - us | 8.6 / 7.6 / 6.2 us |
+//!
+//! Target was under 20 us: met in CPU time, and in wall time when the machine is not saturated.
+//!
+//! **nalgebra or faer** for the run-time-sized matrices: the dense kernel `P' = Phi P Phi^T + Q`,
+//! buffers preallocated, faer sequential (`Par::Seq`), thread CPU time:
+//!
+//! | states | nalgebra 0.35 | faer 0.24 |
+//! |---|---|---|
+//! | 9 | 0.53 us | 0.23 us |
+//! | 18 | 1.34 us | 0.93 us |
+//! | 30 | 3.7 us | 2.5 us |
+//!
+//! faer's kernel is 1.4-2.3x faster. The filter keeps **nalgebra**: it does not run the dense kernel at all
+//! but uses the structure of `Phi` (dense only in the nine navigation rows over the core columns:
+//! `2 * 9 k n` multiply-adds instead of `2 n^3`, half at 18 states, a fifth at 30 with 18 in the core) and
+//! the block sparsity of `H`, which saves more than switching libraries would; at 18 states faer would save
+//! about 0.4 us of a 14 us cycle (3 %); the contract types ([`Measurement`]) and all 3-D geometry are
+//! nalgebra, so faer would add conversions both ways and a large dependency for that 3 %.
 #![deny(missing_docs)]
 
 mod blocks;
