@@ -458,7 +458,7 @@ impl ErrorStateFilter {
             }
         }
         self.acc.add(nav, sample);
-        if self.acc.sub_dt >= self.config.dynamics_substep_s {
+        if self.acc.sub_dt >= self.config.dynamics_substep_s - 1e-9 {
             self.acc.flush_substep();
         }
         match self.config.propagation {
