@@ -76,28 +76,34 @@ pub struct PaperConfig {
     pub sweep: SweepConfig,
     /// Heading sigma given with the wrong initial heading of Table 11, rad.
     pub heading_sigma_rad: f64,
+    /// Initial heading errors of the pull-in scan (each drive starts from each, with the sign alternating
+    /// from drive to drive), rad; empty for no scan.
+    pub pull_in_errors_rad: Vec<f64>,
 }
 
 impl Default for PaperConfig {
     /// The six drives, MD 600 s and LD 900 s (half the presets, so the job takes seconds), 1-s sweep steps,
-    /// initial heading errors of 30 to 90 deg of either sign with a 180 deg sigma.
+    /// initial heading errors of 60 deg, alternating in sign, with a 180 deg sigma (60 deg is about the
+    /// largest error the 9-state alignment pulls in on every drive but one: see [`PullIn`]), and a pull-in
+    /// scan over 30, 60, 90 and 180 deg.
     fn default() -> Self {
         let d = std::f64::consts::PI / 180.0;
         let spec =
             |label, dynamics, seed, err_deg: f64| DriveSpec { label, dynamics, seed, heading_error_rad: err_deg * d };
         Self {
             drives: vec![
-                spec("1:MD", Dynamics::Medium, 101, 45.0),
+                spec("1:MD", Dynamics::Medium, 101, 60.0),
                 spec("2:MD", Dynamics::Medium, 102, -60.0),
-                spec("3:MD", Dynamics::Medium, 103, 90.0),
-                spec("4:MD", Dynamics::Medium, 104, -30.0),
-                spec("5:LD", Dynamics::Low, 105, 75.0),
-                spec("6:LD", Dynamics::Low, 106, -50.0),
+                spec("3:MD", Dynamics::Medium, 103, 60.0),
+                spec("4:MD", Dynamics::Medium, 104, -60.0),
+                spec("5:LD", Dynamics::Low, 105, 60.0),
+                spec("6:LD", Dynamics::Low, 106, -60.0),
             ],
             md_duration_s: 600.0,
             ld_duration_s: 900.0,
             sweep: SweepConfig::default(),
             heading_sigma_rad: 180.0 * d,
+            pull_in_errors_rad: vec![30.0 * d, 60.0 * d, 90.0 * d, 180.0 * d],
         }
     }
 }
@@ -136,6 +142,8 @@ pub struct DriveResult {
     pub label: &'static str,
     /// Length of the drive after first motion, s (the bound on a TTSS that is not reached).
     pub moving_s: f64,
+    /// First motion (the truth's), seconds of GPS week.
+    pub first_motion_sow_s: f64,
     /// 0 SV sweep with 15 states (Table 7).
     pub sv0_15: sweep::VariantResult,
     /// The Table 9 variants with 18 states (its 0 SV is Table 8).
@@ -144,6 +152,9 @@ pub struct DriveResult {
     pub attitude: Option<AttitudeComparison>,
     /// Table 11.
     pub ttss: Ttss,
+    /// The pull-in scan: (all states from the start, 9 states first) per entry of
+    /// [`PaperConfig::pull_in_errors_rad`].
+    pub pull_in: Vec<(Option<f64>, Option<f64>)>,
 }
 
 impl DriveResult {
@@ -214,23 +225,35 @@ pub fn evaluate(drive: &SimulatedDrive, spec: &DriveSpec, cfg: &PaperConfig) -> 
     let states18 = sweep_with(&rec, &base, StateSet::ZColumn18, &TABLE9_VARIANTS, &cfg.sweep)?;
     let attitude = attitude(&rec, &base, cfg.sweep.warmup_s)?;
     let t_first = rec.fixes.first().map(|f| f.time).ok_or("no fixes")?;
-    let given = HeadingInit::Given {
-        heading_rad: drive.truth_euler(t_first).heading_rad + spec.heading_error_rad,
-        sigma_rad: cfg.heading_sigma_rad,
+    // Both alignments from the same wrong heading, given at the first fix.
+    let pull_in = |error_rad: f64| -> Result<(Option<f64>, Option<f64>), String> {
+        let given = HeadingInit::Given {
+            heading_rad: drive.truth_euler(t_first).heading_rad + error_rad,
+            sigma_rad: cfg.heading_sigma_rad,
+        };
+        Ok((
+            ttss_with(&rec, &base, AlignmentMode::AllStates, given)?,
+            ttss_with(&rec, &base, AlignmentMode::NineFirst, given)?,
+        ))
     };
+    let (all_states_s, nine_first_s) = pull_in(spec.heading_error_rad)?;
     let ttss = Ttss {
-        all_states_s: ttss_with(&rec, &base, AlignmentMode::AllStates, given)?,
-        nine_first_s: ttss_with(&rec, &base, AlignmentMode::NineFirst, given)?,
+        all_states_s,
+        nine_first_s,
         fast_path_s: ttss_with(&rec, &base, AlignmentMode::NineFirst, base.heading)?,
     };
+    let sign = spec.heading_error_rad.signum();
+    let pull_in = cfg.pull_in_errors_rad.iter().map(|e| pull_in(sign * e)).collect::<Result<Vec<_>, _>>()?;
     let end = drive.imu.last().map(|s| s.t_end).unwrap_or(t_first);
     Ok(DriveResult {
         label: spec.label,
         moving_s: end.seconds_since(drive.first_motion()),
+        first_motion_sow_s: drive.first_motion().sow_s(),
         sv0_15,
         states18,
         attitude,
         ttss,
+        pull_in,
     })
 }
 
@@ -282,10 +305,48 @@ pub fn pooled15(results: &[DriveResult]) -> OutageRow {
     OutageRow::pooled(results.iter().map(|r| &r.sv0_15))
 }
 
-/// Mean TTSS of one column over the drives that reached steady state, and how many did not.
-pub fn mean_ttss(results: &[DriveResult], column: impl Fn(&Ttss) -> Option<f64>) -> (f64, usize) {
-    let v: Vec<f64> = results.iter().filter_map(|r| column(&r.ttss)).collect();
-    (crate::stats::mean_std(&v).0, results.len() - v.len())
+/// The mean of TTSS values over drives, some of which may not have reached steady state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TtssMean {
+    /// Mean over the drives that reached steady state, s (NaN if none did).
+    pub reached_mean_s: f64,
+    /// Drives that did not.
+    pub not_reached: usize,
+    /// Mean with each drive that did not counted as the length of its drive after first motion: a lower
+    /// bound on the true mean, s.
+    pub lower_bound_s: f64,
+}
+
+impl TtssMean {
+    /// The mean of `(ttss, moving_s)` pairs.
+    pub fn new(values: impl IntoIterator<Item = (Option<f64>, f64)>) -> Self {
+        let (mut reached, mut bound, mut n) = (Vec::new(), 0.0, 0usize);
+        for (t, moving_s) in values {
+            reached.extend(t);
+            bound += t.unwrap_or(moving_s);
+            n += 1;
+        }
+        Self {
+            reached_mean_s: crate::stats::mean_std(&reached).0,
+            not_reached: n - reached.len(),
+            lower_bound_s: bound / n.max(1) as f64,
+        }
+    }
+
+    fn cell(&self) -> String {
+        match self.not_reached {
+            0 => format!("{:.0}", self.reached_mean_s),
+            k => format!(
+                "{:.0} ({k} not reached; >= {:.0} counting them as their drive length)",
+                self.reached_mean_s, self.lower_bound_s
+            ),
+        }
+    }
+}
+
+/// Mean TTSS of one column of Table 11.
+pub fn mean_ttss(results: &[DriveResult], column: impl Fn(&Ttss) -> Option<f64>) -> TtssMean {
+    TtssMean::new(results.iter().map(|r| (column(&r.ttss), r.moving_s)))
 }
 
 // ---------------------------------------------------------------------------------------------------------
@@ -381,7 +442,7 @@ fn mean_of_rows(rows: &[OutageRow]) -> [f64; 4] {
 /// Tables 7 and 8: per-run 0 SV outage statistics, the pooled All row and the mean of the runs.
 fn table_0sv<'a>(
     title: &str,
-    per_run: impl Iterator<Item = (&'static str, &'a sweep::VariantResult)>,
+    per_run: impl Iterator<Item = (&'a DriveResult, &'a sweep::VariantResult)> + Clone,
     paper_table: &[(&str, [f64; 4])],
     note: &str,
 ) -> String {
@@ -390,23 +451,33 @@ fn table_0sv<'a>(
     );
     let mut rows = Vec::new();
     let mut all = Vec::new();
-    for (label, r) in per_run {
+    for (d, r) in per_run.clone() {
         let row = OutageRow::new(&r.outages, r.skipped);
-        let _ = writeln!(s, "| {label} | {} |", outage_cells(&row, paper(paper_table, label)));
+        let _ = writeln!(s, "| {} | {} |", d.label, outage_cells(&row, paper(paper_table, d.label)));
         rows.push(row);
         all.push(r);
     }
     let _ = writeln!(s, "| All (pooled) | {} |", outage_cells(&OutageRow::pooled(all), paper(paper_table, "All")));
     let m = mean_of_rows(&rows);
     let _ = writeln!(s, "| mean of runs | {:.3} | {:.3} | {:.3} | {:.3} | | | |", m[0], m[1], m[2], m[3]);
-    let _ = writeln!(s, "\n{note}\n");
+    let _ = write!(s, "\n{note}");
+    if let Some((label, t, h)) = worst_outage(per_run) {
+        let _ = write!(
+            s,
+            " Largest horizontal end error: {h:.2} m, run {label}, outage starting {t:.0} s after first motion (in the \
+             default drives, 5:LD's first turn: an outage through a turn while a lateral accelerometer bias, unobservable on the straight before it and \
+             so still held as a tilt, decouples from the tilt: the paper's HptoP of 2.6 to 5 m shows such outliers \
+             too, smaller on its longer drives)."
+        );
+    }
+    s.push_str("\n\n");
     s
 }
 
 fn table7(results: &[DriveResult]) -> String {
     table_0sv(
         "Table 7: complete outage, 0 SV, 15 states (no misalignment or scale states)",
-        results.iter().map(|r| (r.label, &r.sv0_15)),
+        results.iter().map(|r| (r, &r.sv0_15)),
         &PAPER_T7,
         "Note: simulated drives of half the paper's length against the exact truth (the paper: RTK control); \
          the simulated SiIMU01 errors are the ins-sim preset, not the paper's units, so run-to-run figures differ; \
@@ -417,7 +488,7 @@ fn table7(results: &[DriveResult]) -> String {
 fn table8(results: &[DriveResult]) -> String {
     table_0sv(
         "Table 8: complete outage, 0 SV, 18 states (gyro x/y-into-z misalignments and z scale estimated)",
-        results.iter().filter_map(|r| r.variant18(Variant::Sv0).map(|v| (r.label, v))),
+        results.iter().filter_map(|r| r.variant18(Variant::Sv0).map(|v| (r, v))),
         &PAPER_T8,
         "Note: as Table 7; the gain of the 3 extra states depends on the simulated z-column errors (ins-sim's \
          draw per seed), so its size need not match the paper's per run.",
@@ -503,28 +574,75 @@ fn table11(results: &[DriveResult], cfg: &PaperConfig) -> String {
             fmt_opt(r.ttss.fast_path_s, 0),
         );
     }
-    let col = |(m, missing): (f64, usize)| {
-        if missing == 0 { format!("{m:.0}") } else { format!("{m:.0} ({missing} not reached)") }
-    };
     let p = paper(&PAPER_T11, "All").unwrap_or([f64::NAN; 2]);
     let _ = writeln!(
         s,
         "| All (mean) | | {} ({:.0}) | {} ({:.0}) | {} |",
-        col(mean_ttss(results, |t| t.all_states_s)),
+        mean_ttss(results, |t| t.all_states_s).cell(),
         p[0],
-        col(mean_ttss(results, |t| t.nine_first_s)),
+        mean_ttss(results, |t| t.nine_first_s).cell(),
         p[1],
-        col(mean_ttss(results, |t| t.fast_path_s)),
+        mean_ttss(results, |t| t.fast_path_s).cell(),
     );
     let _ = writeln!(
         s,
-        "\nNote: the paper starts from a random heading error of up to 180 deg; ours are the errors listed, with a \
-         {:.0} deg sigma; our drives are shorter (MD {:.0} s, LD {:.0} s), which bounds a TTSS that is not reached.\n",
+        "\nNote: the paper starts from a random heading error of up to 180 deg; ours from the errors listed (the largest \
+         our filter pulls in on nearly every drive, see the scan below), with a {:.0} deg sigma; a TTSS not reached \
+         is bounded by our shorter drives (MD {:.0} s, LD {:.0} s); TTSS counts the first 10 agreeing epochs, as the \
+         paper, even if the heading wanders off again afterwards; the fast path is 0 by construction (the heading \
+         is the track at first motion).\n",
         cfg.heading_sigma_rad.to_degrees(),
         cfg.md_duration_s,
         cfg.ld_duration_s
     );
     s
+}
+
+/// What the filter pulls in: per initial heading error, how many drives reach steady state and their mean
+/// TTSS, all states from the start against 9 states first.
+fn table_pull_in(results: &[DriveResult], cfg: &PaperConfig) -> String {
+    if cfg.pull_in_errors_rad.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from(
+        "## Pull-in scan: initial heading error against time to steady state (15 states)\n\n\
+         | heading error | all states: reached | all states: mean TTSS, s | 9 first: reached | 9 first: mean TTSS, s |\n|---|---|---|---|---|\n",
+    );
+    let n = results.len();
+    for (k, e) in cfg.pull_in_errors_rad.iter().enumerate() {
+        let col = |pick: fn(&(Option<f64>, Option<f64>)) -> Option<f64>| {
+            TtssMean::new(results.iter().filter_map(|r| r.pull_in.get(k).map(|p| (pick(p), r.moving_s))))
+        };
+        let (a, b) = (col(|p| p.0), col(|p| p.1));
+        let _ = writeln!(
+            s,
+            "| +-{:.0} deg | {}/{n} | {} | {}/{n} | {} |",
+            e.to_degrees(),
+            n - a.not_reached,
+            fmt_opt(a.reached_mean_s.is_finite().then_some(a.reached_mean_s), 0),
+            n - b.not_reached,
+            fmt_opt(b.reached_mean_s.is_finite().then_some(b.reached_mean_s), 0),
+        );
+    }
+    s.push_str(
+        "\nNote: the sign alternates from drive to drive as in Table 11; the error-state filter linearises the \
+         attitude error, so beyond a few tens of degrees the pull-in rests on the position updates' nonlinear \
+         feedback; the paper pulls in from up to 180 deg (its filter's heading model is not described).\n\n",
+    );
+    s
+}
+
+/// The largest horizontal end error of a set of runs: (run, outage start after first motion s, metres).
+fn worst_outage<'a>(
+    per_run: impl Iterator<Item = (&'a DriveResult, &'a sweep::VariantResult)>,
+) -> Option<(&'static str, f64, f64)> {
+    per_run
+        .flat_map(|(r, v)| {
+            v.outages.iter().map(move |o| {
+                (r.label, o.start_sow_s - r.first_motion_sow_s, o.end_error_neu_m[0].hypot(o.end_error_neu_m[1]))
+            })
+        })
+        .max_by(|a, b| a.2.total_cmp(&b.2))
 }
 
 /// The report text of all tables.
@@ -545,6 +663,7 @@ pub fn report(results: &[DriveResult], cfg: &PaperConfig) -> String {
     s.push_str(&table9(results));
     s.push_str(&table10(results));
     s.push_str(&table11(results, cfg));
+    s.push_str(&table_pull_in(results, cfg));
     s
 }
 
