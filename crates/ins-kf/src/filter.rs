@@ -753,6 +753,27 @@ impl ErrorStateFilter {
         Ok(())
     }
 
+    /// Add one block with an explicit prior covariance (`dim x dim`, finite, symmetric positive definite;
+    /// e.g. correlated lever-arm axes from a survey) instead of its diagonal [`StateBlock::prior_sigma`],
+    /// uncorrelated with the existing states. Otherwise as [`ErrorStateFilter::expand`].
+    pub fn expand_with_prior(&mut self, block: Arc<dyn StateBlock>, prior_cov: DMatrix<f64>) -> Result<(), Error> {
+        let d = block.dim();
+        if prior_cov.nrows() != d || prior_cov.ncols() != d {
+            return Err(Error::Dimension { quantity: "prior covariance size", expected: d, found: prior_cov.nrows() });
+        }
+        check_finite_slice("prior covariance", prior_cov.as_slice())?;
+        if (&prior_cov - prior_cov.transpose()).abs().max() > 1e-12 * prior_cov.abs().max()
+            || Cholesky::new(prior_cov.clone()).is_none()
+        {
+            return Err(Error::NotPositiveDefinite { quantity: "prior covariance" });
+        }
+        self.expand(vec![block.clone()])?;
+        let (o, _) = self.layout.range(block.id()).ok_or(Error::UnknownBlock { block: block.id() })?;
+        let sym = (&prior_cov + prior_cov.transpose()) * 0.5;
+        self.p.view_mut((o, o), (d, d)).copy_from(&sym);
+        Ok(())
+    }
+
     fn install(&mut self, layout: StateLayout, p: DMatrix<f64>, dx: DVector<f64>) {
         let n = layout.dim();
         self.acc = Accumulator::new(&layout);

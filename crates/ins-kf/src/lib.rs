@@ -27,7 +27,7 @@
 //!
 //! ## How the filter runs
 //! - [`ErrorStateFilter::accumulate`] at every IMU step, with the navigation state at the step's *start* and
-//!   the *compensated* sample. It only sums (about 100 ns a step): the mid-step attitude
+//!   the *compensated* sample. It only sums (about 60 ns CPU time a step at 18 states): the mid-step attitude
 //!   `C_b^e (I + [dtheta x] / 2)` (the mechanization's rotation term), `f^e dt` and the sensor-coupling
 //!   columns `C_b^e dw/dx dt`, with their first moments in time. Every [`FilterConfig::dynamics_substep_s`]
 //!   (default 0.25 s) the mean and linear trend of `F` over the sub-step advance the transition of the

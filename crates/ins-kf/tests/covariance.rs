@@ -415,3 +415,19 @@ fn structured_propagation_equals_dense() {
     let err = (kf.covariance() - &want).abs().max();
     assert!(err < 1e-12 * want.abs().max(), "{err}");
 }
+
+#[test]
+fn expand_with_an_explicit_prior() {
+    let mut kf = filter15();
+    let before = kf.covariance().clone();
+    let lever = Arc::new(ParamBlock::lever_arm(ErrorModel::random_constant(0.1)).unwrap());
+    let bad = DMatrix::from_row_slice(3, 3, &[1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0]);
+    assert!(matches!(kf.expand_with_prior(lever.clone(), bad), Err(Error::NotPositiveDefinite { .. })));
+    assert!(matches!(kf.expand_with_prior(lever.clone(), DMatrix::identity(2, 2)), Err(Error::Dimension { .. })));
+    assert_eq!(kf.dim(), 15);
+    let prior = DMatrix::from_row_slice(3, 3, &[0.04, 0.01, 0.0, 0.01, 0.04, 0.0, 0.0, 0.0, 0.09]);
+    kf.expand_with_prior(lever, prior.clone()).unwrap();
+    assert_eq!(kf.block_covariance(BlockId::LeverArm).unwrap(), prior);
+    assert_eq!(kf.covariance().view((0, 0), (15, 15)).into_owned(), before);
+    assert!(kf.covariance().view((15, 0), (3, 15)).iter().all(|x| *x == 0.0));
+}
