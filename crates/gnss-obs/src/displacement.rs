@@ -29,6 +29,14 @@
 //! [`Error::TooFewSatellites`]. With one redundancy an outlier is detected but not identified (all normalised
 //! residuals are equal), so the solve fails rather than returning a wrong answer.
 //!
+//! Accuracy (the tests `displacement_sim` and `displacement_kingston`): simulated, 3 mm phase noise, 8
+//! satellites: 8 mm 3-D RMS per second, 5 mm over a chained 10 s (the intermediate epochs' noise cancels in
+//! the sum). Kingston 2008 (NovAtel OEM4 L1, downtown, 7 satellites on average): at rest, where the truth is
+//! zero, 3.8 / 2.1 / 6.2 mm RMS N / E / U per second and 16 / 13 / 20 mm over 10 s (8 / 10 / 13 mm where the
+//! satellite clocks are known: the unmodelled satellite clock drift limits it); moving, the TDCP chain
+//! agrees with a direct 10-s solve to 14 mm (horizontal median), while the INSPVA reference disagrees with
+//! itself (velocity integral against positions) by more than with TDCP.
+//!
 //! ## Example
 //! A receiver that moved 1 m east in a second with a 30 m receiver clock jump, six satellites, NovAtel ADR:
 //! ```
@@ -361,6 +369,25 @@ fn degenerate(nm: &Matrix4<f64>) -> Error {
         value: nm.determinant(),
         reason: "the satellite geometry does not determine the displacement and the clock change",
     }
+}
+
+/// Copies of `epochs` in which a satellite whose clock (`sat_clock_s`) is not finite at any of them gets
+/// clock 0 at all of them: its clock change over the sequence is taken as zero (an error of the satellite
+/// clock drift, a few mm/s for GPS, times the interval), while satellites with a known clock throughout keep
+/// it. For receivers that export the satellite clock only at some epochs (the Kingston 2008 recording).
+pub fn with_consistent_satellite_clocks(epochs: &[ObsEpoch]) -> Vec<ObsEpoch> {
+    let unknown = |sv: SvId| epochs.iter().any(|e| e.sats.iter().any(|o| o.sv == sv && !o.sat_clock_s.is_finite()));
+    epochs
+        .iter()
+        .map(|e| ObsEpoch {
+            time: e.time,
+            sats: e
+                .sats
+                .iter()
+                .map(|o| SatObs { sat_clock_s: if unknown(o.sv) { 0.0 } else { o.sat_clock_s }, ..*o })
+                .collect(),
+        })
+        .collect()
 }
 
 /// The antenna displacement over a sequence of epochs, `r(t_last) - r(t_first)`: the sum of the

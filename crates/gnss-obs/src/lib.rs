@@ -62,7 +62,8 @@ mod vehicle;
 
 pub use blocks::{GyroBlocks, LeverArmBlock};
 pub use displacement::{
-    Displacement, DisplacementOptions, chained_displacement, chained_displacement_with, displacement, displacement_with,
+    Displacement, DisplacementOptions, chained_displacement, chained_displacement_with, displacement,
+    displacement_with, with_consistent_satellite_clocks,
 };
 pub use error::Error;
 pub use gnss::{FixPosition, GnssPosition, GnssVelocity};

@@ -22,7 +22,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use gnss_obs::displacement::{chained_displacement, displacement};
+use gnss_obs::displacement::{chained_displacement, displacement, with_consistent_satellite_clocks};
 use gnss_obs::tdcp::{ObsEpoch, SatObs, TdcpConfig};
 use gnss_obs::{Error, PhaseSign, SatStateEpoch, SvId};
 use ins_core::{Euler, Geodetic, GpsTime, NavState, earth};
@@ -89,7 +89,7 @@ fn load_obs(dir: &Path) -> BTreeMap<i64, ObsEpoch> {
             lock_time_s: c(r, "lockTime_L1"),
             sat_pos_e_m: Vector3::new(c(r, "sat_x"), c(r, "sat_y"), c(r, "sat_z")),
             sat_vel_e_mps: Vector3::new(c(r, "sat_vx"), c(r, "sat_vy"), c(r, "sat_vz")),
-            sat_clock_s: c(r, "sat_clk_corr_m") / C, // may be NaN: see `clocks_known_throughout`
+            sat_clock_s: c(r, "sat_clk_corr_m") / C, // may be NaN: see `with_consistent_satellite_clocks`
         };
         let finite = [o.phase_cycles, o.phase_sigma_cycles, o.cn0_dbhz, o.lock_time_s]
             .iter()
@@ -103,23 +103,6 @@ fn load_obs(dir: &Path) -> BTreeMap<i64, ObsEpoch> {
         }
     }
     out
-}
-
-/// Copies of the epochs in which a satellite's clock is kept only if it is known at every epoch in which
-/// the satellite appears, else set to 0 at all of them (a zero clock change).
-fn clocks_known_throughout(epochs: &[&ObsEpoch]) -> Vec<ObsEpoch> {
-    let unknown = |sv: SvId| epochs.iter().any(|e| e.sats.iter().any(|o| o.sv == sv && !o.sat_clock_s.is_finite()));
-    epochs
-        .iter()
-        .map(|e| ObsEpoch {
-            time: e.time,
-            sats: e
-                .sats
-                .iter()
-                .map(|o| SatObs { sat_clock_s: if unknown(o.sv) { 0.0 } else { o.sat_clock_s }, ..*o })
-                .collect(),
-        })
-        .collect()
 }
 
 /// ECEF -> NED at a position.
@@ -302,7 +285,7 @@ fn kingston_tdcp_displacement_against_inspva() {
     for (t, e2) in &obs {
         let (Some(e1), Some(a), Some(b)) = (obs.get(&(t - 1)), ins.get(&(t - 1)), ins.get(t)) else { continue };
         let Some(moving) = class(&[a, b]) else { continue };
-        let pair = clocks_known_throughout(&[e1, e2]);
+        let pair = with_consistent_satellite_clocks(&[(*e1).clone(), e2.clone()]);
         n1 += 1;
         match displacement(&pair[0], &pair[1], &a.pos_e_m, &b.pos_e_m, &cfg) {
             Ok(d) => {
@@ -365,7 +348,7 @@ fn kingston_tdcp_displacement_against_inspva() {
             continue;
         };
         let Some(moving) = class(&ns) else { continue };
-        let epochs = clocks_known_throughout(&es);
+        let epochs = with_consistent_satellite_clocks(&es.iter().map(|e| (*e).clone()).collect::<Vec<_>>());
         let guesses: Vec<Vector3<f64>> = ns.iter().map(|n| n.pos_e_m).collect();
         n10 += 1;
         match chained_displacement(&epochs, &ns[0].pos_e_m, &guesses, &cfg) {

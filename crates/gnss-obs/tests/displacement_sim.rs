@@ -345,3 +345,87 @@ fn invalid_inputs_are_errors() {
     assert!(chained_displacement(&es, &r1, &[r1, nan], &cfg()).is_err());
     assert!(chained_displacement(&es, &r1, &[r1, r2], &cfg()).is_ok());
 }
+
+#[test]
+fn phase_sign_convention_is_honoured() {
+    let mut rng = Gauss(11);
+    let (e1, e2) = (epoch(0.0, PHASE_NOISE_M, &mut rng), epoch(1.0, PHASE_NOISE_M, &mut rng));
+    let flip = |e: &ObsEpoch| ObsEpoch {
+        time: e.time,
+        sats: e.sats.iter().map(|o| SatObs { phase_cycles: -o.phase_cycles, ..*o }).collect(),
+    };
+    let d = displacement(&e1, &e2, &antenna(0.0), &antenna(1.0), &cfg()).unwrap();
+    let same = TdcpConfig { phase_sign: PhaseSign::SameAsRange, ..cfg() };
+    let f = displacement(&flip(&e1), &flip(&e2), &antenna(0.0), &antenna(1.0), &same).unwrap();
+    assert!((d.dr_e_m - f.dr_e_m).norm() < 1e-9);
+    // the wrong sign: the phases then say the range shrinks by what it grew, nothing fits
+    let wrong = displacement(&e1, &e2, &antenna(0.0), &antenna(1.0), &same);
+    assert!(wrong.is_err() || wrong.unwrap().residual_rms_m > 1.0);
+}
+
+#[test]
+fn satellite_clock_change_is_applied() {
+    let mut rng = Gauss(13);
+    let (e1, mut e2) = (epoch(0.0, 0.0, &mut rng), epoch(1.0, 0.0, &mut rng));
+    // a satellite clock change the phase does not show is an error of c * d(dt_s) on that satellite:
+    // 10 cm is an outlier and goes
+    e2.sats[3].sat_clock_s += 0.1 / C;
+    let d = displacement(&e1, &e2, &antenna(0.0), &antenna(1.0), &cfg()).unwrap();
+    assert_eq!(d.excluded.len(), 1);
+    assert_eq!(d.excluded[0].sv, e2.sats[3].sv);
+}
+
+proptest::proptest! {
+    /// Integer ambiguities per satellite, a common receiver clock jump and a metre-level guess error do not
+    /// change the displacement.
+    #[test]
+    fn invariant_to_ambiguities_clock_jumps_and_guess(
+        n in proptest::collection::vec(-1_000_000i32..1_000_000, 16),
+        jump_m in -1.0e5f64..1.0e5,
+        guess in proptest::array::uniform3(-20.0f64..20.0),
+        t in 0.0f64..50.0,
+    ) {
+        let mut rng = Gauss(17);
+        let (e1, e2) = (epoch(t, 0.0, &mut rng), epoch(t + 1.0, 0.0, &mut rng));
+        let base = displacement(&e1, &e2, &antenna(t), &antenna(t + 1.0), &cfg()).unwrap();
+        let shift = |e: &ObsEpoch, clock_m: f64| ObsEpoch {
+            time: e.time,
+            sats: e
+                .sats
+                .iter()
+                .map(|o| SatObs {
+                    phase_cycles: o.phase_cycles + f64::from(n[usize::from(o.sv.0) % 16]) - clock_m / LAMBDA_L1_M,
+                    ..*o
+                })
+                .collect(),
+        };
+        let g = antenna(t + 1.0) + Vector3::from(guess);
+        let d = displacement(&shift(&e1, 0.0), &shift(&e2, jump_m), &antenna(t), &g, &cfg()).unwrap();
+        // 0.1 mm: phases of 1e8 cycles carry 1e-8 cycles of rounding, and the guess changes the weights
+        // (elevations at the guess) only by micro-radians
+        proptest::prop_assert!((d.dr_e_m - base.dr_e_m).norm() < 1e-4, "{:?}", d.dr_e_m - base.dr_e_m);
+        proptest::prop_assert!((d.clock_change_m - base.clock_change_m - jump_m).abs() < 1e-3);
+    }
+}
+
+#[test]
+fn unknown_satellite_clocks_become_zero_throughout() {
+    let mut rng = Gauss(19);
+    let mut es: Vec<ObsEpoch> = (0..3).map(|k| epoch(k as f64, 0.0, &mut rng)).collect();
+    let sv = es[1].sats[0].sv;
+    es[1].sats[0].sat_clock_s = f64::NAN;
+    let fixed = gnss_obs::with_consistent_satellite_clocks(&es);
+    for e in &fixed {
+        for o in &e.sats {
+            if o.sv == sv {
+                assert_eq!(o.sat_clock_s, 0.0);
+            } else {
+                assert!(o.sat_clock_s != 0.0 && o.sat_clock_s.is_finite());
+            }
+        }
+    }
+    // the NaN is an error as given, and fine after the fix (the simulated clock drifts by 0.1-0.4 ns/s,
+    // 3-12 cm/s: excluded as an outlier, or absorbed)
+    assert!(matches!(displacement(&es[0], &es[1], &antenna(0.0), &antenna(1.0), &cfg()), Err(Error::NonFinite { .. })));
+    assert!(displacement(&fixed[0], &fixed[1], &antenna(0.0), &antenna(1.0), &cfg()).is_ok());
+}
