@@ -24,7 +24,7 @@ use std::path::{Path, PathBuf};
 
 use gnss_obs::displacement::{chained_displacement, displacement, with_consistent_satellite_clocks};
 use gnss_obs::tdcp::{ObsEpoch, SatObs, TdcpConfig};
-use gnss_obs::{Error, PhaseSign, SatStateEpoch, SvId};
+use gnss_obs::{Error, ExclusionReason, PhaseSign, SatStateEpoch, SvId};
 use ins_core::{Euler, Geodetic, GpsTime, NavState, earth};
 use nalgebra::{Matrix3, Vector3};
 
@@ -281,6 +281,9 @@ fn kingston_tdcp_displacement_against_inspva() {
     // 1-s displacements
     let (mut rest1, mut mov1) = (Diffs::default(), Diffs::default());
     let (mut n1, mut fail1, mut used1, mut outliers1) = (0usize, 0usize, 0usize, 0usize);
+    // failed intervals: by usable satellites (0..=4), then their lock resets, mask, residual and
+    // not-in-both-epochs exclusions
+    let mut why1 = [0usize; 9];
     let (mut clock_rest, mut clock_mov, mut rrms_rest, mut rrms_mov) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for (t, e2) in &obs {
         let (Some(e1), Some(a), Some(b)) = (obs.get(&(t - 1)), ins.get(&(t - 1)), ins.get(t)) else { continue };
@@ -290,11 +293,7 @@ fn kingston_tdcp_displacement_against_inspva() {
         match displacement(&pair[0], &pair[1], &a.pos_e_m, &b.pos_e_m, &cfg) {
             Ok(d) => {
                 used1 += d.satellites_used;
-                outliers1 += d
-                    .excluded
-                    .iter()
-                    .filter(|x| matches!(x.reason, gnss_obs::ExclusionReason::Residual { .. }))
-                    .count();
+                outliers1 += d.excluded.iter().filter(|x| matches!(x.reason, ExclusionReason::Residual { .. })).count();
                 let vel_int = (a.vel_e_mps + b.vel_e_mps) * (0.5 * (b.time - a.time));
                 let pos_diff = b.pos_e_m - a.pos_e_m;
                 let target = if moving { &mut mov1 } else { &mut rest1 };
@@ -309,7 +308,19 @@ fn kingston_tdcp_displacement_against_inspva() {
                 target.dpsi_rad.push(dpsi(a, b));
                 target.dv.push(c_en(&a.pos_e_m) * (b.vel_e_mps - a.vel_e_mps));
             }
-            Err(Error::TooFewSatellites { .. }) => fail1 += 1,
+            Err(Error::TooFewSatellites { usable, excluded }) => {
+                fail1 += 1;
+                why1[usable.min(4)] += 1;
+                for x in &excluded {
+                    match x.reason {
+                        ExclusionReason::LockReset { .. } => why1[5] += 1,
+                        ExclusionReason::BelowMask { .. } => why1[6] += 1,
+                        ExclusionReason::Residual { .. } => why1[7] += 1,
+                        ExclusionReason::NotInBothEpochs => why1[8] += 1,
+                        _ => {}
+                    }
+                }
+            }
             Err(e) => panic!("{t}: {e}"),
         }
     }
@@ -328,6 +339,14 @@ fn kingston_tdcp_displacement_against_inspva() {
         pct(&rrms_rest, 0.95),
         pct(&rrms_mov, 0.5),
         pct(&rrms_mov, 0.95)
+    );
+    println!(
+        "1 s failures: usable 0-4 satellites {:?}; their exclusions: lock reset {}, below mask {}, residual {}, not in both epochs {}",
+        &why1[..5],
+        why1[5],
+        why1[6],
+        why1[7],
+        why1[8]
     );
     print("1 s at rest", &rest1);
     print("1 s moving > 1 m/s", &mov1);
@@ -413,7 +432,8 @@ fn kingston_tdcp_displacement_against_inspva() {
     print("10 s moving > 1 m/s", &mov10);
 
     // Measured (2026-12-13, release build; the same in debug), RMS per axis N / E / U:
-    //   1 s, 3247 intervals (347 with < 5 usable satellites), 7.0 satellites used on average:
+    //   1 s, 3247 intervals (347 with < 5 usable satellites, 232 of them with 4: mostly satellites lost
+    //   between the epochs in the downtown streets, then lock resets), 7.0 satellites used on average:
     //     at rest (878):   TDCP itself 3.8 / 2.1 / 6.2 mm; TDCP - velocity integral 7.4 / 5.2 / 7.6 mm
     //     moving (2022):   TDCP - velocity integral 55 / 49 / 41 mm (horizontal p50 51 mm); TDCP - position
     //                      difference 105 / 101 / 63 mm; post-fit residual RMS p50 3.3 mm, p95 14.5 mm
