@@ -277,7 +277,8 @@ pub fn displacement_with(
                 (j, sol.v[j], sol.v[j].abs() / s_v, s_v)
             })
             .max_by(|a, b| a.2.total_cmp(&b.2));
-        if let Some((j, v, w, s_v)) = worst {
+        // with 4 satellites (no redundancy) the residuals are zero and say nothing
+        if let Some((j, v, w, s_v)) = worst.filter(|_| sds.len() > 4) {
             if w > opts.outlier_sigmas && v.abs() > opts.outlier_floor_m {
                 let threshold_m = (opts.outlier_sigmas * s_v).max(opts.outlier_floor_m);
                 let s = sds.remove(j);
