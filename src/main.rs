@@ -21,7 +21,7 @@ usage:
   gins compare CONFIG [--solution FILE]
                                 compare a solution CSV with the configuration's reference
   gins sweep CONFIG [--variants 0sv,2sv,3sv,wp,2sv_wp,3sv_wp,nhc,nhc_wp] [--states 15,18]
-                    [--length S] [--step S] [--drift | --drift-velocity] [--out DIR]
+                    [--length S] [--step S] [--drift | --drift-velocity | --drift-carrier] [--out DIR]
                                 the outage sweep of ../shared/bench/SWEEP-PROTOCOL.md
   gins budget                   the paper's error budget (Tables 5 and 6) next to its printed figures
   gins help                     this text
@@ -152,7 +152,8 @@ fn cmd_run(args: &[String]) -> Result<(), String> {
         (Some(m), None) => println!("first motion {m}; steady state not reached"),
         _ => println!("no motion seen"),
     }
-    let from = out.full_from.unwrap_or_default();
+    let from = out.steady_from(tol, run.nav.track_min_speed_mps).unwrap_or_default();
+    println!("compared from {from} (steady state)");
     if let Some(c) = report::compare(&out.rows, &run.nav.antenna_lever_b_m, &run.recording, from) {
         print_comparison(&c);
     }
@@ -180,7 +181,7 @@ fn cmd_compare(args: &[String]) -> Result<(), String> {
 
 fn cmd_sweep(args: &[String]) -> Result<(), String> {
     let (run, rest) = load_config(args, true)?;
-    check_options(rest, &["--variants", "--states", "--length", "--step", "--out"], &["--drift", "--drift-velocity"])?;
+    check_options(rest, &["--variants", "--states", "--length", "--step", "--out"], &["--drift", "--drift-velocity", "--drift-carrier"])?;
     let variants: Vec<Variant> = match option(rest, "--variants")? {
         Some(list) => list
             .split(',')

@@ -730,7 +730,7 @@ impl Navigator {
         self.counters.position_updates += 1;
         self.push_nis(rep.nis / 3.0);
         self.close_loop()?;
-        if self.status == Status::Initializing && self.cfg.zupt_sigma_mps.is_some() {
+        if self.cfg.zupt_sigma_mps.is_some() {
             self.zupt_if_at_rest()?;
         }
         self.maybe_validate()?;

@@ -29,6 +29,15 @@ pub struct RunOutput {
 }
 
 impl RunOutput {
+    /// The epoch from which the paper compares attitude ("both systems had reached steady state"): first
+    /// motion plus the time to steady state, else the epoch the full state set came in.
+    pub fn steady_from(&self, tolerance_rad: f64, min_speed_mps: f64) -> Option<GpsTime> {
+        match (self.first_motion, self.ttss_s(tolerance_rad, min_speed_mps)) {
+            (Some(m), Some(t)) => Some(m.add_seconds(t)),
+            _ => self.full_from,
+        }
+    }
+
     /// The paper's time to steady state (2 deg, 10 consecutive epochs), s from first motion.
     pub fn ttss_s(&self, tolerance_rad: f64, min_speed_mps: f64) -> Option<f64> {
         metrics::time_to_steady_state(&self.headings, self.first_motion?, tolerance_rad, 10, min_speed_mps)

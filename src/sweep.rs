@@ -137,6 +137,11 @@ pub enum DriftReference {
     /// 0.34 m RMS over 10 s even at rest) while their velocity is smooth. Beyond the protocol; reported as
     /// such.
     Velocity,
+    /// The antenna displacement from time-differenced carrier phases of *all* tracked satellites (least
+    /// squares per second, chained over the outage; gnss-obs `chained_displacement`), with the reference
+    /// trajectory only as the linearisation point: centimetre-level where at least 5 satellites are
+    /// tracked. Outages where the chain breaks are skipped and counted. Beyond the protocol.
+    CarrierPhase,
 }
 
 impl Default for SweepConfig {
@@ -248,6 +253,28 @@ pub fn reference_displacement_ned(rec: &Recording, t0: GpsTime, t1: GpsTime) -> 
     }
 }
 
+/// The antenna displacement over `[t0, t1]` from the carrier phases of all satellites, ECEF m (None if an
+/// epoch or the reference is missing, or a second of the chain cannot be solved).
+pub fn carrier_displacement_e(
+    rec: &Recording,
+    t0: GpsTime,
+    t1: GpsTime,
+    r_start_e_m: &nalgebra::Vector3<f64>,
+    cfg: &tdcp::TdcpConfig,
+) -> Option<nalgebra::Vector3<f64>> {
+    let i0 = rec.carrier.partition_point(|c| c.time < t0);
+    let i1 = rec.carrier.partition_point(|c| c.time <= t1);
+    let epochs: Vec<ObsEpoch> = rec.carrier.get(i0..i1)?.iter().map(|e| (**e).clone()).collect();
+    if epochs.len() < 2 || epochs[0].time != t0 || epochs[epochs.len() - 1].time != t1 {
+        return None;
+    }
+    let guesses: Option<Vec<_>> =
+        epochs.iter().map(|e| rec.reference_at(e.time).map(|r| earth::geodetic_to_ecef(&r.position))).collect();
+    let mut c = cfg.clone();
+    c.selected = None;
+    gnss_obs::chained_displacement(&epochs, r_start_e_m, &guesses?, &c).ok().map(|(d, _)| d)
+}
+
 /// Run one outage from its checkpoint (the session at `t_start`, all GNSS used up to and including it).
 fn run_outage(
     checkpoint: &Session,
@@ -283,6 +310,19 @@ fn run_outage(
     let sig = s.nav.position_sigma_ned_m().unwrap_or_default();
     let drift = match cfg.drift_reference {
         DriftReference::Position => [e[0] - e0[0], e[1] - e0[1], e[2] - e0[2]],
+        DriftReference::CarrierPhase => {
+            let (Some(p0), Some(p1), Some(r0)) =
+                (checkpoint.nav.antenna_position_e_m(), s.nav.antenna_position_e_m(), rec.reference_at(t_start))
+            else {
+                return Ok(None);
+            };
+            let Some(disp) = carrier_displacement_e(rec, t_start, t_end, &p0, &checkpoint.nav.config().dd) else {
+                return Ok(None);
+            };
+            let c_en = earth::c_ne(r0.position.lat_rad, r0.position.lon_rad).transpose();
+            let d = c_en * (p1 - p0 - disp);
+            [d.x, d.y, -d.z]
+        }
         DriftReference::Velocity => {
             let kind = rec.reference_point.unwrap_or(ReferencePointKind::Imu);
             let (Some(p0), Some(p1), Some(r0), Some(disp)) = (

@@ -47,7 +47,7 @@ fn kingston_full_gnss_attitude_matches_inspva() {
         return;
     };
     let out = report::run_full(&run.recording, Navigator::new(run.nav.clone()).unwrap(), &run.policy).unwrap();
-    let from = out.full_from.expect("the full state set comes in");
+    let from = out.steady_from(run.nav.heading_tolerance_rad, run.nav.track_min_speed_mps).expect("steady state");
     let c = report::compare(&out.rows, &run.nav.antenna_lever_b_m, &run.recording, from).unwrap();
     let a = c.attitude.expect("INSPVA has attitude");
     let deg = |x: f64| x.to_degrees();

@@ -1,0 +1,76 @@
+//! Whole runs on the shared recordings (files read, navigated, solution written) and the outage sweep,
+//! checkpointed against the naive re-run. Needs GINS_DATA; without it the benchmarks say so and skip.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use gins::config::RunConfig;
+use gins::load::{self, LoadOptions};
+use gins::nav::Navigator;
+use gins::sweep::{self, SweepConfig, Variant};
+
+fn config(name: &str) -> Option<RunConfig> {
+    let data = std::env::var_os("GINS_DATA").map(PathBuf::from)?;
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs").join(name);
+    Some(RunConfig::from_file_with_data_dir(&path, Some(data)).expect("config"))
+}
+
+fn full_runs(c: &mut Criterion) {
+    for name in ["kingston.toml", "drive_0708.toml"] {
+        let Some(cfg) = config(name) else {
+            eprintln!("skipped: GINS_DATA not set");
+            return;
+        };
+        let out = std::env::temp_dir().join(format!("gins-bench-{name}.csv"));
+        let n = load::load(&cfg, LoadOptions::for_config(&cfg)).unwrap().recording.imu.len();
+        let mut g = c.benchmark_group("full run (read, navigate, write)");
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let run = load::load(&cfg, LoadOptions::for_config(&cfg)).unwrap();
+                let nav = Navigator::new(run.nav.clone()).unwrap();
+                let o = gins::report::run_full(&run.recording, nav, &run.policy).unwrap();
+                gins::io::solution::write_solution(&out, &o.rows).unwrap();
+                o.rows.len()
+            })
+        });
+        g.finish();
+    }
+}
+
+fn sweeps(c: &mut Criterion) {
+    for (name, naive_step_s) in [("drive_0708.toml", 20.0), ("kingston.toml", 300.0)] {
+        let Some(cfg) = config(name) else {
+            eprintln!("skipped: GINS_DATA not set");
+            return;
+        };
+        let run = load::load(&cfg, LoadOptions { carrier: false, wheel: false }).unwrap();
+        let imu0 = run.recording.imu[0].t_start();
+        let t0 = run.recording.fixes.iter().map(|f| f.time.add_nanos(500_000_000).floor_second()).find(|&t| t > imu0).unwrap();
+        let nav = Navigator::new(run.nav.clone()).unwrap();
+        let full = SweepConfig::default();
+        let starts = sweep::outage_starts(t0, run.recording.imu.last().unwrap().t_end, &full).len();
+        let mut g = c.benchmark_group("outage sweep, 0 SV, 10 s outages");
+        g.sample_size(10).measurement_time(Duration::from_secs(8));
+        g.throughput(Throughput::Elements(starts as u64));
+        g.bench_function(format!("{name}: checkpointed, 1 s step, all outages"), |b| {
+            b.iter(|| sweep::sweep_with_policy(&run.recording, nav.clone(), t0, &[Variant::Sv0], &full, &run.policy).unwrap())
+        });
+        // The naive way re-runs from the start for every outage: timed on every n-th outage only.
+        let sparse = SweepConfig { step_s: naive_step_s, ..full };
+        let n = sweep::outage_starts(t0, run.recording.imu.last().unwrap().t_end, &sparse).len();
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(format!("{name}: naive re-run, {naive_step_s} s step ({n} outages)"), |b| {
+            b.iter(|| sweep::sweep_naive(&run.recording, nav.clone(), t0, Variant::Sv0, &sparse, &run.policy).unwrap())
+        });
+        g.finish();
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().measurement_time(Duration::from_secs(4)).sample_size(20);
+    targets = full_runs, sweeps
+}
+criterion_main!(benches);
