@@ -47,7 +47,13 @@ fn sweeps(c: &mut Criterion) {
         };
         let run = load::load(&cfg, LoadOptions { carrier: false, wheel: false }).unwrap();
         let imu0 = run.recording.imu[0].t_start();
-        let t0 = run.recording.fixes.iter().map(|f| f.time.add_nanos(500_000_000).floor_second()).find(|&t| t > imu0).unwrap();
+        let t0 = run
+            .recording
+            .fixes
+            .iter()
+            .map(|f| f.time.add_nanos(500_000_000).floor_second())
+            .find(|&t| t > imu0)
+            .unwrap();
         let nav = Navigator::new(run.nav.clone()).unwrap();
         let full = SweepConfig::default();
         let starts = sweep::outage_starts(t0, run.recording.imu.last().unwrap().t_end, &full).len();
@@ -55,7 +61,9 @@ fn sweeps(c: &mut Criterion) {
         g.sample_size(10).measurement_time(Duration::from_secs(8));
         g.throughput(Throughput::Elements(starts as u64));
         g.bench_function(format!("{name}: checkpointed, 1 s step, all outages"), |b| {
-            b.iter(|| sweep::sweep_with_policy(&run.recording, nav.clone(), t0, &[Variant::Sv0], &full, &run.policy).unwrap())
+            b.iter(|| {
+                sweep::sweep_with_policy(&run.recording, nav.clone(), t0, &[Variant::Sv0], &full, &run.policy).unwrap()
+            })
         });
         // The naive way re-runs from the start for every outage: timed on every n-th outage only.
         let sparse = SweepConfig { step_s: naive_step_s, ..full };

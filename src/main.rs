@@ -181,7 +181,11 @@ fn cmd_compare(args: &[String]) -> Result<(), String> {
 
 fn cmd_sweep(args: &[String]) -> Result<(), String> {
     let (run, rest) = load_config(args, true)?;
-    check_options(rest, &["--variants", "--states", "--length", "--step", "--out"], &["--drift", "--drift-velocity", "--drift-carrier"])?;
+    check_options(
+        rest,
+        &["--variants", "--states", "--length", "--step", "--out"],
+        &["--drift", "--drift-velocity", "--drift-carrier"],
+    )?;
     let variants: Vec<Variant> = match option(rest, "--variants")? {
         Some(list) => list
             .split(',')
