@@ -152,9 +152,18 @@ pub struct DriveResult {
     pub attitude: Option<AttitudeComparison>,
     /// Table 11.
     pub ttss: Ttss,
-    /// The pull-in scan: (all states from the start, 9 states first) per entry of
-    /// [`PaperConfig::pull_in_errors_rad`].
-    pub pull_in: Vec<(Option<f64>, Option<f64>)>,
+    /// The pull-in scan, one per entry of [`PaperConfig::pull_in_errors_rad`].
+    pub pull_in: Vec<PullIn>,
+}
+
+/// TTSS of both pull-in alignments from one wrong initial heading, s from first motion (`None`: not
+/// reached).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PullIn {
+    /// All 15 states from the start.
+    pub all_states_s: Option<f64>,
+    /// 9 states first.
+    pub nine_first_s: Option<f64>,
 }
 
 impl DriveResult {
@@ -226,17 +235,17 @@ pub fn evaluate(drive: &SimulatedDrive, spec: &DriveSpec, cfg: &PaperConfig) -> 
     let attitude = attitude(&rec, &base, cfg.sweep.warmup_s)?;
     let t_first = rec.fixes.first().map(|f| f.time).ok_or("no fixes")?;
     // Both alignments from the same wrong heading, given at the first fix.
-    let pull_in = |error_rad: f64| -> Result<(Option<f64>, Option<f64>), String> {
+    let pull_in = |error_rad: f64| -> Result<PullIn, String> {
         let given = HeadingInit::Given {
             heading_rad: drive.truth_euler(t_first).heading_rad + error_rad,
             sigma_rad: cfg.heading_sigma_rad,
         };
-        Ok((
-            ttss_with(&rec, &base, AlignmentMode::AllStates, given)?,
-            ttss_with(&rec, &base, AlignmentMode::NineFirst, given)?,
-        ))
+        Ok(PullIn {
+            all_states_s: ttss_with(&rec, &base, AlignmentMode::AllStates, given)?,
+            nine_first_s: ttss_with(&rec, &base, AlignmentMode::NineFirst, given)?,
+        })
     };
-    let (all_states_s, nine_first_s) = pull_in(spec.heading_error_rad)?;
+    let PullIn { all_states_s, nine_first_s } = pull_in(spec.heading_error_rad)?;
     let ttss = Ttss {
         all_states_s,
         nine_first_s,
@@ -497,7 +506,7 @@ fn table8(results: &[DriveResult]) -> String {
 
 fn table9(results: &[DriveResult]) -> String {
     let mut s = String::from(
-        "## Table 9: partial coverage, 18 states, all runs pooled\n\nRMS end error, m: ours (paper)\n\n| SVs | N | E | U | HptoP | horiz | within 1 sigma N/E/U | outages | horiz reduction vs 0 SV: ours (paper) |\n|---|---|---|---|---|---|---|---|---|\n",
+        "## Table 9: partial coverage, 18 states, all runs pooled\n\nRMS end error, m: ours (paper)\n\n| SVs | N | E | U | HptoP | horiz | within 1 sigma N/E/U | outages | horiz reduction vs 0 SV: ours (paper) | per-run reduction: median (min..max) |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let h = |p: &[f64; 4]| p[0].hypot(p[1]);
     let h0 = pooled18(results, Variant::Sv0).summary.rms_horizontal_m;
@@ -505,14 +514,36 @@ fn table9(results: &[DriveResult]) -> String {
         let row = pooled18(results, *v);
         let ours = 100.0 * (1.0 - row.summary.rms_horizontal_m / h0);
         let theirs = 100.0 * (1.0 - h(p) / h(&PAPER_T9[0]));
-        let _ = writeln!(s, "| {} | {} | {ours:.0} % ({theirs:.0} %) |", v.label(), outage_cells(&row, Some(*p)));
+        let mut per_run = per_run_reduction_pct(results, *v);
+        per_run.sort_by(f64::total_cmp);
+        let spread = match (per_run.first(), per_run.last()) {
+            (Some(lo), Some(hi)) => {
+                format!("{:.0} % ({lo:.0}..{hi:.0})", crate::stats::percentile_sorted(&per_run, 0.5))
+            }
+            _ => "-".to_string(),
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {ours:.0} % ({theirs:.0} %) | {spread} |",
+            v.label(),
+            outage_cells(&row, Some(*p))
+        );
     }
     s.push_str(
-        "\nNote: HptoP here is over all runs pooled (the paper's 0 SV HptoP is the mean of its runs); the \
+        "\nNote: the pooled RMS is dominated by the few large outages of one run (Tables 7-8), which the double \
+         differences do not cut (they are gated out when the filter's covariance does not cover the INS error), \
+         so the per-run median is shown too; HptoP here is over all runs pooled (the paper's 0 SV HptoP is the \
+         mean of its runs); the \
          double differences use the simulated constellation's 2 or 3 satellites of highest C/N0 tracked through \
          the outage, as the paper; the wheel is the simulated 10 Hz odometer with its scale factor estimated.\n\n",
     );
     s
+}
+
+/// Per run, the reduction of the 18-state horizontal RMS end error by a variant against 0 SV, %.
+pub fn per_run_reduction_pct(results: &[DriveResult], v: Variant) -> Vec<f64> {
+    let h = |r: &DriveResult, v| r.variant18(v).map(|x| x.summary(ErrorKind::EndError).rms_horizontal_m);
+    results.iter().filter_map(|r| Some(100.0 * (1.0 - h(r, v)? / h(r, Variant::Sv0)?))).collect()
 }
 
 fn table10(results: &[DriveResult]) -> String {
@@ -610,10 +641,10 @@ fn table_pull_in(results: &[DriveResult], cfg: &PaperConfig) -> String {
     );
     let n = results.len();
     for (k, e) in cfg.pull_in_errors_rad.iter().enumerate() {
-        let col = |pick: fn(&(Option<f64>, Option<f64>)) -> Option<f64>| {
+        let col = |pick: fn(&PullIn) -> Option<f64>| {
             TtssMean::new(results.iter().filter_map(|r| r.pull_in.get(k).map(|p| (pick(p), r.moving_s))))
         };
-        let (a, b) = (col(|p| p.0), col(|p| p.1));
+        let (a, b) = (col(|p| p.all_states_s), col(|p| p.nine_first_s));
         let _ = writeln!(
             s,
             "| +-{:.0} deg | {}/{n} | {} | {}/{n} | {} |",
