@@ -12,7 +12,8 @@
 //!   (`../shared/bench/SWEEP-PROTOCOL.md`); T0 is the first fix (a whole second), first outage at T0 + 120 s,
 //!   one outage per second, only outages that start with the full state set in.
 //! - *HptoP* (the paper's "horizontal error peak to peak", not defined there): `max - min` over a run's
-//!   outages of the horizontal end-error magnitude `sqrt(eN^2 + eE^2)`.
+//!   outages of the horizontal end-error magnitude `sqrt(eN^2 + eE^2)`. The other reading, the larger of the
+//!   north and east signed errors' `max - min` ("N/E p-p"), is printed beside it.
 //! - *All* rows: RMS over all outages of all runs pooled. The paper's own "All" row is the arithmetic mean
 //!   of its per-run rows (0.483 = mean of 0.648, 0.473, 0.633, 0.549, 0.294, 0.299 in Table 7; its HptoP
 //!   3.712 likewise), so the mean of the runs is printed too.
@@ -38,6 +39,8 @@ pub const TABLE9_VARIANTS: [Variant; 6] =
 
 /// The TTSS tolerance, rad (the paper: 2 deg).
 const TTSS_TOLERANCE_RAD: f64 = 2.0 * std::f64::consts::PI / 180.0;
+/// Standard gravity, m/s^2 (a tilt of `b / g` hides a horizontal accelerometer bias `b`).
+const STANDARD_GRAVITY_MPS2: f64 = 9.806_65;
 /// Slowest speed at which the GNSS track counts for TTSS, m/s.
 const TTSS_MIN_SPEED_MPS: f64 = 3.0;
 
@@ -150,6 +153,9 @@ pub struct DriveResult {
     pub states18: Vec<sweep::VariantResult>,
     /// Full-GNSS attitude against the truth, mounting offset removed (Table 10).
     pub attitude: Option<AttitudeComparison>,
+    /// The simulated turn-on accelerometer bias, body x/y/z, m/s^2 (a lateral bias is absorbed as roll
+    /// between turns).
+    pub true_accel_bias_mps2: [f64; 3],
     /// Table 11.
     pub ttss: Ttss,
     /// The pull-in scan, one per entry of [`PaperConfig::pull_in_errors_rad`].
@@ -261,6 +267,7 @@ pub fn evaluate(drive: &SimulatedDrive, spec: &DriveSpec, cfg: &PaperConfig) -> 
         sv0_15,
         states18,
         attitude,
+        true_accel_bias_mps2: drive.imu_errors.accel_bias_mps2.into(),
         ttss,
         pull_in,
     })
@@ -277,8 +284,10 @@ pub fn run(cfg: &PaperConfig) -> Result<Vec<DriveResult>, String> {
 pub struct OutageRow {
     /// The protocol's summary (RMS N/E/U and horizontal, 1-sigma shares, ...).
     pub summary: SweepSummary,
-    /// Horizontal end error peak to peak (max - min of its magnitude), m.
+    /// Horizontal end error peak to peak (max - min of its magnitude), m: the HptoP printed.
     pub hptop_m: f64,
+    /// The other reading of "peak to peak": the larger of the north and east signed errors' `max - min`, m.
+    pub hptop_signed_m: f64,
 }
 
 impl OutageRow {
@@ -286,9 +295,18 @@ impl OutageRow {
     pub fn new(outages: &[OutageResult], skipped: usize) -> Self {
         let h = outages.iter().map(|o| o.end_error_neu_m[0].hypot(o.end_error_neu_m[1]));
         let (lo, hi) = h.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
+        let span = |i: usize| {
+            let (lo, hi) = outages
+                .iter()
+                .map(|o| o.end_error_neu_m[i])
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
+            hi - lo
+        };
+        let empty = outages.is_empty();
         Self {
             summary: SweepSummary::from_outages(outages, skipped, ErrorKind::EndError),
-            hptop_m: if outages.is_empty() { f64::NAN } else { hi - lo },
+            hptop_m: if empty { f64::NAN } else { hi - lo },
+            hptop_signed_m: if empty { f64::NAN } else { span(0).max(span(1)) },
         }
     }
 
@@ -426,8 +444,9 @@ fn outage_cells(row: &OutageRow, paper: Option<[f64; 4]>) -> String {
     let ours = [s.rms_neu_m[0], s.rms_neu_m[1], s.rms_neu_m[2], row.hptop_m];
     let cells: Vec<String> = (0..4).map(|i| format!("{:.3} ({})", ours[i], fmt_opt(paper.map(|p| p[i]), 3))).collect();
     format!(
-        "{} | {:.3} | {:.0} / {:.0} / {:.0} % | {}",
+        "{} | {:.3} | {:.3} | {:.0} / {:.0} / {:.0} % | {}",
         cells.join(" | "),
+        row.hptop_signed_m,
         s.rms_horizontal_m,
         100.0 * s.within_sigma[0],
         100.0 * s.within_sigma[1],
@@ -456,7 +475,7 @@ fn table_0sv<'a>(
     note: &str,
 ) -> String {
     let mut s = format!(
-        "## {title}\n\n10-s outage end error, RMS, m: ours (paper)\n\n| run | N | E | U | HptoP | horiz | within 1 sigma N/E/U | outages |\n|---|---|---|---|---|---|---|---|\n"
+        "## {title}\n\n10-s outage end error, RMS, m: ours (paper)\n\n| run | N | E | U | HptoP | N/E p-p | horiz | within 1 sigma N/E/U | outages |\n|---|---|---|---|---|---|---|---|---|\n"
     );
     let mut rows = Vec::new();
     let mut all = Vec::new();
@@ -468,7 +487,7 @@ fn table_0sv<'a>(
     }
     let _ = writeln!(s, "| All (pooled) | {} |", outage_cells(&OutageRow::pooled(all), paper(paper_table, "All")));
     let m = mean_of_rows(&rows);
-    let _ = writeln!(s, "| mean of runs | {:.3} | {:.3} | {:.3} | {:.3} | | | |", m[0], m[1], m[2], m[3]);
+    let _ = writeln!(s, "| mean of runs | {:.3} | {:.3} | {:.3} | {:.3} | | | | |", m[0], m[1], m[2], m[3]);
     let _ = write!(s, "\n{note}");
     if let Some((label, t, h)) = worst_outage(per_run) {
         let _ = write!(
@@ -506,7 +525,7 @@ fn table8(results: &[DriveResult]) -> String {
 
 fn table9(results: &[DriveResult]) -> String {
     let mut s = String::from(
-        "## Table 9: partial coverage, 18 states, all runs pooled\n\nRMS end error, m: ours (paper)\n\n| SVs | N | E | U | HptoP | horiz | within 1 sigma N/E/U | outages | horiz reduction vs 0 SV: ours (paper) | per-run reduction: median (min..max) |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        "## Table 9: partial coverage, 18 states, all runs pooled\n\nRMS end error, m: ours (paper)\n\n| SVs | N | E | U | HptoP | N/E p-p | horiz | within 1 sigma N/E/U | outages | horiz reduction vs 0 SV: ours (paper) | per-run reduction: median (min..max) |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let h = |p: &[f64; 4]| p[0].hypot(p[1]);
     let h0 = pooled18(results, Variant::Sv0).summary.rms_horizontal_m;
@@ -549,25 +568,27 @@ pub fn per_run_reduction_pct(results: &[DriveResult], v: Variant) -> Vec<f64> {
 fn table10(results: &[DriveResult]) -> String {
     let mut s = String::from(
         "## Table 10: attitude, full GNSS, 18 states, std of the difference after the constant offset is removed\n\n\
-         deg: ours against the simulation truth (paper against an HG1700)\n\n| run | roll | pitch | heading | epochs |\n|---|---|---|---|---|\n",
+         deg: ours against the simulation truth (paper against an HG1700); the simulated lateral (y) accelerometer bias / g, deg, beside it\n\n\
+         | run | roll | pitch | heading | epochs | y accel bias / g |\n|---|---|---|---|---|---|\n",
     );
     let mut sq = [0.0; 3];
     let mut n = 0usize;
     for r in results {
         let p = paper(&PAPER_T10, r.label);
+        let tilt_deg = (r.true_accel_bias_mps2[1] / STANDARD_GRAVITY_MPS2).to_degrees();
         match &r.attitude {
             Some(a) => {
                 let cells: Vec<String> = (0..3)
                     .map(|i| format!("{:.3} ({})", a.std_rad[i].to_degrees(), fmt_opt(p.map(|p| p[i]), 3)))
                     .collect();
-                let _ = writeln!(s, "| {} | {} | {} |", r.label, cells.join(" | "), a.count);
+                let _ = writeln!(s, "| {} | {} | {} | {tilt_deg:+.2} |", r.label, cells.join(" | "), a.count);
                 for i in 0..3 {
                     sq[i] += a.std_rad[i].powi(2) * a.count as f64;
                 }
                 n += a.count;
             }
             None => {
-                let _ = writeln!(s, "| {} | - | - | - | 0 |", r.label);
+                let _ = writeln!(s, "| {} | - | - | - | 0 | {tilt_deg:+.2} |", r.label);
             }
         }
     }
@@ -575,10 +596,13 @@ fn table10(results: &[DriveResult]) -> String {
     let cells: Vec<String> = (0..3)
         .map(|i| format!("{:.3} ({})", (sq[i] / n.max(1) as f64).sqrt().to_degrees(), fmt_opt(p.map(|p| p[i]), 3)))
         .collect();
-    let _ = writeln!(s, "| All (pooled) | {} | {n} |", cells.join(" | "));
+    let _ = writeln!(s, "| All (pooled) | {} | {n} | |", cells.join(" | "));
     s.push_str(
         "\nNote: our reference is the exact truth, the paper's an HG1700/OEM4 solution good to 0.015/0.015/0.05 deg, \
-         whose own errors are in its figures; the offset removed here is the navigator's residual mean error.\n\n",
+         whose own errors are in its figures; the offset removed here is the navigator's residual mean error; All is \
+         the RMS of the runs' stds weighted by epochs (the paper's All is their plain RMS); a lateral accelerometer \
+         bias is absorbed as roll on straight roads and separated only in turns, so a large one (the LD runs turn \
+         every 2 minutes) shows in the roll std.\n\n",
     );
     s
 }
@@ -681,7 +705,8 @@ pub fn report(results: &[DriveResult], cfg: &PaperConfig) -> String {
     let mut s = format!(
         "# The paper's Tables 7-11 on simulated drives\n\n{} drives (ins-sim SiIMU01 preset, RTK fixes 1 Hz, carrier \
          phase, wheel), MD {:.0} s, LD {:.0} s, seeds {:?}; 10-s outages every {:.0} s from T0 + {:.0} s \
-         (../shared/bench/SWEEP-PROTOCOL.md); HptoP = max - min of the horizontal end-error magnitude.\n\n",
+         (../shared/bench/SWEEP-PROTOCOL.md); HptoP = max - min of the horizontal end-error magnitude, N/E p-p = the larger of the north and east \
+         signed errors' max - min.\n\n",
         results.len(),
         cfg.md_duration_s,
         cfg.ld_duration_s,
