@@ -3,8 +3,6 @@
 
 use std::sync::Arc;
 
-use gnss_obs::SvId;
-use gnss_obs::tdcp::{ObsEpoch, SatObs};
 use ins_core::earth;
 use ins_sim::SimulatedDrive;
 
@@ -31,30 +29,7 @@ pub fn recording(drive: &SimulatedDrive) -> Recording {
             }
         })
         .collect();
-    let carrier = drive
-        .carrier
-        .iter()
-        .map(|e| {
-            Arc::new(ObsEpoch {
-                time: e.time,
-                sats: e
-                    .obs
-                    .iter()
-                    .map(|o| SatObs {
-                        sv: SvId(o.prn as u16),
-                        phase_cycles: o.phase_cycles,
-                        phase_sigma_cycles: o.phase_sigma_cycles,
-                        wavelength_m: o.wavelength_m,
-                        cn0_dbhz: o.cn0_dbhz,
-                        lock_time_s: o.lock_time_s,
-                        sat_pos_e_m: o.sat_pos_e_m,
-                        sat_vel_e_mps: o.sat_vel_e_mps,
-                        sat_clock_s: o.sat_clock_s,
-                    })
-                    .collect(),
-            })
-        })
-        .collect();
+    let carrier = drive.carrier.iter().map(|e| Arc::new(e.to_obs_epoch())).collect();
     // The filter runs at 1 Hz (the paper's Kalman filter task): the odometer interval ending at each whole
     // second is used, time-tagged at its midpoint, where its mean speed is the instantaneous speed to
     // second order.
@@ -87,10 +62,11 @@ pub fn recording(drive: &SimulatedDrive) -> Recording {
 
 /// The carrier-phase sign convention of a simulated drive, in gnss-obs terms.
 pub fn phase_sign(drive: &SimulatedDrive) -> gnss_obs::PhaseSign {
-    match drive.carrier.first().and_then(|e| e.obs.first()).map(|o| o.sign) {
-        Some(ins_sim::gnss::PhaseSign::RangeDecreasing) => gnss_obs::PhaseSign::OppositeToRange,
-        _ => gnss_obs::PhaseSign::SameAsRange,
-    }
+    drive
+        .carrier
+        .first()
+        .and_then(|e| e.obs.first())
+        .map_or(gnss_obs::PhaseSign::SameAsRange, |o| ins_sim::adapt::phase_sign(o.sign))
 }
 
 /// Navigator settings that match a simulated drive: the SiIMU01 defaults with the drive's lever arms,

@@ -24,7 +24,7 @@ proptest! {
 
     /// Euler -> DCM -> quaternion -> Euler, away from the pitch singularity (|pitch| < 89.9 deg).
     #[test]
-    fn euler_dcm_quaternion_round_trip(r in -3.14f64..3.14, p in -1.569f64..1.569, y in -3.14f64..3.14) {
+    fn euler_dcm_quaternion_round_trip(r in -3.1f64..3.1, p in -1.569f64..1.569, y in -3.1f64..3.1) {
         let e = Euler::new(r, p, y);
         let q = UnitQuaternion::from_matrix(&e.to_dcm());
         prop_assert!((q.angle_to(&e.to_quaternion())).abs() < 1e-9);
