@@ -49,7 +49,7 @@ const TTSS_MIN_SPEED_MPS: f64 = 3.0;
 pub struct DriveSpec {
     /// The paper's run label ("1:MD", ...).
     pub label: &'static str,
-    /// Medium (true) or low dynamics.
+    /// Medium or low dynamics.
     pub dynamics: Dynamics,
     /// Simulation seed.
     pub seed: u64,
@@ -251,14 +251,19 @@ pub fn evaluate(drive: &SimulatedDrive, spec: &DriveSpec, cfg: &PaperConfig) -> 
             nine_first_s: ttss_with(&rec, &base, AlignmentMode::NineFirst, given)?,
         })
     };
-    let PullIn { all_states_s, nine_first_s } = pull_in(spec.heading_error_rad)?;
+    let table11 = pull_in(spec.heading_error_rad)?;
+    let PullIn { all_states_s, nine_first_s } = table11;
     let ttss = Ttss {
         all_states_s,
         nine_first_s,
         fast_path_s: ttss_with(&rec, &base, AlignmentMode::NineFirst, base.heading)?,
     };
     let sign = spec.heading_error_rad.signum();
-    let pull_in = cfg.pull_in_errors_rad.iter().map(|e| pull_in(sign * e)).collect::<Result<Vec<_>, _>>()?;
+    let pull_in = cfg
+        .pull_in_errors_rad
+        .iter()
+        .map(|e| if sign * e == spec.heading_error_rad { Ok(table11) } else { pull_in(sign * e) })
+        .collect::<Result<Vec<_>, _>>()?;
     let end = drive.imu.last().map(|s| s.t_end).unwrap_or(t_first);
     Ok(DriveResult {
         label: spec.label,
@@ -642,7 +647,7 @@ fn table11(results: &[DriveResult], cfg: &PaperConfig) -> String {
     let _ = writeln!(
         s,
         "\nNote: the paper starts from a random heading error of up to 180 deg; ours from the errors listed (the largest \
-         our filter pulls in on nearly every drive, see the scan below), with a {:.0} deg sigma; a TTSS not reached \
+         of the scan below that our filter pulls in on (nearly) every drive), with a {:.0} deg sigma; a TTSS not reached \
          is bounded by our shorter drives (MD {:.0} s, LD {:.0} s); TTSS counts the first 10 agreeing epochs, as the \
          paper, even if the heading wanders off again afterwards; the fast path is 0 by construction (the heading \
          is the track at first motion).\n",
