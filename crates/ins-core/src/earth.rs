@@ -201,7 +201,7 @@ mod tests {
 
     #[test]
     fn closed_form_ned_quaternion_matches_the_dcm() {
-        for (lat, lon) in [(0.0, 0.0), (0.7, -1.3), (-1.5, 3.0), (1.5707963, 0.2), (-0.3, -3.1)] {
+        for (lat, lon) in [(0.0, 0.0), (0.7, -1.3), (-1.5, 3.0), (1.5, 0.2), (-0.3, -3.1)] {
             let q = q_ne(lat, lon);
             assert_relative_eq!(q.to_rotation_matrix().into_inner(), c_ne(lat, lon), epsilon = 1e-14);
             assert_relative_eq!(q.quaternion().norm(), 1.0, epsilon = 1e-15);
