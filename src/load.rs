@@ -39,16 +39,17 @@ pub fn nav_config(c: &RunConfig) -> NavConfig {
     n.imu = ImuNoise {
         gyro_arw_rad_per_sqrt_s: si.gyro_arw_rad_per_sqrt_s,
         accel_vrw_mps_per_sqrt_s: si.accel_vrw_mps_per_sqrt_s,
-        gyro_bias: ErrorModel {
-            sigma: si.initial_gyro_bias_sigma_radps,
-            tau_s: Some(si.gyro_bias_tau_s),
-            psd: 2.0 * si.gyro_bias_sigma_radps.powi(2) / si.gyro_bias_tau_s,
-        },
-        accel_bias: ErrorModel {
-            sigma: si.initial_accel_bias_sigma_mps2,
-            tau_s: Some(si.accel_bias_tau_s),
-            psd: 2.0 * si.accel_bias_sigma_mps2.powi(2) / si.accel_bias_tau_s,
-        },
+        // Turn-on bias as the prior of a random walk whose PSD is the Gauss-Markov instability's
+        // (2 sigma^2 / tau): a decaying Gauss-Markov state would forget the turn-on uncertainty it cannot
+        // observe yet and make the filter overconfident.
+        gyro_bias: ErrorModel::random_walk(
+            si.initial_gyro_bias_sigma_radps,
+            2.0 * si.gyro_bias_sigma_radps.powi(2) / si.gyro_bias_tau_s,
+        ),
+        accel_bias: ErrorModel::random_walk(
+            si.initial_accel_bias_sigma_mps2,
+            2.0 * si.accel_bias_sigma_mps2.powi(2) / si.accel_bias_tau_s,
+        ),
         gyro_z_column: ErrorModel::random_constant(si.initial_gyro_z_column_sigma.unwrap_or(1e-3)),
     };
     n.state_set = match c.filter.states {

@@ -35,6 +35,10 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use crate::io::{GnssFix, WheelSpeed as WheelObs};
 
+/// The position-clone tag reserved for the drift reference ([`Navigator::start_drift_clone`]); double
+/// differences use the tags below it.
+pub const DRIFT_CLONE_TAG: u32 = u32::MAX;
+
 /// Errors of the navigator.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -132,12 +136,11 @@ impl ImuNoise {
         Self {
             gyro_arw_rad_per_sqrt_s: 0.3 * d / 60.0,
             accel_vrw_mps_per_sqrt_s: 1.0 / 60.0,
-            gyro_bias: ErrorModel {
-                sigma: 100.0 * d / 3600.0,
-                tau_s: Some(300.0),
-                psd: 2.0 * (5.0 * d / 3600.0f64).powi(2) / 300.0,
-            },
-            accel_bias: ErrorModel { sigma: 0.1, tau_s: Some(300.0), psd: 2.0 * (0.5e-3 * 9.81f64).powi(2) / 300.0 },
+            // The turn-on biases are constants (the prior); the instability makes them wander. A random walk
+            // whose PSD is that of the 5 deg/h / 0.5 mg Gauss-Markov instability (300 s) keeps the turn-on
+            // variance instead of letting a decaying Gauss-Markov model forget it.
+            gyro_bias: ErrorModel::random_walk(100.0 * d / 3600.0, 2.0 * (5.0 * d / 3600.0f64).powi(2) / 300.0),
+            accel_bias: ErrorModel::random_walk(0.1, 2.0 * (0.5e-3 * 9.81f64).powi(2) / 300.0),
             gyro_z_column: ErrorModel::random_constant(1.5e-3),
         }
     }
@@ -457,6 +460,7 @@ pub struct Navigator {
     dd_start: Option<DdStart>,
     dd_tag: u32,
     consecutive_rejections: u32,
+    consecutive_dd_rejections: u32,
     counters: NavCounters,
     first_motion: Option<GpsTime>,
 }
@@ -496,6 +500,7 @@ impl Navigator {
             dd_start: None,
             dd_tag: 0,
             consecutive_rejections: 0,
+            consecutive_dd_rejections: 0,
             counters: NavCounters::default(),
             first_motion: None,
         })
@@ -1019,11 +1024,18 @@ impl Navigator {
                             value: 0.0,
                             reason: "not initialised",
                         })?;
-                        let rep = kf.update(&dd.measurement, self.cfg.gate())?;
+                        // As for the fixes: after too many consecutive gate rejections the next one is applied
+                        // ungated (the model's own slip screening has already run), so that a drifted INS is
+                        // pulled back instead of locking the carrier phase out exactly when it is needed.
+                        let override_gate = self.consecutive_dd_rejections >= self.cfg.max_consecutive_rejections;
+                        let gate = if override_gate { Gate::None } else { self.cfg.gate() };
+                        let rep = kf.update(&dd.measurement, gate)?;
                         if rep.rejected {
                             self.counters.dd_rejected += 1;
+                            self.consecutive_dd_rejections += 1;
                         } else {
                             self.counters.dd_updates += 1;
+                            self.consecutive_dd_rejections = 0;
                             used = true;
                             self.close_loop()?;
                         }
@@ -1033,7 +1045,7 @@ impl Navigator {
             }
         }
         self.end_carrier()?;
-        self.dd_tag = self.dd_tag.wrapping_add(1);
+        self.dd_tag = (self.dd_tag + 1) % DRIFT_CLONE_TAG;
         let tag = self.dd_tag;
         if let Some(kf) = self.kf.as_mut() {
             kf.clone_position(tag)?;
@@ -1041,6 +1053,35 @@ impl Navigator {
         let nav = *self.state().ok_or(NavError::Config { field: "state", value: 0.0, reason: "not initialised" })?;
         self.dd_start = Some(DdStart { tag, nav, obs });
         Ok(used)
+    }
+
+    /// Start measuring the position change from now: a position clone with the reserved tag
+    /// [`DRIFT_CLONE_TAG`], so that [`Navigator::drift_sigma_ned_m`] can give the 1-sigma of
+    /// `r(now later) - r(now)` from the filter's own covariance (the outage sweep's drift sigma).
+    pub fn start_drift_clone(&mut self) -> Result<(), NavError> {
+        if let Some(kf) = self.kf.as_mut() {
+            if kf.layout().contains(BlockId::PositionClone(DRIFT_CLONE_TAG)) {
+                kf.drop_block(BlockId::PositionClone(DRIFT_CLONE_TAG))?;
+            }
+            kf.clone_position(DRIFT_CLONE_TAG)?;
+        }
+        Ok(())
+    }
+
+    /// 1-sigma north/east/down of the position change since [`Navigator::start_drift_clone`], m:
+    /// `sqrt(diag(C (P_rr + P_cc - P_rc - P_cr) C^T))` with the clone `c`.
+    pub fn drift_sigma_ned_m(&self) -> Option<Vector3<f64>> {
+        let kf = self.kf.as_ref()?;
+        let (r, _) = kf.layout().range(BlockId::Position)?;
+        let (c, _) = kf.layout().range(BlockId::PositionClone(DRIFT_CLONE_TAG))?;
+        let p = kf.covariance();
+        let d = p.fixed_view::<3, 3>(r, r) + p.fixed_view::<3, 3>(c, c)
+            - p.fixed_view::<3, 3>(r, c)
+            - p.fixed_view::<3, 3>(c, r);
+        let g = self.state()?.geodetic();
+        let c_en = earth::c_ne(g.lat_rad, g.lon_rad).transpose();
+        let n = c_en * d * c_en.transpose();
+        Some(Vector3::new(n[(0, 0)].max(0.0).sqrt(), n[(1, 1)].max(0.0).sqrt(), n[(2, 2)].max(0.0).sqrt()))
     }
 
     /// Forget any pending double-difference interval (its clone is dropped).

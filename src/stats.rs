@@ -11,6 +11,9 @@ pub struct OutageResult {
     pub drift_neu_m: [f64; 3],
     /// The navigator's 1-sigma north/east/up position uncertainty at the outage end, m.
     pub sigma_neu_m: [f64; 3],
+    /// The navigator's 1-sigma north/east/up uncertainty of the position change over the outage, m (from
+    /// a position clone at the outage start): what the drift is to be compared with.
+    pub drift_sigma_neu_m: [f64; 3],
 }
 
 /// The protocol's summary row for one data set and variant.
@@ -28,7 +31,8 @@ pub struct SweepSummary {
     pub p95_horizontal_m: f64,
     /// Largest horizontal error, m.
     pub max_horizontal_m: f64,
-    /// Share of outages with `|e| <= sigma`, per axis (0..1).
+    /// Share of outages with `|e| <= sigma`, per axis (0..1); for drift summaries against the drift's own
+    /// sigma.
     pub within_sigma: [f64; 3],
 }
 
@@ -50,17 +54,17 @@ impl SweepSummary {
             return Self { skipped, ..Self::default() };
         }
         let pick = |o: &OutageResult| match kind {
-            ErrorKind::EndError => o.end_error_neu_m,
-            ErrorKind::Drift => o.drift_neu_m,
+            ErrorKind::EndError => (o.end_error_neu_m, o.sigma_neu_m),
+            ErrorKind::Drift => (o.drift_neu_m, o.drift_sigma_neu_m),
         };
         let mut sq = [0.0; 3];
         let mut within = [0usize; 3];
         let mut horiz: Vec<f64> = Vec::with_capacity(n);
         for o in outages {
-            let e = pick(o);
+            let (e, sig) = pick(o);
             for i in 0..3 {
                 sq[i] += e[i] * e[i];
-                if e[i].abs() <= o.sigma_neu_m[i] {
+                if e[i].abs() <= sig[i] {
                     within[i] += 1;
                 }
             }
@@ -118,7 +122,13 @@ mod tests {
     use super::*;
 
     fn o(e: [f64; 3], s: [f64; 3]) -> OutageResult {
-        OutageResult { start_sow_s: 0.0, end_error_neu_m: e, drift_neu_m: [0.0; 3], sigma_neu_m: s }
+        OutageResult {
+            start_sow_s: 0.0,
+            end_error_neu_m: e,
+            drift_neu_m: [0.0; 3],
+            sigma_neu_m: s,
+            drift_sigma_neu_m: s,
+        }
     }
 
     #[test]

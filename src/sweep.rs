@@ -287,6 +287,7 @@ fn run_outage(
     let t_end = t_start.add_seconds(cfg.outage_s);
     let Some(e0) = error_neu(&checkpoint.nav, rec, t_start) else { return Ok(None) };
     let mut s = checkpoint.clone();
+    s.nav.start_drift_clone()?;
     let sats = variant.satellites();
     let carrier = if sats > 0 {
         let sel = outage_satellites(rec, t_start, t_end, sats, checkpoint.nav.config().dd.lock_tolerance_s);
@@ -308,6 +309,7 @@ fn run_outage(
     let _ = s.nav.end_carrier();
     let Some(e) = error_neu(&s.nav, rec, t_end) else { return Ok(None) };
     let sig = s.nav.position_sigma_ned_m().unwrap_or_default();
+    let dsig = s.nav.drift_sigma_ned_m().unwrap_or_default();
     let drift = match cfg.drift_reference {
         DriftReference::Position => [e[0] - e0[0], e[1] - e0[1], e[2] - e0[2]],
         DriftReference::CarrierPhase => {
@@ -343,6 +345,7 @@ fn run_outage(
         end_error_neu_m: e,
         drift_neu_m: drift,
         sigma_neu_m: [sig.x, sig.y, sig.z],
+        drift_sigma_neu_m: [dsig.x, dsig.y, dsig.z],
     }))
 }
 
@@ -454,14 +457,17 @@ pub fn sweep_naive(
 
 /// Per-outage CSV rows (the protocol's columns).
 pub fn outages_csv(r: &VariantResult) -> String {
-    let mut s = String::from("t_k_sow_s,eN_m,eE_m,eU_m,dN_m,dE_m,dU_m,sigmaN_m,sigmaE_m,sigmaU_m\n");
+    let mut s = String::from(
+        "t_k_sow_s,eN_m,eE_m,eU_m,dN_m,dE_m,dU_m,sigmaN_m,sigmaE_m,sigmaU_m,drift_sigmaN_m,drift_sigmaE_m,drift_sigmaU_m\n",
+    );
     for o in &r.outages {
         let e = o.end_error_neu_m;
         let d = o.drift_neu_m;
         let g = o.sigma_neu_m;
+        let h = o.drift_sigma_neu_m;
         s.push_str(&format!(
-            "{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}\n",
-            o.start_sow_s, e[0], e[1], e[2], d[0], d[1], d[2], g[0], g[1], g[2]
+            "{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}\n",
+            o.start_sow_s, e[0], e[1], e[2], d[0], d[1], d[2], g[0], g[1], g[2], h[0], h[1], h[2]
         ));
     }
     s
