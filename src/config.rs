@@ -162,6 +162,8 @@ pub enum ImuFormat {
     Drive0708Raw,
     /// KF-GINS increment text ([`io::kfgins::read_imu`]).
     KfGins,
+    /// A SiIMU01 serial capture + `time_tag` marks ([`io::siimu01::read_capture`]).
+    Siimu01Capture,
 }
 
 /// GNSS position formats.
@@ -674,8 +676,12 @@ impl RunConfig {
         if needs_week && self.inputs.gps_week.is_none() {
             return Err(self.bad("the input formats give seconds of week only: set `inputs.gps_week`".into()));
         }
-        if self.inputs.imu.format == ImuFormat::Drive0708Raw && self.inputs.imu.time_tag.is_none() {
-            return Err(self.bad("`inputs.imu.format` = \"drive0708-raw\" needs `inputs.imu.time_tag`".into()));
+        if matches!(self.inputs.imu.format, ImuFormat::Drive0708Raw | ImuFormat::Siimu01Capture)
+            && self.inputs.imu.time_tag.is_none()
+        {
+            return Err(self.bad(
+                "`inputs.imu.format` = \"drive0708-raw\" or \"siimu01-capture\" needs `inputs.imu.time_tag`".into(),
+            ));
         }
         let m = &self.measurements;
         if m.double_differences && self.inputs.raw_obs.is_none() {
@@ -762,6 +768,10 @@ impl RunConfig {
                 io::rtklib::read_drive0708_imu_raw(&f.path, tag, &o)
             }
             ImuFormat::KfGins => io::kfgins::read_imu(&f.path, &o),
+            ImuFormat::Siimu01Capture => {
+                let tag = f.time_tag.as_deref().ok_or_else(|| self.bad("no `inputs.imu.time_tag`".into()))?;
+                io::siimu01::read_capture(&f.path, tag, &o).map(|(d, _)| d)
+            }
         }
     }
 

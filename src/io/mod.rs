@@ -53,6 +53,7 @@ pub mod hygiene;
 pub mod kfgins;
 pub mod kingston;
 pub mod rtklib;
+pub mod siimu01;
 pub mod solution;
 
 pub use hygiene::{Gap, ImuStreamCheck, TimeOrder};
