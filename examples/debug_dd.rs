@@ -13,6 +13,28 @@ fn main() {
     let mut s = Session::new(Navigator::new(run.nav.clone()).unwrap());
     let t0 = rec.imu[0].t_start();
     let k: f64 = args.get(2).and_then(|x| x.parse().ok()).unwrap_or(1000.0);
+    if args.get(3).is_some() {
+        let (mut ok, mut none) = (0, 0);
+        for i in 0..200 {
+            let t = t0.add_seconds(600.0 + 10.0 * i as f64).floor_second();
+            let Some(r0) = rec.reference_at(t) else { continue };
+            let p0 = ins_core::earth::geodetic_to_ecef(&r0.position);
+            match gins::sweep::carrier_displacement_e(rec, t, t.add_seconds(10.0), &p0, &run.nav.dd) {
+                Some(d) => {
+                    ok += 1;
+                    let disp = gins::sweep::reference_displacement_ned(rec, t, t.add_seconds(10.0)).unwrap();
+                    let c_en = ins_core::earth::c_ne(r0.position.lat_rad, r0.position.lon_rad).transpose();
+                    let dn = c_en * d - disp;
+                    if i % 10 == 0 {
+                        println!("{} tdcp-vel {:.3} {:.3} {:.3}", t.sow_s(), dn.x, dn.y, dn.z);
+                    }
+                }
+                None => none += 1,
+            }
+        }
+        println!("ok {ok} none {none}");
+        return;
+    }
     let ts = t0.add_seconds(k).floor_second();
     s.run_until(rec, ts, &Policy::gnss_only(), &fixes, &mut |_, _| {}).unwrap();
     println!("status {:?} at {}", s.nav.status(), ts);
@@ -75,3 +97,6 @@ fn main() {
         Err(e) => println!("err {e}"),
     }
 }
+
+#[allow(dead_code)]
+fn unused() {}

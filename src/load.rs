@@ -85,7 +85,8 @@ pub fn nav_config(c: &RunConfig) -> NavConfig {
     n
 }
 
-/// Kingston raw observations as double-difference input (L1 ADR in the NovAtel sign).
+/// Kingston raw observations as double-difference input (L1 ADR in the NovAtel sign; satellite clock
+/// changes taken as zero, see below).
 pub fn carrier_epochs(raw: &[io::kingston::ObsEpoch]) -> Vec<Arc<ObsEpoch>> {
     raw.iter()
         .map(|e| {
@@ -103,7 +104,11 @@ pub fn carrier_epochs(raw: &[io::kingston::ObsEpoch]) -> Vec<Arc<ObsEpoch>> {
                         lock_time_s: s.lock_time_l1_s,
                         sat_pos_e_m: s.sat_pos_e_m,
                         sat_vel_e_mps: s.sat_vel_e_mps,
-                        sat_clock_s: s.sat_clock_s,
+                        // The `dt_sv` column is printed to 1 us (300 m) and `sat_clk_corr_m` is missing in 63 %
+                        // of rows, so the satellite clock change over a differencing interval is taken as zero:
+                        // GPS clock drifts are below 1e-11 s/s, 3 mm over 1 s (p95 where the correction is
+                        // known). A quantised dt_sv would put 300 m steps into the time differences.
+                        sat_clock_s: 0.0,
                     })
                     .collect(),
             })

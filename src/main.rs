@@ -210,12 +210,18 @@ fn cmd_sweep(args: &[String]) -> Result<(), String> {
     if !(cfg.outage_s > 0.0 && cfg.step_s > 0.0) {
         return Err("--length and --step must be positive".into());
     }
-    let velocity_drift = rest.iter().any(|a| a == "--drift-velocity");
-    if velocity_drift {
+    let has = |f: &str| rest.iter().any(|a| a == f);
+    if has("--drift-velocity") {
         cfg.drift_reference = sweep::DriftReference::Velocity;
     }
-    let kind =
-        if velocity_drift || rest.iter().any(|a| a == "--drift") { ErrorKind::Drift } else { ErrorKind::EndError };
+    if has("--drift-carrier") {
+        cfg.drift_reference = sweep::DriftReference::CarrierPhase;
+    }
+    let kind = if has("--drift") || has("--drift-velocity") || has("--drift-carrier") {
+        ErrorKind::Drift
+    } else {
+        ErrorKind::EndError
+    };
     let out_dir = option(rest, "--out")?.map(PathBuf::from).unwrap_or_else(|| {
         run.config
             .output

@@ -133,19 +133,33 @@ fn drive_0708_outage_sweep_is_bounded_and_honest() {
 fn kingston_outage_sweep_drift() {
     let Some(run) = load_run("kingston.toml", LoadOptions::all()) else { return };
     let nav = Navigator::new(run.nav.clone()).unwrap();
-    let cfg = SweepConfig { step_s: 5.0, drift_reference: DriftReference::Velocity, ..SweepConfig::default() };
-    let res = sweep::sweep_with_policy(&run.recording, nav, t0(&run), &[Variant::Sv0, Variant::Sv3], &cfg, &run.policy)
-        .unwrap();
+    let variants = [Variant::Sv0, Variant::Sv2, Variant::Sv3];
+    let vel = SweepConfig { step_s: 5.0, drift_reference: DriftReference::Velocity, ..SweepConfig::default() };
+    let res =
+        sweep::sweep_with_policy(&run.recording, nav.clone(), t0(&run), &variants[..1], &vel, &run.policy).unwrap();
     let s0 = res[0].summary(ErrorKind::Drift);
-    let s3 = res[1].summary(ErrorKind::Drift);
-    eprintln!("Kingston drift (velocity reference, 5 s step): 0 SV {s0:?}\n3 SV {s3:?}");
-    // Measured at a 1 s step: 0.74 m RMS horizontal (0 SV). The peer figure (KF-GINS, 5 s step) is 1.96 m.
+    eprintln!("Kingston drift (INSPVA velocity reference, 5 s step): 0 SV {s0:?}");
+    // Measured at a 1 s step: 0.73 m RMS horizontal (0 SV). The peer figure (KF-GINS, 5 s step) is 1.96 m.
     assert!(s0.count > 500);
     assert!(s0.rms_horizontal_m < 1.0, "0 SV drift {}", s0.rms_horizontal_m);
+    // Against the all-satellite carrier-phase displacement (INSPVA's positions step, its velocity drifts):
+    // measured at a 1 s step 0.540 / 0.482 / 0.409 m for 0 / 2 / 3 SV over the same 2063 outages, i.e. the
+    // double differences cut the drift by 11 % and 24 %. Bounds: 2 SV no worse, 3 SV at least 12 % better.
+    let car = SweepConfig { drift_reference: DriftReference::CarrierPhase, ..vel };
+    let res = sweep::sweep_with_policy(&run.recording, nav, t0(&run), &variants, &car, &run.policy).unwrap();
+    let s: Vec<_> = res.iter().map(|r| r.summary(ErrorKind::Drift)).collect();
+    eprintln!("Kingston drift (carrier-phase reference, 5 s step): {s:?}");
+    assert!(s[0].count > 300 && s[2].count > 300);
     assert!(
-        s3.rms_horizontal_m < 1.1 * s0.rms_horizontal_m,
+        s[1].rms_horizontal_m <= s[0].rms_horizontal_m,
+        "2 SV {} vs 0 SV {}",
+        s[1].rms_horizontal_m,
+        s[0].rms_horizontal_m
+    );
+    assert!(
+        s[2].rms_horizontal_m < 0.88 * s[0].rms_horizontal_m,
         "3 SV {} vs 0 SV {}",
-        s3.rms_horizontal_m,
-        s0.rms_horizontal_m
+        s[2].rms_horizontal_m,
+        s[0].rms_horizontal_m
     );
 }
