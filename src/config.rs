@@ -339,6 +339,10 @@ pub struct GnssConfig {
     /// Velocity 1-sigma where the file gives none, m/s.
     #[serde(default)]
     pub velocity_sigma_mps: Option<f64>,
+    /// Carrier-phase sigma floor at the zenith for the double differences, m (scaled by 1 / sin(elevation);
+    /// default 0.003 m).
+    #[serde(default)]
+    pub carrier_phase_sigma_m: Option<f64>,
 }
 
 fn one() -> f64 {
@@ -648,6 +652,7 @@ impl RunConfig {
             ("imu.nominal_rate_hz", self.imu.nominal_rate_hz),
             ("imu.noise.initial_gyro_z_column_sigma_ppm", n.initial_gyro_z_column_sigma_ppm),
             ("gnss.velocity_sigma_mps", self.gnss.velocity_sigma_mps),
+            ("gnss.carrier_phase_sigma_m", self.gnss.carrier_phase_sigma_m),
             ("filter.gate_chi2", self.filter.gate_chi2),
             ("alignment.initial_heading_sigma_deg", self.alignment.initial_heading_sigma_deg),
             ("alignment.min_speed_mps", self.alignment.min_speed_mps),

@@ -82,6 +82,9 @@ pub fn nav_config(c: &RunConfig) -> NavConfig {
     n.track_min_speed_mps = min_speed;
     n.dd.phase_sign = PhaseSign::OppositeToRange;
     n.dd.sat_state_epoch = SatStateEpoch::TransmitTimeReceiveFrame;
+    if let Some(s) = c.gnss.carrier_phase_sigma_m {
+        n.dd.sigma_floor_zenith_m = s;
+    }
     n
 }
 

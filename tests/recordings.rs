@@ -143,8 +143,8 @@ fn kingston_outage_sweep_drift() {
     assert!(s0.count > 500);
     assert!(s0.rms_horizontal_m < 1.0, "0 SV drift {}", s0.rms_horizontal_m);
     // Against the all-satellite carrier-phase displacement (INSPVA's positions step, its velocity drifts):
-    // measured at a 1 s step 0.540 / 0.482 / 0.409 m for 0 / 2 / 3 SV over the same 2063 outages, i.e. the
-    // double differences cut the drift by 11 % and 24 %. Bounds: 2 SV no worse, 3 SV at least 12 % better.
+    // measured at a 1 s step 0.539 / 0.440 / 0.338 m for 0 / 2 / 3 SV over the same 2065 outages, i.e. the
+    // double differences cut the drift by 18 % and 37 %. Bounds: 2 SV at least 8 %, 3 SV at least 25 %.
     let car = SweepConfig { drift_reference: DriftReference::CarrierPhase, ..vel };
     let res = sweep::sweep_with_policy(&run.recording, nav, t0(&run), &variants, &car, &run.policy).unwrap();
     let s: Vec<_> = res.iter().map(|r| r.summary(ErrorKind::Drift)).collect();
