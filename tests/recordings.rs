@@ -34,18 +34,8 @@ fn t0(run: &LoadedRun) -> ins_core::GpsTime {
 
 #[test]
 fn kingston_full_gnss_attitude_matches_inspva() {
-    let Some(run) = load_run(
-        "kingston.toml",
-        LoadOptions::for_config(
-            &RunConfig::from_file_with_data_dir(
-                &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs/kingston.toml"),
-                data_dir(),
-            )
-            .unwrap_or_else(|_| panic!("config")),
-        ),
-    ) else {
-        return;
-    };
+    // The full-GNSS run uses neither the raw observations nor the OBD speed.
+    let Some(run) = load_run("kingston.toml", LoadOptions { carrier: false, wheel: false }) else { return };
     let out = report::run_full(&run.recording, Navigator::new(run.nav.clone()).unwrap(), &run.policy).unwrap();
     let from = out.steady_from(run.nav.heading_tolerance_rad, run.nav.track_min_speed_mps).expect("steady state");
     let c = report::compare(&out.rows, &run.nav.antenna_lever_b_m, &run.recording, from).unwrap();
