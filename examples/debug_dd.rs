@@ -97,6 +97,3 @@ fn main() {
         Err(e) => println!("err {e}"),
     }
 }
-
-#[allow(dead_code)]
-fn unused() {}

@@ -71,8 +71,6 @@ fn main() {
     }
 }
 
-#[allow(dead_code)]
-fn sweep_demo() {}
 
 fn run_only(drive: &ins_sim::SimulatedDrive, rec: &gins::run::Recording, cfg: NavConfig) -> i32 {
     let mut s = Session::new(Navigator::new(cfg).unwrap());

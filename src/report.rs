@@ -3,7 +3,7 @@
 
 use ins_core::attitude::wrap_pi;
 use ins_core::{GpsTime, earth};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 
 use crate::io::{FilterStatus, SolutionRow};
 use crate::metrics::{self, AttitudeComparison, HeadingEpoch};
@@ -185,10 +185,4 @@ pub fn heading_track_std_rad(out: &RunOutput, from: GpsTime, min_speed_mps: f64)
         .map(|h| wrap_pi(h.ins_heading_rad - h.track_rad))
         .collect();
     (!d.is_empty()).then(|| crate::stats::mean_std(&d).1)
-}
-
-/// Rotation of a NED covariance into NED from ECEF (helper for reports).
-pub fn ecef_to_ned_cov(p_e: &Matrix3<f64>, lat_rad: f64, lon_rad: f64) -> Matrix3<f64> {
-    let c = earth::c_ne(lat_rad, lon_rad);
-    c.transpose() * p_e * c
 }
