@@ -71,7 +71,6 @@ fn main() {
     }
 }
 
-
 fn run_only(drive: &ins_sim::SimulatedDrive, rec: &gins::run::Recording, cfg: NavConfig) -> i32 {
     let mut s = Session::new(Navigator::new(cfg).unwrap());
     let fixes = rec.fixes.clone();
