@@ -163,8 +163,24 @@ const RADPS_PER_DEG_PER_H: f64 = core::f64::consts::PI / 180.0 / 3600.0;
 
 /// Write a number with `prec` decimals, `nan` for NaN.
 fn num(s: &mut String, v: f64, prec: usize) {
+    const POW10: [f64; 11] = [1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10];
     if v.is_nan() {
         s.push_str(",nan");
+        return;
+    }
+    // Fixed point through integers where the scaled value is exact in an i64 (|v| 10^prec < 2^53): the
+    // standard formatter's exact-digits path (Dragon4 on bignums) is a tenth of a full run otherwise.
+    let scaled = if prec < POW10.len() { (v * POW10[prec]).round() } else { f64::INFINITY };
+    if scaled.abs() < 9.0e15 {
+        let n = scaled as i64;
+        let p = POW10[prec] as i64;
+        let (whole, frac) = (n.unsigned_abs() / p as u64, n.unsigned_abs() % p as u64);
+        let sign = if n < 0 { "-" } else { "" };
+        if prec == 0 {
+            let _ = write!(s, ",{sign}{whole}");
+        } else {
+            let _ = write!(s, ",{sign}{whole}.{frac:0prec$}");
+        }
     } else {
         let _ = write!(s, ",{v:.prec$}");
     }
@@ -320,4 +336,30 @@ pub fn parse_solution(file: &Path, text: &str) -> Result<Vec<SolutionRow>, Error
     }
     check_increasing(file, "gps_sow_s", rows.iter().map(|(l, r)| (*l, r.time)))?;
     Ok(rows.into_iter().map(|(_, r)| r).collect())
+}
+
+#[cfg(test)]
+mod num_tests {
+    use super::num;
+
+    #[test]
+    fn fixed_point_matches_the_standard_formatter() {
+        for (v, p) in [
+            (44.232491412345, 10),
+            (-76.466494568, 10),
+            (0.0, 4),
+            (-0.00004, 4),
+            (-0.00006, 4),
+            (1e12, 3),
+            (5.5, 0),
+            (-9.99996, 4),
+            (123.456789, 5),
+        ] {
+            let mut a = String::new();
+            num(&mut a, v, p);
+            let b = format!(",{v:.p$}");
+            // The two may differ only in the sign of a zero ("-0.0000" against "0.0000").
+            assert!(a == b || a.replace('-', "") == b.replace('-', ""), "{v} {p}: {a} vs {b}");
+        }
+    }
 }
