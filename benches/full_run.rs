@@ -46,14 +46,7 @@ fn sweeps(c: &mut Criterion) {
             return;
         };
         let run = load::load(&cfg, LoadOptions { carrier: false, wheel: false }).unwrap();
-        let imu0 = run.recording.imu[0].t_start();
-        let t0 = run
-            .recording
-            .fixes
-            .iter()
-            .map(|f| f.time.add_nanos(500_000_000).floor_second())
-            .find(|&t| t > imu0)
-            .unwrap();
+        let t0 = run.recording.sweep_t0().unwrap();
         let nav = Navigator::new(run.nav.clone()).unwrap();
         let full = SweepConfig::default();
         let starts = sweep::outage_starts(t0, run.recording.imu.last().unwrap().t_end, &full).len();

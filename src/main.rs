@@ -232,15 +232,7 @@ fn cmd_sweep(args: &[String]) -> Result<(), String> {
             .join(format!("sweep-{}", run.recording.name))
     });
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
-    // T0: the first whole GPS second with a fix after the IMU starts (outages then start on fix epochs).
-    let imu0 = run.recording.imu.first().map(|s| s.t_start()).ok_or("no IMU samples")?;
-    let t0 = run
-        .recording
-        .fixes
-        .iter()
-        .map(|f| f.time.add_nanos(500_000_000).floor_second())
-        .find(|&t| t > imu0)
-        .ok_or("no GNSS fix after the IMU starts")?;
+    let t0 = run.recording.sweep_t0().ok_or("no IMU samples, or no GNSS fix after the IMU starts")?;
     let mut named = Vec::new();
     let t = Instant::now();
     for n in states {

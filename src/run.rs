@@ -49,6 +49,13 @@ impl Recording {
         nearest(&self.reference, t, |r| r.time, 0.020)
     }
 
+    /// The sweep's T0: the first whole GPS second with a fix after the IMU starts, so that outages start on
+    /// fix epochs (`None` without IMU samples or without such a fix).
+    pub fn sweep_t0(&self) -> Option<GpsTime> {
+        let imu0 = self.imu.first()?.t_start();
+        self.fixes.iter().map(|f| f.time.add_nanos(500_000_000).floor_second()).find(|&t| t > imu0)
+    }
+
     /// Keep only the fix nearest each whole GPS second, within 20 ms (the sweep protocol's 1 Hz rule).
     pub fn fixes_at_whole_seconds(&self) -> Vec<GnssFix> {
         let mut out: Vec<GnssFix> = Vec::new();

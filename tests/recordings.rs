@@ -28,8 +28,7 @@ fn load_run(name: &str, what: LoadOptions) -> Option<LoadedRun> {
 }
 
 fn t0(run: &LoadedRun) -> ins_core::GpsTime {
-    let imu0 = run.recording.imu[0].t_start();
-    run.recording.fixes.iter().map(|f| f.time.add_nanos(500_000_000).floor_second()).find(|&t| t > imu0).unwrap()
+    run.recording.sweep_t0().unwrap()
 }
 
 #[test]
