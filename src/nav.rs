@@ -35,6 +35,13 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use crate::io::{GnssFix, WheelSpeed as WheelObs};
 
+/// The largest GNSS velocity component the navigator accepts, m/s.
+pub const MAX_GNSS_SPEED_MPS: f64 = 2000.0;
+
+/// The largest innovation (m) a GNSS fix may have to be applied without the gate (while initialising, or
+/// after repeated rejections).
+pub const MAX_UNGATED_INNOVATION_M: f64 = 1.0e4;
+
 /// The position-clone tag reserved for the drift reference ([`Navigator::start_drift_clone`]); double
 /// differences use the tags below it.
 pub const DRIFT_CLONE_TAG: u32 = u32::MAX;
@@ -687,6 +694,15 @@ impl Navigator {
                 return Err(bad(field, v, "not finite"));
             }
         }
+        if fix.position.lat_rad.abs() > std::f64::consts::FRAC_PI_2 {
+            return Err(bad("latitude", fix.position.lat_rad, "beyond +-90 deg"));
+        }
+        if fix.position.lon_rad.abs() > 2.0 * std::f64::consts::PI {
+            return Err(bad("longitude", fix.position.lon_rad, "beyond +-360 deg"));
+        }
+        if !(-1.0e4..=1.0e7).contains(&fix.position.height_m) {
+            return Err(bad("height", fix.position.height_m, "not between -10 km and 10 000 km"));
+        }
         for v in fix.sigma_ned_m.iter() {
             if !v.is_finite() || *v <= 0.0 {
                 return Err(bad("sigma", *v, "a position sigma must be finite and positive"));
@@ -718,8 +734,15 @@ impl Navigator {
         let nav = *self.state().ok_or(NavError::Config { field: "state", value: 0.0, reason: "not initialised" })?;
         let m = model.measurement(&nav)?;
         // While the heading is unknown, hold the solution to the fixes with a wide gate.
-        let override_gate = self.consecutive_rejections >= self.cfg.max_consecutive_rejections;
-        let gate = if self.status == Status::Initializing || override_gate { Gate::None } else { self.cfg.gate() };
+        // The gate is overridden only for a fix within reach (10 km): a wrong fix that far off is refused
+        // whatever the filter thinks, so that one absurd fix cannot blow up the covariance.
+        let within_reach = m.innovation.amax() < MAX_UNGATED_INNOVATION_M;
+        let override_gate = self.consecutive_rejections >= self.cfg.max_consecutive_rejections && within_reach;
+        let gate = if (self.status == Status::Initializing && within_reach) || override_gate {
+            Gate::None
+        } else {
+            self.cfg.gate()
+        };
         let kf = self.kf.as_mut().ok_or(NavError::Config { field: "filter", value: 0.0, reason: "not initialised" })?;
         let rep = kf.update(&m, gate)?;
         if rep.rejected {
@@ -793,6 +816,23 @@ impl Navigator {
             return Ok(());
         }
         self.check_epoch("GNSS velocity", time)?;
+        let bad = |field: &'static str, value: f64, reason: &'static str| NavError::BadMeasurement {
+            what: "GNSS velocity",
+            time,
+            field,
+            value,
+            reason,
+        };
+        for v in vel_ned_mps.iter() {
+            if !v.is_finite() || v.abs() > MAX_GNSS_SPEED_MPS {
+                return Err(bad("velocity", *v, "not finite or faster than 2 km/s"));
+            }
+        }
+        for v in sigma_ned_mps.iter() {
+            if !v.is_finite() || *v <= 0.0 {
+                return Err(bad("sigma", *v, "a velocity sigma must be finite and positive"));
+            }
+        }
         let speed = vel_ned_mps.xy().norm();
         let track = vel_ned_mps.y.atan2(vel_ned_mps.x);
         if speed >= self.cfg.track_min_speed_mps && self.first_motion.is_none() {

@@ -85,6 +85,16 @@ impl NavState {
                 }
             }
         }
+        // Physically absurd but finite values are refused too: further from the Earth's centre than
+        // 1e9 m (beyond the Moon), faster than 1e5 m/s (12 x orbital speed).
+        let r = self.pos_e_m.norm();
+        if r > 1.0e9 {
+            return Err(Error::OutOfRange { quantity: "distance from the Earth's centre [m]", value: r });
+        }
+        let v = self.vel_e_mps.norm();
+        if v > 1.0e5 {
+            return Err(Error::OutOfRange { quantity: "speed [m/s]", value: v });
+        }
         let n = self.att_be.quaternion().norm();
         if !n.is_finite() || (n - 1.0).abs() > 1e-6 {
             return Err(Error::OutOfRange { quantity: "attitude quaternion norm", value: n });
