@@ -50,11 +50,11 @@ fn kingston_full_gnss_attitude_matches_inspva() {
         c.rms_neu_m[2],
         out.counters
     );
-    // Measured: 0.016 / 0.013 / 0.162 deg against INSPVA (the SPAN solution of the same IMU class). Bounds:
-    // the 0.04 deg for roll and pitch; heading at 0.25 deg (1.5 x measured; the 0.10 is not
-    // reached, see the README).
+    // Measured: 0.014 / 0.012 / 0.102 deg against INSPVA (the SPAN solution of the same IMU class). Bounds:
+    // the 0.04 deg for roll and pitch; heading at 0.15 deg (1.5 x measured; the 0.10 is just
+    // missed, see the README).
     assert!(deg(a.std_rad[0]) < 0.04 && deg(a.std_rad[1]) < 0.04, "roll/pitch std {:?}", a.std_rad);
-    assert!(deg(a.std_rad[2]) < 0.25, "heading std {}", deg(a.std_rad[2]));
+    assert!(deg(a.std_rad[2]) < 0.15, "heading std {}", deg(a.std_rad[2]));
     // Position against INSPVA with GPS-only fixes (median sigma 3 m): measured 1.0 / 0.8 / 1.1 m RMS.
     assert!(c.rms_neu_m[0] < 1.6 && c.rms_neu_m[1] < 1.6 && c.rms_neu_m[2] < 2.0, "{:?}", c.rms_neu_m);
     // Nothing lost: every IMU sample mechanized, multipath outliers gated but the filter never locked out.
@@ -128,12 +128,12 @@ fn kingston_outage_sweep_drift() {
         sweep::sweep_with_policy(&run.recording, nav.clone(), t0(&run), &variants[..1], &vel, &run.policy).unwrap();
     let s0 = res[0].summary(ErrorKind::Drift);
     eprintln!("Kingston drift (INSPVA velocity reference, 5 s step): 0 SV {s0:?}");
-    // Measured at a 1 s step: 0.73 m RMS horizontal (0 SV). The peer figure (KF-GINS, 5 s step) is 1.96 m.
+    // Measured at a 1 s step: 0.68 m RMS horizontal (0 SV). The peer figure (KF-GINS, 5 s step) is 1.96 m.
     assert!(s0.count > 500);
     assert!(s0.rms_horizontal_m < 1.0, "0 SV drift {}", s0.rms_horizontal_m);
     // Against the all-satellite carrier-phase displacement (INSPVA's positions step, its velocity drifts):
-    // measured at a 1 s step 0.539 / 0.440 / 0.338 m for 0 / 2 / 3 SV over the same 2065 outages, i.e. the
-    // double differences cut the drift by 18 % and 37 %. Bounds: 2 SV at least 8 %, 3 SV at least 25 %.
+    // measured at a 1 s step 0.499 / 0.410 / 0.323 m for 0 / 2 / 3 SV over the same 2065 outages, i.e. the
+    // double differences cut the drift by 18 % and 35 %. Bounds: 2 SV at least 8 %, 3 SV at least 25 %.
     let car = SweepConfig { drift_reference: DriftReference::CarrierPhase, ..vel };
     let res = sweep::sweep_with_policy(&run.recording, nav, t0(&run), &variants, &car, &run.policy).unwrap();
     let s: Vec<_> = res.iter().map(|r| r.summary(ErrorKind::Drift)).collect();
