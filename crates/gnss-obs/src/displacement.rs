@@ -85,8 +85,7 @@ use nalgebra::{DVector, Matrix3, Matrix4, Vector3, Vector4};
 use crate::SPEED_OF_LIGHT_MPS as C;
 use crate::error::{Error, finite, finite3, positive};
 use crate::tdcp::{
-    Exclusion, ExclusionReason, ObsEpoch, SatObs, SvId, TdcpConfig, check_epoch, elevation_rad, geometric_range,
-    lock_continuous,
+    Exclusion, ExclusionReason, ObsEpoch, SatObs, SvId, TdcpConfig, check_epoch, geometric_range, screened_pairs,
 };
 
 /// Settings of the displacement solve beyond the shared [`TdcpConfig`] (phase sign, satellite-state
@@ -197,70 +196,16 @@ pub fn displacement_with(
     if dt_s <= 0.0 {
         return Err(Error::OutOfRange { quantity: "interval t2 - t1 (s)", value: dt_s, reason: "must be positive" });
     }
-    let sign = cfg.phase_sign.factor();
-
     let mut excluded = Vec::new();
-    for o in &epoch1.sats {
-        if !epoch2.sats.iter().any(|p| p.sv == o.sv) {
-            excluded.push(Exclusion { sv: o.sv, reason: ExclusionReason::NotInBothEpochs });
-        }
-    }
-    let mut sds: Vec<Sd> = Vec::new();
-    for o2 in &epoch2.sats {
-        let Some(o1) = epoch1.sats.iter().find(|p| p.sv == o2.sv) else {
-            excluded.push(Exclusion { sv: o2.sv, reason: ExclusionReason::NotInBothEpochs });
-            continue;
-        };
-        if let Some(sel) = &cfg.selected {
-            if !sel.contains(&o2.sv) {
-                excluded.push(Exclusion { sv: o2.sv, reason: ExclusionReason::NotSelected });
-                continue;
-            }
-        }
-        if (o1.wavelength_m - o2.wavelength_m).abs() > 1e-12 * o2.wavelength_m {
-            return Err(Error::OutOfRange {
-                quantity: "wavelength change between epochs (m)",
-                value: o2.wavelength_m - o1.wavelength_m,
-                reason: "a satellite's wavelength must be the same at both epochs",
-            });
-        }
-        if !lock_continuous(o1.lock_time_s, o2.lock_time_s, dt_s, cfg.lock_tolerance_s) {
-            let reason = ExclusionReason::LockReset { lock1_s: o1.lock_time_s, lock2_s: o2.lock_time_s };
-            excluded.push(Exclusion { sv: o2.sv, reason });
-            continue;
-        }
-        let g1 = geometric_range(&o1.sat_pos_e_m, &o1.sat_vel_e_mps, r1_e_m, cfg.sat_state_epoch);
-        let g2 = geometric_range(&o2.sat_pos_e_m, &o2.sat_vel_e_mps, r2_guess_e_m, cfg.sat_state_epoch);
-        for g in [&g1, &g2] {
-            // GNSS satellites are 19 000 - 26 000 km away; anything under 1000 km is not a satellite state.
-            if !(g.range_m.is_finite() && g.range_m > 1.0e6) {
-                return Err(Error::OutOfRange {
-                    quantity: "satellite range (m)",
-                    value: g.range_m,
-                    reason: "a satellite must be more than 1000 km from the receiver",
-                });
-            }
-        }
-        let el1 = elevation_rad(r1_e_m, &g1.sat_e_m);
-        let el2 = elevation_rad(r2_guess_e_m, &g2.sat_e_m);
-        let el = el1.min(el2);
-        if el < 0.0 {
-            return Err(Error::BelowHorizon { sv: o2.sv, elevation_rad: el });
-        }
-        if el < cfg.elevation_mask_rad {
-            excluded.push(Exclusion { sv: o2.sv, reason: ExclusionReason::BelowMask { elevation_rad: el } });
-            continue;
-        }
-        let lam = o2.wavelength_m;
-        let sig = |o: &SatObs, el: f64| (o.phase_sigma_cycles * lam).max(cfg.sigma_floor_zenith_m / el.sin());
-        let d_phi = sign * lam * (o2.phase_cycles - o1.phase_cycles);
-        sds.push(Sd {
-            sv: o2.sv,
-            o2: *o2,
-            target_m: d_phi + C * (o2.sat_clock_s - o1.sat_clock_s) + g1.range_m,
-            var_m2: sig(o1, el1).powi(2) + sig(o2, el2).powi(2),
-        });
-    }
+    let mut sds: Vec<Sd> = screened_pairs(epoch1, epoch2, r1_e_m, r2_guess_e_m, dt_s, cfg, &mut excluded)?
+        .into_iter()
+        .map(|p| Sd {
+            sv: p.o2.sv,
+            o2: *p.o2,
+            target_m: p.d_phi_m + C * (p.o2.sat_clock_s - p.o1.sat_clock_s) + p.g1.range_m,
+            var_m2: p.var_m2,
+        })
+        .collect();
     sds.sort_by_key(|s| s.sv);
 
     let mut dr = r2_guess_e_m - r1_e_m;

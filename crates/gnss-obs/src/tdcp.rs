@@ -418,6 +418,97 @@ fn median(v: &mut [f64]) -> f64 {
     if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
 }
 
+/// One satellite seen at both epochs that passed the screening the double differences and the displacement
+/// share: in both epochs, selected, same wavelength, lock continuous, a real satellite range, above the mask.
+pub(crate) struct Pair<'a> {
+    pub(crate) o1: &'a SatObs,
+    pub(crate) o2: &'a SatObs,
+    /// Ranges from the receiver positions at t1 and t2.
+    pub(crate) g1: Range,
+    pub(crate) g2: Range,
+    /// The single time difference of the carrier range, `s lambda (phase(t2) - phase(t1))`, m.
+    pub(crate) d_phi_m: f64,
+    /// Its variance: each phase `max(reported sigma * lambda, floor / sin(elevation))`, m^2.
+    pub(crate) var_m2: f64,
+}
+
+/// Pair the satellites of two epochs and screen them, recording every exclusion with its reason. `ra1` and
+/// `ra2` are the receiver (antenna) positions at t1 and t2 used for the ranges and elevations.
+pub(crate) fn screened_pairs<'a>(
+    epoch1: &'a ObsEpoch,
+    epoch2: &'a ObsEpoch,
+    ra1: &Vector3<f64>,
+    ra2: &Vector3<f64>,
+    dt_s: f64,
+    cfg: &TdcpConfig,
+    excluded: &mut Vec<Exclusion>,
+) -> Result<Vec<Pair<'a>>, Error> {
+    let sign = cfg.phase_sign.factor();
+    for o in &epoch1.sats {
+        if !epoch2.sats.iter().any(|p| p.sv == o.sv) {
+            excluded.push(Exclusion { sv: o.sv, reason: ExclusionReason::NotInBothEpochs });
+        }
+    }
+    let mut out = Vec::new();
+    for o2 in &epoch2.sats {
+        let Some(o1) = epoch1.sats.iter().find(|p| p.sv == o2.sv) else {
+            excluded.push(Exclusion { sv: o2.sv, reason: ExclusionReason::NotInBothEpochs });
+            continue;
+        };
+        if let Some(sel) = &cfg.selected {
+            if !sel.contains(&o2.sv) {
+                excluded.push(Exclusion { sv: o2.sv, reason: ExclusionReason::NotSelected });
+                continue;
+            }
+        }
+        if (o1.wavelength_m - o2.wavelength_m).abs() > 1e-12 * o2.wavelength_m {
+            return Err(Error::OutOfRange {
+                quantity: "wavelength change between epochs (m)",
+                value: o2.wavelength_m - o1.wavelength_m,
+                reason: "a satellite's wavelength must be the same at both epochs",
+            });
+        }
+        if !lock_continuous(o1.lock_time_s, o2.lock_time_s, dt_s, cfg.lock_tolerance_s) {
+            let reason = ExclusionReason::LockReset { lock1_s: o1.lock_time_s, lock2_s: o2.lock_time_s };
+            excluded.push(Exclusion { sv: o2.sv, reason });
+            continue;
+        }
+        let g1 = geometric_range(&o1.sat_pos_e_m, &o1.sat_vel_e_mps, ra1, cfg.sat_state_epoch);
+        let g2 = geometric_range(&o2.sat_pos_e_m, &o2.sat_vel_e_mps, ra2, cfg.sat_state_epoch);
+        for g in [&g1, &g2] {
+            // GNSS satellites are 19 000 - 26 000 km away; anything under 1000 km is not a satellite state.
+            if !(g.range_m.is_finite() && g.range_m > 1.0e6) {
+                return Err(Error::OutOfRange {
+                    quantity: "satellite range (m)",
+                    value: g.range_m,
+                    reason: "a satellite must be more than 1000 km from the receiver",
+                });
+            }
+        }
+        let el1 = elevation_rad(ra1, &g1.sat_e_m);
+        let el2 = elevation_rad(ra2, &g2.sat_e_m);
+        let el = el1.min(el2);
+        if el < 0.0 {
+            return Err(Error::BelowHorizon { sv: o2.sv, elevation_rad: el });
+        }
+        if el < cfg.elevation_mask_rad {
+            excluded.push(Exclusion { sv: o2.sv, reason: ExclusionReason::BelowMask { elevation_rad: el } });
+            continue;
+        }
+        let lam = o2.wavelength_m;
+        let sig = |o: &SatObs, el: f64| (o.phase_sigma_cycles * lam).max(cfg.sigma_floor_zenith_m / el.sin());
+        out.push(Pair {
+            o1,
+            o2,
+            g1,
+            g2,
+            d_phi_m: sign * lam * (o2.phase_cycles - o1.phase_cycles),
+            var_m2: sig(o1, el1).powi(2) + sig(o2, el2).powi(2),
+        });
+    }
+    Ok(out)
+}
+
 /// Form the double differences over `epoch1 -> epoch2` and predict them from the navigation states at the
 /// two epochs (`nav1` carries the clone's position `r_hat(t1)` and the attitude at t1).
 ///
@@ -448,72 +539,19 @@ pub fn double_differences(
     let c2 = nav2.att_be.to_rotation_matrix().into_inner();
     let ra1 = nav1.pos_e_m + c1 * lever_arm_b_m;
     let ra2 = nav2.pos_e_m + c2 * lever_arm_b_m;
-    let sign = cfg.phase_sign.factor();
-
     let mut excluded = Vec::new();
-    for o in &epoch1.sats {
-        if !epoch2.sats.iter().any(|p| p.sv == o.sv) {
-            excluded.push(Exclusion { sv: o.sv, reason: ExclusionReason::NotInBothEpochs });
-        }
-    }
-    let mut terms: Vec<Term> = Vec::new();
-    for o2 in &epoch2.sats {
-        let Some(o1) = epoch1.sats.iter().find(|p| p.sv == o2.sv) else {
-            excluded.push(Exclusion { sv: o2.sv, reason: ExclusionReason::NotInBothEpochs });
-            continue;
-        };
-        if let Some(sel) = &cfg.selected {
-            if !sel.contains(&o2.sv) {
-                excluded.push(Exclusion { sv: o2.sv, reason: ExclusionReason::NotSelected });
-                continue;
-            }
-        }
-        if (o1.wavelength_m - o2.wavelength_m).abs() > 1e-12 * o2.wavelength_m {
-            return Err(Error::OutOfRange {
-                quantity: "wavelength change between epochs (m)",
-                value: o2.wavelength_m - o1.wavelength_m,
-                reason: "a satellite's wavelength must be the same at both epochs",
-            });
-        }
-        if !lock_continuous(o1.lock_time_s, o2.lock_time_s, dt_s, cfg.lock_tolerance_s) {
-            let reason = ExclusionReason::LockReset { lock1_s: o1.lock_time_s, lock2_s: o2.lock_time_s };
-            excluded.push(Exclusion { sv: o2.sv, reason });
-            continue;
-        }
-        let g1 = geometric_range(&o1.sat_pos_e_m, &o1.sat_vel_e_mps, &ra1, cfg.sat_state_epoch);
-        let g2 = geometric_range(&o2.sat_pos_e_m, &o2.sat_vel_e_mps, &ra2, cfg.sat_state_epoch);
-        for g in [&g1, &g2] {
-            // GNSS satellites are 19 000 - 26 000 km away; anything under 1000 km is not a satellite state.
-            if !(g.range_m.is_finite() && g.range_m > 1.0e6) {
-                return Err(Error::OutOfRange {
-                    quantity: "satellite range (m)",
-                    value: g.range_m,
-                    reason: "a satellite must be more than 1000 km from the receiver",
-                });
-            }
-        }
-        let el1 = elevation_rad(&ra1, &g1.sat_e_m);
-        let el2 = elevation_rad(&ra2, &g2.sat_e_m);
-        let el = el1.min(el2);
-        if el < 0.0 {
-            return Err(Error::BelowHorizon { sv: o2.sv, elevation_rad: el });
-        }
-        if el < cfg.elevation_mask_rad {
-            excluded.push(Exclusion { sv: o2.sv, reason: ExclusionReason::BelowMask { elevation_rad: el } });
-            continue;
-        }
-        let lam = o2.wavelength_m;
-        let sig = |o: &SatObs, el: f64| (o.phase_sigma_cycles * lam).max(cfg.sigma_floor_zenith_m / el.sin());
-        terms.push(Term {
-            sv: o2.sv,
-            cn0_dbhz: o2.cn0_dbhz,
-            measured_m: sign * lam * (o2.phase_cycles - o1.phase_cycles),
-            predicted_m: (g2.range_m - C * o2.sat_clock_s) - (g1.range_m - C * o1.sat_clock_s),
-            var_m2: sig(o1, el1).powi(2) + sig(o2, el2).powi(2),
-            g1: g1.d_range_d_rx,
-            g2: g2.d_range_d_rx,
-        });
-    }
+    let mut terms: Vec<Term> = screened_pairs(epoch1, epoch2, &ra1, &ra2, dt_s, cfg, &mut excluded)?
+        .into_iter()
+        .map(|p| Term {
+            sv: p.o2.sv,
+            cn0_dbhz: p.o2.cn0_dbhz,
+            measured_m: p.d_phi_m,
+            predicted_m: (p.g2.range_m - C * p.o2.sat_clock_s) - (p.g1.range_m - C * p.o1.sat_clock_s),
+            var_m2: p.var_m2,
+            g1: p.g1.d_range_d_rx,
+            g2: p.g2.d_range_d_rx,
+        })
+        .collect();
 
     // Residual test against the INS prediction; the median holds the receiver clock change.
     loop {
