@@ -154,10 +154,10 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
     }
     let carrier =
         if what.carrier { c.read_raw_obs()?.map(|r| carrier_epochs(&r)).unwrap_or_default() } else { Vec::new() };
-    let reference_point = c.inputs.reference.as_ref().map(|r| match r.format {
-        config::ReferenceFormat::RtklibPos => ReferencePointKind::Antenna,
+    let reference_point = match c.inputs.reference.as_ref().map(|r| r.format) {
+        Some(config::ReferenceFormat::RtklibPos) => ReferencePointKind::Antenna,
         _ => ReferencePointKind::Imu,
-    });
+    };
     let m = &c.measurements;
     let policy = Policy {
         positions: m.position,

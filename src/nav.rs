@@ -31,7 +31,7 @@ use ins_kf::{
     AuxParams, BlockId, ErrorModel, ErrorStateFilter, FilterConfig, Gate, LayoutConfig, ParamBlock, StateBlock,
     StateLayout, StateSet,
 };
-use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
 use crate::io::{GnssFix, WheelSpeed as WheelObs};
 
@@ -428,7 +428,9 @@ impl RestDetector {
         (n > 0).then(|| self.window.iter().map(|x| x.2).sum::<Vector3<f64>>() / n as f64)
     }
 
-    fn at_rest(&self, cfg: &NavConfig, gyro_bias: &Vector3<f64>) -> bool {
+    /// At rest: over a full window, the mean compensated rate and the spread of the specific force are
+    /// below the configured thresholds.
+    fn at_rest(&self, cfg: &NavConfig) -> bool {
         if self.span_s < 0.8 * cfg.static_window_s {
             return false;
         }
@@ -436,7 +438,7 @@ impl RestDetector {
         let mw = self.window.iter().map(|x| x.1).sum::<Vector3<f64>>() / n;
         let mf = self.mean_f().unwrap_or_default();
         let var_f = self.window.iter().map(|x| (x.2 - mf).norm_squared()).sum::<f64>() / n;
-        (mw - gyro_bias).norm() < cfg.static_gyro_radps && var_f.sqrt() < cfg.static_accel_std_mps2
+        mw.norm() < cfg.static_gyro_radps && var_f.sqrt() < cfg.static_accel_std_mps2
     }
 }
 
@@ -607,7 +609,7 @@ impl Navigator {
 
     /// Levelled roll and pitch from the mean specific force at rest, or level if the vehicle moves.
     fn levelled(&self) -> (f64, f64, bool) {
-        if self.rest.at_rest(&self.cfg, &Vector3::zeros()) {
+        if self.rest.at_rest(&self.cfg) {
             if let Some(f) = self.rest.mean_f() {
                 // f_b = -C_n^b g_n: roll = atan2(-f_y, -f_z), pitch = atan2(f_x, sqrt(f_y^2 + f_z^2)).
                 return ((-f.y).atan2(-f.z), f.x.atan2((f.y * f.y + f.z * f.z).sqrt()), true);
@@ -653,9 +655,7 @@ impl Navigator {
         let mut p = kf.covariance().clone();
         p.view_mut((o, o), (3, 3)).copy_from(&p_e);
         kf.set_covariance(p)?;
-        let mut mech = Mechanizer::new(nav)?;
-        mech.reset(nav)?;
-        self.mech = Some(mech);
+        self.mech = Some(Mechanizer::new(nav)?);
         self.kf = Some(kf);
         self.dd_start = None;
         self.status = if set == StateSet::Nav9 { Status::Aligning } else { Status::Navigating };
@@ -791,7 +791,7 @@ impl Navigator {
 
     fn zupt_if_at_rest(&mut self) -> Result<(), NavError> {
         let Some(sigma) = self.cfg.zupt_sigma_mps else { return Ok(()) };
-        if !self.rest.at_rest(&self.cfg, &Vector3::zeros()) {
+        if !self.rest.at_rest(&self.cfg) {
             return Ok(());
         }
         let (Some(kf), Some(mech)) = (self.kf.as_mut(), self.mech.as_ref()) else { return Ok(()) };
@@ -1168,14 +1168,9 @@ impl Navigator {
         })
     }
 
-    /// The NED position covariance of the antenna point, m^2 (the IMU's plus the attitude's contribution
-    /// through the lever arm is neglected below 1 mm for lever arms under a metre).
+    /// 1-sigma north/east/down of the IMU position, m (the attitude's contribution at the antenna, through
+    /// the lever arm, is below 1 mm for lever arms under a metre and left out).
     pub fn position_sigma_ned_m(&self) -> Option<Vector3<f64>> {
         self.solution().map(|s| s.sigma_pos_ned_m)
-    }
-
-    /// A quaternion helper: body-to-NED attitude.
-    pub fn att_bn(&self) -> Option<UnitQuaternion<f64>> {
-        self.state().map(|s| s.att_bn())
     }
 }

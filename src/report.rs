@@ -135,7 +135,7 @@ pub fn compare(
     rec: &Recording,
     from: GpsTime,
 ) -> Option<Comparison> {
-    let kind = rec.reference_point.unwrap_or(ReferencePointKind::Imu);
+    let kind = rec.reference_point;
     let mut d = [Vec::new(), Vec::new(), Vec::new()];
     let mut horiz = Vec::new();
     let mut pairs = Vec::new();

@@ -12,11 +12,12 @@ use crate::io::{GnssFix, GnssVelocity, ReferencePoint, WheelSpeed};
 use crate::nav::{NavError, Navigator};
 
 /// Which physical point a reference trajectory describes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum ReferencePointKind {
     /// The GNSS antenna (an RTK solution used as the reference).
     Antenna,
     /// The IMU (an INS reference such as NovAtel INSPVA, or a simulation's truth).
+    #[default]
     Imu,
 }
 
@@ -40,7 +41,7 @@ pub struct Recording {
     /// Reference trajectory (not used by the filter).
     pub reference: Vec<ReferencePoint>,
     /// Which point the reference describes.
-    pub reference_point: Option<ReferencePointKind>,
+    pub reference_point: ReferencePointKind,
 }
 
 impl Recording {
@@ -160,10 +161,6 @@ impl Session {
         self.nav.imu_time()
     }
 
-    fn feed_imu(&mut self, s: &ImuSample) -> Result<(), NavError> {
-        self.nav.imu(s)
-    }
-
     /// Advance the INS to exactly `t` (splitting the sample that spans it).
     fn advance_imu_to(&mut self, rec: &Recording, t: GpsTime) -> Result<(), NavError> {
         loop {
@@ -175,7 +172,7 @@ impl Session {
                 },
             };
             if s.t_end <= t {
-                self.feed_imu(&s)?;
+                self.nav.imu(&s)?;
                 if self.pending.take().is_none() {
                     self.imu_i += 1;
                 }
@@ -186,7 +183,7 @@ impl Session {
                     return Ok(());
                 }
                 let (a, b) = s.split_at(t)?;
-                self.feed_imu(&a)?;
+                self.nav.imu(&a)?;
                 if self.pending.take().is_none() {
                     self.imu_i += 1;
                 }

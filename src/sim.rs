@@ -56,7 +56,7 @@ pub fn recording(drive: &SimulatedDrive) -> Recording {
         carrier,
         wheel,
         reference,
-        reference_point: Some(ReferencePointKind::Imu),
+        reference_point: ReferencePointKind::Imu,
     }
 }
 

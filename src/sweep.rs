@@ -202,7 +202,7 @@ fn nav_point(nav: &Navigator, kind: ReferencePointKind) -> Option<nalgebra::Vect
 /// `p_nav - p_ref`, north/east/up at the reference, m.
 fn error_neu(nav: &Navigator, rec: &Recording, t: GpsTime) -> Option<[f64; 3]> {
     let r = rec.reference_at(t)?;
-    let p = nav_point(nav, rec.reference_point.unwrap_or(ReferencePointKind::Imu))?;
+    let p = nav_point(nav, rec.reference_point)?;
     let d = earth::ned_offset_m(&r.position, &p);
     Some([d.x, d.y, -d.z])
 }
@@ -326,7 +326,7 @@ fn run_outage(
             [d.x, d.y, -d.z]
         }
         DriftReference::Velocity => {
-            let kind = rec.reference_point.unwrap_or(ReferencePointKind::Imu);
+            let kind = rec.reference_point;
             let (Some(p0), Some(p1), Some(r0), Some(disp)) = (
                 nav_point(&checkpoint.nav, kind),
                 nav_point(&s.nav, kind),
