@@ -20,7 +20,7 @@
 //! [`crate::tdcp`]); a time difference has variance `sigma(t1)^2 + sigma(t2)^2`.
 //!
 //! Screening, every exclusion recorded ([`Exclusion`]): satellites not tracked at both epochs, not in
-//! [`TdcpConfig::selected`], with a lock reset ([`lock_continuous`]) or below the elevation mask are left
+//! [`TdcpConfig::selected`], with a lock reset ([`lock_continuous`](crate::tdcp::lock_continuous)) or below the elevation mask are left
 //! out before the solve; after it, the satellite with the largest normalised residual
 //! `|v_j| / (sigma_j sqrt(1 - h_jj))` (`h_jj` the leverage) is excluded while that exceeds
 //! [`DisplacementOptions::outlier_sigmas`] and `|v_j|` exceeds [`DisplacementOptions::outlier_floor_m`],
