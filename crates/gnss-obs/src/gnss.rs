@@ -210,6 +210,13 @@ impl GnssVelocity {
         self
     }
 
+    /// Replace the compensated angular rate, rad/s (body).
+    pub fn with_rate_radps(mut self, omega_ib_b_radps: Vector3<f64>) -> Result<Self, Error> {
+        finite3("angular rate", &omega_ib_b_radps)?;
+        self.omega_ib_b_radps = omega_ib_b_radps;
+        Ok(self)
+    }
+
     /// Emit gyro-error columns (the rotation term depends on the rate).
     pub fn with_gyro_blocks(mut self, blocks: GyroBlocks) -> Self {
         self.gyro_blocks = blocks;

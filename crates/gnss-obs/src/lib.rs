@@ -57,6 +57,7 @@ mod blocks;
 pub mod displacement;
 mod error;
 mod gnss;
+mod model;
 pub mod tdcp;
 mod vehicle;
 
@@ -67,6 +68,7 @@ pub use displacement::{
 };
 pub use error::Error;
 pub use gnss::{FixPosition, GnssPosition, GnssVelocity};
+pub use model::{MeasurementModel, ModelContext};
 pub use tdcp::{
     DoubleDifferences, Exclusion, ExclusionReason, ObsEpoch, PhaseSign, SatObs, SatStateEpoch, SvId, TdcpConfig,
     double_differences, select_satellites,

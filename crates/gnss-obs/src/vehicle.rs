@@ -100,6 +100,13 @@ impl WheelSpeed {
         Ok(self)
     }
 
+    /// Replace the compensated angular rate, rad/s (body).
+    pub fn with_rate_radps(mut self, omega_ib_b_radps: Vector3<f64>) -> Result<Self, Error> {
+        finite3("angular rate", &omega_ib_b_radps)?;
+        self.omega_ib_b_radps = omega_ib_b_radps;
+        Ok(self)
+    }
+
     /// Emit gyro-error columns.
     pub fn with_gyro_blocks(mut self, blocks: GyroBlocks) -> Self {
         self.gyro_blocks = blocks;
@@ -168,6 +175,13 @@ impl Nhc {
             omega_ib_b_radps,
             gyro_blocks: GyroBlocks::None,
         })
+    }
+
+    /// Replace the compensated angular rate, rad/s (body).
+    pub fn with_rate_radps(mut self, omega_ib_b_radps: Vector3<f64>) -> Result<Self, Error> {
+        finite3("angular rate", &omega_ib_b_radps)?;
+        self.omega_ib_b_radps = omega_ib_b_radps;
+        Ok(self)
     }
 
     /// Emit gyro-error columns.
@@ -256,6 +270,13 @@ impl Zaru {
     pub fn new(omega_ib_b_radps: Vector3<f64>, sigma_radps: f64) -> Result<Self, Error> {
         finite3("angular rate", &omega_ib_b_radps)?;
         Ok(Self { sigma_radps: positive("ZARU sigma", sigma_radps)?, omega_ib_b_radps, gyro_blocks: GyroBlocks::Bias })
+    }
+
+    /// Replace the compensated angular rate, rad/s (body).
+    pub fn with_rate_radps(mut self, omega_ib_b_radps: Vector3<f64>) -> Result<Self, Error> {
+        finite3("angular rate", &omega_ib_b_radps)?;
+        self.omega_ib_b_radps = omega_ib_b_radps;
+        Ok(self)
     }
 
     /// Choose the gyro-error columns.

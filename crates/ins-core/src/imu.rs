@@ -171,6 +171,18 @@ impl ImuCompensation {
         Ok(())
     }
 
+    /// The compensated angular rate `(I + M_g)^-1 (w_raw - b_g)`, rad/s, body.
+    #[inline]
+    pub fn rate_radps(&self, raw_omega_ib_b_radps: &Vector3<f64>) -> Vector3<f64> {
+        self.gyro_inv * (raw_omega_ib_b_radps - self.gyro_bias_radps)
+    }
+
+    /// The compensated specific force `(I + M_a)^-1 (f_raw - b_a)`, m/s^2, body.
+    #[inline]
+    pub fn specific_force_mps2(&self, raw_f_ib_b_mps2: &Vector3<f64>) -> Vector3<f64> {
+        self.accel_inv * (raw_f_ib_b_mps2 - self.accel_bias_mps2)
+    }
+
     /// The compensated sample.
     #[inline]
     pub fn apply(&self, s: &ImuSample) -> ImuSample {
