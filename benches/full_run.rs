@@ -5,10 +5,10 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use gins::config::RunConfig;
-use gins::load::{self, LoadOptions};
+use gins::eval::config::RunConfig;
+use gins::eval::load::{self, LoadOptions};
+use gins::eval::sweep::{self, SweepConfig, Variant};
 use gins::nav::Navigator;
-use gins::sweep::{self, SweepConfig, Variant};
 
 fn config(name: &str) -> Option<RunConfig> {
     let data = std::env::var_os("GINS_DATA").map(PathBuf::from)?;
@@ -30,7 +30,7 @@ fn full_runs(c: &mut Criterion) {
             b.iter(|| {
                 let run = load::load(&cfg, LoadOptions::for_config(&cfg)).unwrap();
                 let nav = Navigator::new(run.nav.clone()).unwrap();
-                let o = gins::report::run_full(&run.recording, nav, &run.policy).unwrap();
+                let o = gins::eval::report::run_full(&run.recording, nav, &run.policy).unwrap();
                 gins::io::solution::write_solution(&out, &o.rows).unwrap();
                 o.rows.len()
             })

@@ -1,13 +1,13 @@
 //! Development: double differences in a few Kingston outages.
-use gins::config::RunConfig;
+use gins::eval::config::RunConfig;
 use gins::nav::Navigator;
-use gins::run::{Policy, Session};
+use gins::nav::{Policy, Session};
 use std::path::Path;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let cfg = RunConfig::from_file(Path::new(&args[1])).unwrap();
-    let run = gins::load::load(&cfg, gins::load::LoadOptions::all()).unwrap();
+    let run = gins::eval::load::load(&cfg, gins::eval::load::LoadOptions::all()).unwrap();
     let rec = &run.recording;
     let fixes = rec.fixes_at_whole_seconds();
     let mut s = Session::new(Navigator::new(run.nav.clone()).unwrap());
@@ -19,10 +19,10 @@ fn main() {
             let t = t0.add_seconds(600.0 + 10.0 * i as f64).floor_second();
             let Some(r0) = rec.reference_at(t) else { continue };
             let p0 = ins_core::earth::geodetic_to_ecef(&r0.position);
-            match gins::sweep::carrier_displacement_e(rec, t, t.add_seconds(10.0), &p0, &run.nav.dd) {
+            match gins::eval::sweep::carrier_displacement_e(rec, t, t.add_seconds(10.0), &p0, &run.nav.dd) {
                 Some(d) => {
                     ok += 1;
-                    let disp = gins::sweep::reference_displacement_ned(rec, t, t.add_seconds(10.0)).unwrap();
+                    let disp = gins::eval::sweep::reference_displacement_ned(rec, t, t.add_seconds(10.0)).unwrap();
                     let c_en = ins_core::earth::c_ne(r0.position.lat_rad, r0.position.lon_rad).transpose();
                     let dn = c_en * d - disp;
                     if i % 10 == 0 {
@@ -39,7 +39,7 @@ fn main() {
     s.run_until(rec, ts, &Policy::gnss_only(), &fixes, &mut |_, _| {}).unwrap();
     println!("status {:?} at {}", s.nav.status(), ts);
     let te = ts.add_seconds(10.0);
-    let sel = gins::sweep::outage_satellites(rec, ts, te, 3, 0.1);
+    let sel = gins::eval::sweep::outage_satellites(rec, ts, te, 3, 0.1);
     println!("selected {:?}", sel);
     let c0 = rec.carrier.iter().find(|c| c.time == ts).unwrap();
     let mut o = s.clone();

@@ -1,13 +1,13 @@
 //! Development: print the solution against the reference epoch by epoch.
-use gins::config::RunConfig;
+use gins::eval::config::RunConfig;
 use gins::nav::Navigator;
-use gins::run::Session;
+use gins::nav::Session;
 use std::path::Path;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let cfg = RunConfig::from_file(Path::new(&args[1])).unwrap();
-    let run = gins::load::load(&cfg, gins::load::LoadOptions::for_config(&cfg)).unwrap();
+    let run = gins::eval::load::load(&cfg, gins::eval::load::LoadOptions::for_config(&cfg)).unwrap();
     let every: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(10);
     let mut s = Session::new(Navigator::new(run.nav.clone()).unwrap());
     let rec = &run.recording;

@@ -1,13 +1,13 @@
 //! Development smoke run: the navigator on a simulated medium-dynamics drive.
 use gins::nav::{NavConfig, Navigator};
-use gins::run::{Policy, Session};
+use gins::nav::{Policy, Session};
 use ins_core::earth;
 
 fn main() {
     let t = std::time::Instant::now();
     let drive = ins_sim::SimulatedDrive::medium_dynamics(1).unwrap();
     println!("simulated in {:?}: {} imu, {} fixes", t.elapsed(), drive.imu.len(), drive.fixes.len());
-    let rec = gins::sim::recording(&drive);
+    let rec = gins::paper::sim::recording(&drive);
     let mut cfg = NavConfig::siimu01();
     cfg.antenna_lever_b_m = drive.config.lever_arm_b_m;
     if std::env::var("SET15").is_ok() {
@@ -49,29 +49,29 @@ fn main() {
         );
     }
     println!("true gyro bias {:?}", drive.imu_errors);
-    let mut cfg = gins::sim::nav_config(&drive);
+    let mut cfg = gins::paper::sim::nav_config(&drive);
     for set in [ins_kf::StateSet::Bias15, ins_kf::StateSet::ZColumn18] {
         cfg.state_set = set;
         let t = std::time::Instant::now();
-        let res = gins::sweep::sweep(
+        let res = gins::eval::sweep::sweep(
             &rec,
             Navigator::new(cfg.clone()).unwrap(),
             rec.imu[0].t_end,
             &std::env::var("VARIANT")
                 .ok()
-                .and_then(|v| gins::sweep::Variant::parse(&v))
+                .and_then(|v| gins::eval::sweep::Variant::parse(&v))
                 .map(|v| vec![v])
-                .unwrap_or(gins::sweep::Variant::ALL.to_vec()),
+                .unwrap_or(gins::eval::sweep::Variant::ALL.to_vec()),
             &Default::default(),
         )
         .unwrap();
         println!("sweep {:?} in {:?}", set, t.elapsed());
         let named: Vec<_> = res.into_iter().map(|r| (format!("{:?}", set), r)).collect();
-        println!("{}", gins::sweep::summary_markdown("MD", &named, gins::stats::ErrorKind::EndError));
+        println!("{}", gins::eval::sweep::summary_markdown("MD", &named, gins::eval::stats::ErrorKind::EndError));
     }
 }
 
-fn run_only(drive: &ins_sim::SimulatedDrive, rec: &gins::run::Recording, cfg: NavConfig) -> i32 {
+fn run_only(drive: &ins_sim::SimulatedDrive, rec: &gins::nav::Recording, cfg: NavConfig) -> i32 {
     let mut s = Session::new(Navigator::new(cfg).unwrap());
     let fixes = rec.fixes.clone();
     let mut k = 0;

@@ -5,12 +5,12 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use gins::config::RunConfig;
-use gins::load::{self, LoadedRun};
+use gins::eval::config::RunConfig;
+use gins::eval::load::{self, LoadedRun};
+use gins::eval::report;
+use gins::eval::stats::ErrorKind;
+use gins::eval::sweep::{self, SweepConfig, Variant};
 use gins::nav::Navigator;
-use gins::report;
-use gins::stats::ErrorKind;
-use gins::sweep::{self, SweepConfig, Variant};
 
 const USAGE: &str = "\
 gins: GNSS/INS navigation (Ford et al., NovAtel/BAE: MEMS IMU + RTK GPS)

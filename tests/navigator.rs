@@ -1,10 +1,10 @@
 //! The navigator on a short simulated drive: behaviour on bad input, the exact-epoch loop, and the sweep's
 //! checkpoints against the naive re-run.
 
+use gins::eval::sweep::{self, SweepConfig, Variant};
 use gins::io::GnssFix;
 use gins::nav::{NavError, Navigator, Status};
-use gins::run::{Policy, Session};
-use gins::sweep::{self, SweepConfig, Variant};
+use gins::nav::{Policy, Session};
 use ins_core::ImuSample;
 use ins_sim::{DriveConfig, SimulatedDrive};
 use nalgebra::Vector3;
@@ -16,9 +16,9 @@ fn short_drive(seconds: f64) -> SimulatedDrive {
 }
 
 /// A navigator that has run `secs` seconds of a drive.
-fn running(drive: &SimulatedDrive, secs: f64) -> (Session, gins::run::Recording) {
-    let rec = gins::sim::recording(drive);
-    let mut s = Session::new(Navigator::new(gins::sim::nav_config(drive)).unwrap());
+fn running(drive: &SimulatedDrive, secs: f64) -> (Session, gins::nav::Recording) {
+    let rec = gins::paper::sim::recording(drive);
+    let mut s = Session::new(Navigator::new(gins::paper::sim::nav_config(drive)).unwrap());
     let fixes = rec.fixes.clone();
     s.run_until(&rec, drive.config.start.add_seconds(secs), &Policy::gnss_only(), &fixes, &mut |_, _| {}).unwrap();
     (s, rec)
@@ -102,9 +102,9 @@ fn bad_and_late_fixes_are_refused_with_a_reason() {
 #[test]
 fn checkpointed_sweep_equals_the_naive_rerun() {
     let drive = short_drive(180.0);
-    let rec = gins::sim::recording(&drive);
+    let rec = gins::paper::sim::recording(&drive);
     let cfg = SweepConfig { step_s: 7.0, ..SweepConfig::default() };
-    let nav = Navigator::new(gins::sim::nav_config(&drive)).unwrap();
+    let nav = Navigator::new(gins::paper::sim::nav_config(&drive)).unwrap();
     let t0 = drive.config.start;
     let fast = sweep::sweep(&rec, nav.clone(), t0, &[Variant::Sv0, Variant::Sv2], &cfg).unwrap();
     for (i, v) in [Variant::Sv0, Variant::Sv2].into_iter().enumerate() {

@@ -6,8 +6,8 @@
 
 use std::sync::OnceLock;
 
+use gins::eval::sweep::Variant;
 use gins::paper::{self, DriveResult, Dynamics, PaperConfig};
-use gins::sweep::Variant;
 
 fn config() -> PaperConfig {
     PaperConfig { pull_in_errors_rad: Vec::new(), ..PaperConfig::default() }

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use approx::assert_relative_eq;
-use gins::config::{AlignmentMode, ImuFormat, RunConfig, StateSet};
+use gins::eval::config::{AlignmentMode, ImuFormat, RunConfig, StateSet};
 use gins::io::{
     self, Error, FilterStatus, HeightDatum, ImuReadOptions, SolutionRow, kfgins, kingston, rtklib, solution,
 };

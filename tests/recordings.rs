@@ -3,12 +3,12 @@
 
 use std::path::PathBuf;
 
-use gins::config::RunConfig;
-use gins::load::{self, LoadOptions, LoadedRun};
+use gins::eval::config::RunConfig;
+use gins::eval::load::{self, LoadOptions, LoadedRun};
+use gins::eval::report;
+use gins::eval::stats::ErrorKind;
+use gins::eval::sweep::{self, DriftReference, SweepConfig, Variant};
 use gins::nav::Navigator;
-use gins::report;
-use gins::stats::ErrorKind;
-use gins::sweep::{self, DriftReference, SweepConfig, Variant};
 
 fn data_dir() -> Option<PathBuf> {
     let v = std::env::var_os("GINS_DATA")?;

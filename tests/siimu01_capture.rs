@@ -5,7 +5,7 @@ use std::io::Write;
 
 use gins::io::{ImuReadOptions, sensor_to_body};
 use gins::nav::Navigator;
-use gins::run::{Policy, Session};
+use gins::nav::{Policy, Session};
 use imu_siimu01::{FRAME_LEN, Mounting};
 use ins_sim::{DriveConfig, SimulatedDrive};
 use nalgebra::UnitQuaternion;
@@ -61,12 +61,12 @@ fn a_damaged_capture_decodes_and_navigates_like_the_samples() {
     }
     // Navigated: the lost frames are bridged (counted), and the solution stays within 2 cm of the one from
     // the undamaged samples.
-    let mut rec = gins::sim::recording(&drive);
+    let mut rec = gins::paper::sim::recording(&drive);
     let clean = rec.clone();
     rec.imu = data.samples;
     let end = drive.config.start.add_seconds(199.0);
-    let run = |r: &gins::run::Recording| {
-        let mut s = Session::new(Navigator::new(gins::sim::nav_config(&drive)).unwrap());
+    let run = |r: &gins::nav::Recording| {
+        let mut s = Session::new(Navigator::new(gins::paper::sim::nav_config(&drive)).unwrap());
         s.run_until(r, end, &Policy::gnss_only(), &r.fixes, &mut |_, _| {}).unwrap();
         s
     };

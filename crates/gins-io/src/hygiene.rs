@@ -9,7 +9,7 @@
 //! (or, for an in-memory stream, the 1-based sample number): such data cannot be integrated without guessing.
 //!
 //! ```
-//! use gins::io::{hygiene::check_samples, TimeOrder, Error};
+//! use gins_io::{hygiene::check_samples, TimeOrder, Error};
 //! use ins_core::{GpsTime, ImuSample};
 //! use nalgebra::Vector3;
 //!

@@ -9,9 +9,9 @@ use ins_core::GpsTime;
 use ins_kf::{ErrorModel, StateSet as KfStateSet};
 
 use crate::config::{self, AlignmentMode as CfgAlign, ExtraState, RunConfig, StateSet};
-use crate::io::{self, Error};
-use crate::nav::{AlignmentMode, HeadingInit, ImuNoise, NavConfig};
-use crate::run::{Policy, Recording, ReferencePointKind};
+use gins_io::{self as io, Error};
+use gins_nav::{AlignmentMode, HeadingInit, ImuNoise, NavConfig};
+use gins_nav::{Policy, Recording, ReferencePointKind};
 
 /// GPS L1 carrier wavelength, m (c / 1575.42 MHz).
 pub const L1_WAVELENGTH_M: f64 = gnss_obs::SPEED_OF_LIGHT_MPS / 1_575.42e6;

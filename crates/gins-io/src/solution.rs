@@ -5,7 +5,7 @@
 //! runs 9 states) are written as `nan` and read back as NaN.
 //!
 //! ```
-//! use gins::io::{FilterStatus, SolutionRow, solution};
+//! use gins_io::{FilterStatus, SolutionRow, solution};
 //! use ins_core::{Euler, Geodetic, GpsTime};
 //! use nalgebra::Vector3;
 //!

@@ -1,9 +1,11 @@
+//! # gins-paper
+//!
 //! The main job: the paper's Tables 7 to 11 reproduced on simulated drives.
 //!
 //! Six drives are simulated with ins-sim, as in the paper: four medium-dynamics (MD, turns every 30 s) and two
 //! low-dynamics (LD, turns every 2 minutes), each from a fixed seed, shortened (see [`PaperConfig`]) so that the
 //! whole job runs in a few seconds. Each drive goes through exactly the code a recording does
-//! ([`crate::sim::recording`], [`crate::sweep::sweep`], [`crate::report::run_full`]) and is judged against the
+//! ([`crate::sim::recording`], [`gins_eval::sweep::sweep`], [`gins_eval::report::run_full`]) and is judged against the
 //! simulation's truth (at the IMU). The tables are printed next to the paper's figures, each with a note on
 //! what differs from the paper and why.
 //!
@@ -17,8 +19,12 @@
 //! - *All* rows: RMS over all outages of all runs pooled. The paper's own "All" row is the arithmetic mean
 //!   of its per-run rows (0.483 = mean of 0.648, 0.473, 0.633, 0.549, 0.294, 0.299 in Table 7; its HptoP
 //!   3.712 likewise), so the mean of the runs is printed too.
-//! - *TTSS*: [`crate::report::RunOutput::ttss_s`], the paper's: from first motion to the first of 10
+//! - *TTSS*: [`gins_eval::report::RunOutput::ttss_s`], the paper's: from first motion to the first of 10
 //!   consecutive epochs with the INS heading within 2 deg of the GNSS track (speeds >= 3 m/s).
+
+#![deny(missing_docs)]
+
+pub mod sim;
 
 use std::fmt::Write as _;
 
@@ -26,12 +32,12 @@ use ins_kf::StateSet;
 use ins_sim::{DriveConfig, SimulatedDrive};
 use rayon::prelude::*;
 
-use crate::metrics::AttitudeComparison;
-use crate::nav::{AlignmentMode, HeadingInit, NavConfig, Navigator};
-use crate::report;
-use crate::run::{Policy, Recording};
-use crate::stats::{ErrorKind, OutageResult, SweepSummary};
-use crate::sweep::{self, SweepConfig, Variant};
+use gins_eval::metrics::AttitudeComparison;
+use gins_eval::report;
+use gins_eval::stats::{ErrorKind, OutageResult, SweepSummary};
+use gins_eval::sweep::{self, SweepConfig, Variant};
+use gins_nav::{AlignmentMode, HeadingInit, NavConfig, Navigator};
+use gins_nav::{Policy, Recording};
 
 /// The partial-coverage variants of the paper's Table 9, in its order.
 pub const TABLE9_VARIANTS: [Variant; 6] =
@@ -359,7 +365,7 @@ impl TtssMean {
             n += 1;
         }
         Self {
-            reached_mean_s: crate::stats::mean_std(&reached).0,
+            reached_mean_s: gins_eval::stats::mean_std(&reached).0,
             not_reached: n - reached.len(),
             lower_bound_s: bound / n.max(1) as f64,
         }
@@ -542,7 +548,7 @@ fn table9(results: &[DriveResult]) -> String {
         per_run.sort_by(f64::total_cmp);
         let spread = match (per_run.first(), per_run.last()) {
             (Some(lo), Some(hi)) => {
-                format!("{:.0} % ({lo:.0}..{hi:.0})", crate::stats::percentile_sorted(&per_run, 0.5))
+                format!("{:.0} % ({lo:.0}..{hi:.0})", gins_eval::stats::percentile_sorted(&per_run, 0.5))
             }
             _ => "-".to_string(),
         };

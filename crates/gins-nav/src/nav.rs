@@ -3,7 +3,7 @@
 //!
 //! [`Navigator`] consumes events in time order: IMU samples ([`Navigator::imu`]) and measurements at the
 //! current INS time ([`Navigator::gnss_position`], [`Navigator::gnss_velocity`], [`Navigator::wheel_speed`],
-//! [`Navigator::carrier_epoch`]). [`crate::run::Session`] merges recorded streams and splits IMU samples at
+//! [`Navigator::carrier_epoch`]). [`crate::Session`] merges recorded streams and splits IMU samples at
 //! measurement epochs, so that every measurement is applied at its exact time.
 //!
 //! ## Alignment (no gyrocompassing)
@@ -33,7 +33,7 @@ use ins_kf::{
 };
 use nalgebra::{Matrix3, Vector3};
 
-use crate::io::{GnssFix, WheelSpeed as WheelObs};
+use crate::input::{GnssFix, OdometerSpeed as WheelObs};
 
 /// The largest GNSS velocity component the navigator accepts, m/s.
 pub const MAX_GNSS_SPEED_MPS: f64 = 2000.0;

@@ -12,7 +12,7 @@
 //! `configs/kingston.toml` and `configs/drive_0708.toml` in the repository are complete, commented examples.
 //!
 //! ```
-//! use gins::config::{RunConfig, AlignmentMode, ImuFormat};
+//! use gins_eval::config::{RunConfig, AlignmentMode, ImuFormat};
 //! let dir = std::env::temp_dir().join(format!("gins-config-doc-{}", std::process::id()));
 //! std::fs::create_dir_all(&dir)?;
 //! for f in ["imu.txt", "gnss.txt"] { std::fs::write(dir.join(f), "")?; }
@@ -61,7 +61,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Rotation3, Vector3};
 use serde::Deserialize;
 
-use crate::io::{self, Error, HeightDatum, ImuReadOptions};
+use gins_io::{self as io, Error, HeightDatum, ImuReadOptions};
 
 /// The name of the environment variable that points at the shared data directory.
 pub const DATA_ENV: &str = "GINS_DATA";
@@ -370,11 +370,11 @@ pub struct RunInputs {
     /// GNSS fixes (ellipsoidal heights, GNSS time offset applied).
     pub gnss: Vec<io::GnssFix>,
     /// Separate GNSS velocities, if configured.
-    pub gnss_velocity: Option<Vec<io::GnssVelocity>>,
+    pub gnss_velocity: Option<Vec<io::VelocityFix>>,
     /// The reference, if configured.
     pub reference: Option<Vec<io::ReferencePoint>>,
     /// Wheel speeds, if configured.
-    pub wheel_speed: Option<Vec<io::WheelSpeed>>,
+    pub wheel_speed: Option<Vec<io::OdometerSpeed>>,
     /// Raw observations, if configured.
     pub raw_obs: Option<Vec<io::kingston::ObsEpoch>>,
 }
@@ -797,7 +797,7 @@ impl RunConfig {
     }
 
     /// Read the separate GNSS velocities, if configured (time offset applied).
-    pub fn read_gnss_velocity(&self) -> Result<Option<Vec<io::GnssVelocity>>, Error> {
+    pub fn read_gnss_velocity(&self) -> Result<Option<Vec<io::VelocityFix>>, Error> {
         let Some(f) = &self.inputs.gnss_velocity else { return Ok(None) };
         let mut v = match f.format {
             GnssVelocityFormat::KingstonBestgpsvel => {
@@ -830,7 +830,7 @@ impl RunConfig {
     }
 
     /// Read the wheel speeds, if configured (wheel time offset applied).
-    pub fn read_wheel_speed(&self) -> Result<Option<Vec<io::WheelSpeed>>, Error> {
+    pub fn read_wheel_speed(&self) -> Result<Option<Vec<io::OdometerSpeed>>, Error> {
         let Some(f) = &self.inputs.wheel_speed else { return Ok(None) };
         let mut v = match f.format {
             WheelFormat::KingstonObd => io::kingston::read_obd_speed(&f.path, self.inputs.gps_week.unwrap_or(0))?,

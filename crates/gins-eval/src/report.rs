@@ -5,11 +5,11 @@ use ins_core::attitude::wrap_pi;
 use ins_core::{GpsTime, earth};
 use nalgebra::Vector3;
 
-use crate::io::{FilterStatus, SolutionRow};
 use crate::metrics::{self, AttitudeComparison, HeadingEpoch};
-use crate::nav::{NavCounters, NavError, Navigator, Solution, Status};
-use crate::run::{Policy, Recording, ReferencePointKind, Session, nearest};
 use crate::stats::rms;
+use gins_io::{FilterStatus, SolutionRow};
+use gins_nav::{NavCounters, NavError, Navigator, Solution, Status};
+use gins_nav::{Policy, Recording, ReferencePointKind, Session, nearest};
 
 /// What a full run gives.
 #[derive(Clone, Debug)]

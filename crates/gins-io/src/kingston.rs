@@ -18,8 +18,8 @@ use ins_core::{Euler, Geodetic, GpsTime};
 use nalgebra::Vector3;
 
 use super::{
-    Error, GnssFix, GnssVelocity, HeightDatum, ImuData, ImuReadOptions, Line, RateRow, ReferencePoint, Sep, WheelSpeed,
-    check_header, check_increasing, parse_table, rates_to_samples, read_text,
+    Error, GnssFix, HeightDatum, ImuData, ImuReadOptions, Line, OdometerSpeed, RateRow, ReferencePoint, Sep,
+    VelocityFix, check_header, check_increasing, parse_table, rates_to_samples, read_text,
 };
 
 const IMU_COLS: [&str; 7] = ["gps_sow_s", "fx_mps2", "fy_mps2", "fz_mps2", "wx_rads", "wy_rads", "wz_rads"];
@@ -159,11 +159,11 @@ pub(crate) fn check_lat_lon(l: &Line<'_>, lat_deg: f64, lon_deg: f64, first: usi
 }
 
 /// `bestgpsvel_1hz.csv`: the GPS-only velocity; north, east, up in the file, stored north, east, down.
-pub fn read_bestgpsvel(path: &Path, gps_week: u32) -> Result<Vec<GnssVelocity>, Error> {
+pub fn read_bestgpsvel(path: &Path, gps_week: u32) -> Result<Vec<VelocityFix>, Error> {
     let rows = table(path, &VEL_COLS, |l| {
         let time = sow_time(l, gps_week)?;
         let neu = l.vec3(3, ["vn_mps", "ve_mps", "vu_mps"])?;
-        Ok((l.no, GnssVelocity { time, vel_ned_mps: Vector3::new(neu.x, neu.y, -neu.z) }))
+        Ok((l.no, VelocityFix { time, vel_ned_mps: Vector3::new(neu.x, neu.y, -neu.z) }))
     })?;
     increasing(path, rows, |r| r.time)
 }
@@ -195,14 +195,14 @@ pub fn read_inspva(path: &Path, gps_week: u32) -> Result<Vec<ReferencePoint>, Er
 }
 
 /// `obd_speed_1hz.csv`: the OBD-II vehicle speed, m/s (not negative).
-pub fn read_obd_speed(path: &Path, gps_week: u32) -> Result<Vec<WheelSpeed>, Error> {
+pub fn read_obd_speed(path: &Path, gps_week: u32) -> Result<Vec<OdometerSpeed>, Error> {
     let rows = table(path, &OBD_COLS, |l| {
         let time = sow_time(l, gps_week)?;
         let speed_mps = l.f64(1, "speed_mps")?;
         if speed_mps < 0.0 {
             return Err(l.parse_error("speed_mps", l.fields[1], "negative speed"));
         }
-        Ok((l.no, WheelSpeed { time, speed_mps }))
+        Ok((l.no, OdometerSpeed { time, speed_mps }))
     })?;
     increasing(path, rows, |r| r.time)
 }

@@ -6,8 +6,8 @@ use std::sync::Arc;
 use ins_core::earth;
 use ins_sim::SimulatedDrive;
 
-use crate::io::{GnssFix, ReferencePoint, WheelSpeed};
-use crate::run::{Recording, ReferencePointKind};
+use gins_nav::{GnssFix, OdometerSpeed, ReferencePoint};
+use gins_nav::{Recording, ReferencePointKind};
 
 /// The recording of a simulated drive: IMU, 1 Hz fixes with velocity, carrier phases, wheel speeds, and the
 /// truth at every fix epoch as the reference (IMU point).
@@ -37,7 +37,7 @@ pub fn recording(drive: &SimulatedDrive) -> Recording {
         .wheel
         .iter()
         .filter(|w| w.time.floor_second() == w.time)
-        .map(|w| WheelSpeed { time: w.time.add_seconds(-0.5 * w.dt_s), speed_mps: w.speed_mps })
+        .map(|w| OdometerSpeed { time: w.time.add_seconds(-0.5 * w.dt_s), speed_mps: w.speed_mps })
         .collect();
     let reference = drive
         .fixes
@@ -71,8 +71,8 @@ pub fn phase_sign(drive: &SimulatedDrive) -> gnss_obs::PhaseSign {
 
 /// Navigator settings that match a simulated drive: the SiIMU01 defaults with the drive's lever arms,
 /// odometer noise and carrier-phase conventions.
-pub fn nav_config(drive: &SimulatedDrive) -> crate::nav::NavConfig {
-    let mut c = crate::nav::NavConfig::siimu01();
+pub fn nav_config(drive: &SimulatedDrive) -> gins_nav::NavConfig {
+    let mut c = gins_nav::NavConfig::siimu01();
     c.antenna_lever_b_m = drive.config.lever_arm_b_m;
     if let Some(w) = &drive.config.wheel {
         c.wheel_lever_b_m = w.lever_arm_b_m;

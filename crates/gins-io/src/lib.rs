@@ -25,7 +25,7 @@
 //! - [`hygiene`]: checks of an IMU stream (gaps, duplicate and backwards time stamps).
 //!
 //! ```
-//! use gins::io::{kfgins, sensor_to_body, ImuReadOptions};
+//! use gins_io::{kfgins, sensor_to_body, ImuReadOptions};
 //! let dir = std::env::temp_dir().join(format!("gins-io-doc-{}", std::process::id()));
 //! std::fs::create_dir_all(&dir)?;
 //! // KF-GINS increments at 200 Hz from a sensor mounted upside down (x forward, y left, z up).
@@ -43,9 +43,11 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+#![deny(missing_docs)]
+
 use std::path::{Path, PathBuf};
 
-use ins_core::{Euler, Geodetic, GpsTime, ImuSample};
+use ins_core::{GpsTime, ImuSample};
 use nalgebra::{Rotation3, Vector3};
 use rayon::prelude::*;
 
@@ -56,6 +58,7 @@ pub mod rtklib;
 pub mod siimu01;
 pub mod solution;
 
+pub use gins_nav::{GnssFix, OdometerSpeed, ReferencePoint, VelocityFix};
 pub use hygiene::{Gap, ImuStreamCheck, TimeOrder};
 pub use solution::{FilterStatus, SolutionRow};
 
@@ -273,56 +276,6 @@ pub struct ImuData {
     pub nominal_dt_s: f64,
     /// Intervals longer than 1.5 nominal intervals (see [`hygiene`]).
     pub gaps: Vec<Gap>,
-}
-
-/// A GNSS position fix (with its velocity where the format has one).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GnssFix {
-    /// Time of the fix.
-    pub time: GpsTime,
-    /// Antenna position, ellipsoidal height.
-    pub position: Geodetic,
-    /// 1-sigma of the position north, east, down, m.
-    pub sigma_ned_m: Vector3<f64>,
-    /// Antenna velocity NED, m/s, where the format has it.
-    pub vel_ned_mps: Option<Vector3<f64>>,
-    /// 1-sigma of the velocity north, east, down, m/s, where the format has it.
-    pub sigma_vel_ned_mps: Option<Vector3<f64>>,
-    /// Solution quality where the format has it (RTKLIB `Q`: 1 fixed, 2 float, 4 DGPS, 5 single, ...).
-    pub quality: Option<u8>,
-    /// Number of satellites where the format has it.
-    pub num_sats: Option<u8>,
-}
-
-/// A GNSS velocity (Kingston BESTGPSVEL).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GnssVelocity {
-    /// Time of the velocity.
-    pub time: GpsTime,
-    /// Antenna velocity NED, m/s.
-    pub vel_ned_mps: Vector3<f64>,
-}
-
-/// A reference (truth) epoch: position, velocity and attitude (Kingston INSPVA, KF-GINS `.nav`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ReferencePoint {
-    /// Epoch.
-    pub time: GpsTime,
-    /// Position, ellipsoidal height.
-    pub position: Geodetic,
-    /// Velocity NED, m/s.
-    pub vel_ned_mps: Vector3<f64>,
-    /// Attitude (roll, pitch, heading) as the file states it.
-    pub euler: Euler,
-}
-
-/// A wheel (odometer) speed.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct WheelSpeed {
-    /// Epoch.
-    pub time: GpsTime,
-    /// Along-track speed, m/s.
-    pub speed_mps: f64,
 }
 
 /// Read a whole file as text.

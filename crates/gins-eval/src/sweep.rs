@@ -12,10 +12,10 @@ use gnss_obs::tdcp::{self, ObsEpoch};
 use ins_core::{GpsTime, earth};
 use rayon::prelude::*;
 
-use crate::io::GnssFix;
-use crate::nav::{NavError, Navigator};
-use crate::run::{Policy, Recording, ReferencePointKind, Session};
 use crate::stats::{ErrorKind, OutageResult, SweepSummary};
+use gins_io::GnssFix;
+use gins_nav::{NavError, Navigator};
+use gins_nav::{Policy, Recording, ReferencePointKind, Session};
 
 /// What stays available during an outage.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -364,7 +364,7 @@ pub fn checkpoints(
     for &t in starts {
         s.run_until(rec, t, base_policy, fixes, &mut |_, _| {})?;
         let ready = s.nav.state().is_some_and(|st| st.time == t)
-            && (!cfg.require_navigating || s.nav.status() == crate::nav::Status::Navigating);
+            && (!cfg.require_navigating || s.nav.status() == gins_nav::Status::Navigating);
         out.push(ready.then(|| s.clone()));
     }
     Ok(out)
@@ -446,7 +446,7 @@ pub fn sweep_naive(
         let mut s = Session::new(nav.clone());
         s.run_until(rec, t, &base, &fixes, &mut |_, _| {})?;
         let ready = s.nav.state().is_some_and(|st| st.time == t)
-            && (!cfg.require_navigating || s.nav.status() == crate::nav::Status::Navigating);
+            && (!cfg.require_navigating || s.nav.status() == gins_nav::Status::Navigating);
         match ready.then(|| run_outage(&s, rec, &fixes, variant, t, cfg).ok().flatten()).flatten() {
             Some(o) => outages.push(o),
             None => skipped += 1,

@@ -8,7 +8,7 @@ use gnss_obs::tdcp::ObsEpoch;
 use ins_core::{GpsTime, ImuSample};
 use nalgebra::Vector3;
 
-use crate::io::{GnssFix, GnssVelocity, ReferencePoint, WheelSpeed};
+use crate::input::{GnssFix, OdometerSpeed, ReferencePoint, VelocityFix};
 use crate::nav::{NavError, Navigator};
 
 /// Which physical point a reference trajectory describes.
@@ -31,13 +31,13 @@ pub struct Recording {
     /// GNSS position fixes (with velocity where the source has it).
     pub fixes: Vec<GnssFix>,
     /// GNSS velocities from a separate source.
-    pub velocities: Vec<GnssVelocity>,
+    pub velocities: Vec<VelocityFix>,
     /// 1-sigma of the separate velocities (per NED axis), m/s.
     pub velocity_sigma_mps: f64,
     /// Carrier-phase epochs.
     pub carrier: Vec<Arc<ObsEpoch>>,
     /// Wheel speeds.
-    pub wheel: Vec<WheelSpeed>,
+    pub wheel: Vec<OdometerSpeed>,
     /// Reference trajectory (not used by the filter).
     pub reference: Vec<ReferencePoint>,
     /// Which point the reference describes.
