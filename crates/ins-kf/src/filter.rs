@@ -68,6 +68,52 @@ pub enum Gate {
     /// Reject when the NIS exceeds the chi-square quantile of this probability (e.g. 0.999) with as many
     /// degrees of freedom as the measurement has rows.
     ChiSquare(f64),
+    /// IGG-III robust weighting (Yang, Song and Xu 2002, "Robust estimator for correlated observations
+    /// based on bifactor equivalent weights", J. Geodesy 76) on the normalised innovation per degree of
+    /// freedom `t = sqrt(NIS / m)`: full weight for `t <= downweight_from`, the noise covariance inflated by
+    /// `1 / w` with `w = (k0 / t) ((k1 - t) / (k1 - k0))^2` for `k0 < t <= k1`, rejected above
+    /// `reject_from`. A measurement a little off is used with less weight instead of being thrown away, so
+    /// an optimistic noise model does not starve the filter, while a gross fault is still refused.
+    Robust {
+        /// `k0`: normalised innovation (sigmas per degree of freedom) below which the weight is 1.
+        downweight_from: f64,
+        /// `k1`: normalised innovation above which the measurement is rejected (`k1 > k0 > 0`).
+        reject_from: f64,
+    },
+}
+
+impl Gate {
+    /// The IGG-III weight of a normalised innovation `t` (sigmas per degree of freedom): 1 up to `k0`,
+    /// decreasing to 0 at `k1`, `None` beyond (reject). For the other gates: 1.
+    pub fn weight(&self, t: f64) -> Option<f64> {
+        match *self {
+            Gate::Robust { downweight_from: k0, reject_from: k1 } => {
+                if t <= k0 {
+                    Some(1.0)
+                } else if t < k1 {
+                    Some((k0 / t) * ((k1 - t) / (k1 - k0)).powi(2))
+                } else {
+                    None
+                }
+            }
+            _ => Some(1.0),
+        }
+    }
+
+    fn check(&self) -> Result<(), Error> {
+        if let Gate::Robust { downweight_from: k0, reject_from: k1 } = *self {
+            if !(k0.is_finite() && k0 > 0.0) {
+                return Err(Error::NonPositive { quantity: "robust gate: downweight_from", value: k0 });
+            }
+            if !(k1.is_finite() && k1 > k0) {
+                return Err(Error::NonPositive {
+                    quantity: "robust gate: reject_from - downweight_from",
+                    value: k1 - k0,
+                });
+            }
+        }
+        Ok(())
+    }
 }
 
 /// What one update did.
@@ -86,6 +132,9 @@ pub struct UpdateReport {
     pub threshold: f64,
     /// Whether the gate rejected the measurement (then nothing changed).
     pub rejected: bool,
+    /// The weight the measurement was applied with (1: full; below 1: its noise covariance was divided by
+    /// it, [`Gate::Robust`]; 0 when rejected).
+    pub weight: f64,
     /// The change of the error-state estimate, `K r` (zeros if rejected).
     pub dx: DVector<f64>,
 }
@@ -626,12 +675,13 @@ impl ErrorStateFilter {
     /// probability) leave the filter untouched, except that the pending propagation has been applied.
     pub fn update(&mut self, m: &Measurement, gate: Gate) -> Result<UpdateReport, Error> {
         let h = self.jacobian(m)?;
+        gate.check()?;
         let threshold = match gate {
-            Gate::None => f64::INFINITY,
+            Gate::None | Gate::Robust { .. } => f64::INFINITY,
             Gate::ChiSquare(p) => self.gate_threshold(p, m.innovation.len())?,
         };
         self.propagate_covariance();
-        self.update_dense(m.label, &m.innovation, &h, &m.noise_cov, threshold)
+        self.update_dense(m.label, &m.innovation, &h, &m.noise_cov, threshold, gate)
     }
 
     /// Update row by row: the rows are first decorrelated with the Cholesky factor `L` of `R`
@@ -641,8 +691,9 @@ impl ErrorStateFilter {
     /// the measurement nothing changes.
     pub fn update_sequential(&mut self, m: &Measurement, gate: Gate) -> Result<Vec<UpdateReport>, Error> {
         let h = self.jacobian(m)?;
+        gate.check()?;
         let threshold = match gate {
-            Gate::None => f64::INFINITY,
+            Gate::None | Gate::Robust { .. } => f64::INFINITY,
             Gate::ChiSquare(p) => self.gate_threshold(p, 1)?,
         };
         let l = Cholesky::new(m.noise_cov.clone())
@@ -660,7 +711,7 @@ impl ErrorStateFilter {
         for i in 0..dz.len() {
             let hi = hd.rows(i, 1).into_owned();
             let zi = DVector::from_element(1, dz[i]);
-            out.push(self.update_dense(m.label, &zi, &hi, &one, threshold)?);
+            out.push(self.update_dense(m.label, &zi, &hi, &one, threshold, gate)?);
         }
         Ok(out)
     }
@@ -673,6 +724,7 @@ impl ErrorStateFilter {
         h: &DMatrix<f64>,
         noise_cov: &DMatrix<f64>,
         threshold: f64,
+        gate: Gate,
     ) -> Result<UpdateReport, Error> {
         // Measurement Jacobians are block-sparse (a position fix touches 3 of 18 columns): every product
         // with H runs over its non-zero column ranges only.
@@ -686,17 +738,20 @@ impl ErrorStateFilter {
         }
         let r = innovation - hdx;
         // H P (m x n); S = H P H^T + R.
-        let mut s = noise_cov.clone();
+        let mut hph = DMatrix::zeros(m, m);
         for &(o, d) in &ranges {
-            s.gemm(1.0, &hp.columns(o, d), &h.columns(o, d).transpose(), 1.0);
+            hph.gemm(1.0, &hp.columns(o, d), &h.columns(o, d).transpose(), 1.0);
         }
+        let mut s = &hph + noise_cov;
         symmetrize(&mut s);
-        let chol = Cholesky::new(s.clone()).ok_or(Error::NotPositiveDefinite { quantity: "innovation covariance" })?;
+        let mut chol =
+            Cholesky::new(s.clone()).ok_or(Error::NotPositiveDefinite { quantity: "innovation covariance" })?;
         let nis = r.dot(&chol.solve(&r));
         if !nis.is_finite() {
             return Err(Error::NonFinite { quantity: "normalised innovation squared", value: nis });
         }
-        if nis > threshold {
+        let weight = gate.weight((nis / m as f64).sqrt());
+        if nis > threshold || weight.is_none() {
             return Ok(UpdateReport {
                 label,
                 innovation: r,
@@ -704,9 +759,22 @@ impl ErrorStateFilter {
                 nis,
                 threshold,
                 rejected: true,
+                weight: 0.0,
                 dx: DVector::zeros(n),
             });
         }
+        let weight = weight.unwrap_or(1.0);
+        // A down-weighted measurement: R / w in the gain and in the Joseph form.
+        let inflated;
+        let noise_cov = if weight < 1.0 {
+            inflated = noise_cov / weight;
+            s = &hph + &inflated;
+            symmetrize(&mut s);
+            chol = Cholesky::new(s.clone()).ok_or(Error::NotPositiveDefinite { quantity: "innovation covariance" })?;
+            &inflated
+        } else {
+            noise_cov
+        };
         // K^T = S^-1 H P.
         let k_t = chol.solve(&hp);
         let k = k_t.transpose();
@@ -725,7 +793,7 @@ impl ErrorStateFilter {
         self.p.gemm(1.0, &kr, &k_t, 1.0);
         symmetrize(&mut self.p);
         self.dx += &ddx;
-        Ok(UpdateReport { label, innovation: r, innovation_cov: s, nis, threshold, rejected: false, dx: ddx })
+        Ok(UpdateReport { label, innovation: r, innovation_cov: s, nis, threshold, rejected: false, weight, dx: ddx })
     }
 
     /// Add blocks at the end of the layout with their priors (from [`StateBlock::prior_sigma`], uncorrelated
