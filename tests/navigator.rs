@@ -3,7 +3,7 @@
 
 use gins::eval::sweep::{self, SweepConfig, Variant};
 use gins::io::GnssFix;
-use gins::nav::{NavError, Navigator, Status};
+use gins::nav::{MeasurementKind, NavError, Navigator, Status};
 use gins::nav::{Policy, Session};
 use ins_core::ImuSample;
 use ins_sim::{DriveConfig, SimulatedDrive};
@@ -41,7 +41,7 @@ fn the_navigator_aligns_and_tracks_a_simulated_drive() {
 #[test]
 fn duplicate_backwards_and_gapped_imu_samples() {
     let drive = short_drive(120.0);
-    let (mut s, _) = running(&drive, 90.0);
+    let (mut s, rec) = running(&drive, 90.0);
     let before = *s.nav.state().unwrap();
     let last = drive.imu.iter().rfind(|x| x.t_end <= before.time).copied().unwrap();
     // The same sample again, and one ending earlier: errors that name the sample, state untouched.
@@ -52,19 +52,31 @@ fn duplicate_backwards_and_gapped_imu_samples() {
         }
         assert_eq!(*s.nav.state().unwrap(), before);
     }
-    // A 0.2 s gap is bridged (counted); a 2 s gap is refused.
+    // A 0.2 s gap is bridged (counted); a 2 s gap re-initialises from the next fix (counted), keeping the
+    // attitude; non-finite increments are refused.
     let bridged = s.nav.counters().imu_gaps_bridged;
     let after_gap = ImuSample { t_end: before.time.add_seconds(0.21), ..last };
     s.nav.imu(&after_gap).unwrap();
     assert_eq!(s.nav.counters().imu_gaps_bridged, bridged + 1);
     assert_eq!(s.nav.state().unwrap().time, after_gap.t_end);
-    let far = ImuSample { t_end: after_gap.t_end.add_seconds(2.0), ..last };
-    assert!(matches!(s.nav.imu(&far), Err(NavError::ImuGap { .. })));
-    // Non-finite increments are refused too.
     let nan =
         ImuSample { t_end: after_gap.t_end.add_seconds(0.01), dtheta_rad: Vector3::new(f64::NAN, 0.0, 0.0), ..last };
     assert!(s.nav.imu(&nan).is_err());
     assert_eq!(s.nav.state().unwrap().time, after_gap.t_end);
+    let heading = s.nav.state().unwrap().euler().heading_rad;
+    let far = ImuSample { t_end: after_gap.t_end.add_seconds(2.0), ..last };
+    s.nav.imu(&far).unwrap();
+    assert_eq!(s.nav.counters().imu_gaps_reinitialised, 1);
+    assert_eq!(s.nav.status(), Status::Initializing);
+    assert!(s.nav.state().is_none());
+    // The next fix restarts it with the attitude from before the gap (aligning, heading known).
+    let near = rec.fixes.iter().min_by_key(|f| f.time.seconds_since(far.t_end).abs().to_bits()).unwrap();
+    let fix = GnssFix { time: far.t_end, ..*near };
+    assert!(s.nav.gnss_position(&fix).unwrap());
+    assert_eq!(s.nav.status(), Status::Aligning);
+    let dh = ins_core::attitude::wrap_pi(s.nav.state().unwrap().euler().heading_rad - heading);
+    // The same attitude, expressed at the fix position instead of the INS position: equal to 1 urad.
+    assert!(dh.abs() < 1e-6, "heading kept: {dh}");
 }
 
 #[test]
@@ -87,16 +99,16 @@ fn bad_and_late_fixes_are_refused_with_a_reason() {
     // A fix that is not at the INS time (a late one) is refused and counted, not misapplied.
     let late = GnssFix { time: now.add_seconds(-1.0), ..good };
     assert!(matches!(s.nav.gnss_position(&late), Err(NavError::NotAtEpoch { .. })));
-    assert_eq!(s.nav.counters().late_rejected, 1);
+    assert_eq!(s.nav.counters().kind(MeasurementKind::Position).refused, 5);
     assert_eq!(*s.nav.state().unwrap(), before);
     // A fix 50 m off is gated and counted.
     let off = GnssFix {
         position: ins_core::Geodetic { lat_rad: good.position.lat_rad + 50.0 / 6.4e6, ..good.position },
         ..good
     };
-    let rejected = s.nav.counters().position_rejected;
+    let rejected = s.nav.counters().kind(MeasurementKind::Position).rejected;
     assert!(!s.nav.gnss_position(&off).unwrap());
-    assert_eq!(s.nav.counters().position_rejected, rejected + 1);
+    assert_eq!(s.nav.counters().kind(MeasurementKind::Position).rejected, rejected + 1);
 }
 
 #[test]

@@ -741,7 +741,7 @@ fn config_resolves_paths_and_converts_units() {
     assert_eq!(c.inputs.imu.format, ImuFormat::KingstonCsv);
     assert_eq!(c.filter.states, StateSet::Eighteen);
     assert_eq!(c.alignment.mode, AlignmentMode::NineFirst);
-    let si = c.imu.noise.to_si();
+    let si = c.imu.noise.to_si(c.imu.preset).unwrap();
     // 0.2 deg/sqrt(h) = 0.2 * (pi/180) / 60 rad/sqrt(s)
     assert_relative_eq!(si.gyro_arw_rad_per_sqrt_s, 0.2f64.to_radians() / 60.0);
     assert_relative_eq!(si.accel_bias_sigma_mps2, 0.3 * 9.80665e-3);
@@ -946,14 +946,11 @@ fn shipped_configs_load_and_read() {
             if name.starts_with("kingston") { (h - 39.6).abs() < 3.0 } else { (h - 1584.5).abs() < 3.0 },
             "{name}: {h}"
         );
-        let all = c.read_inputs().unwrap();
-        assert_eq!(all.imu, imu);
-        assert_eq!(all.gnss.len(), gnss.len());
-        assert!(all.reference.is_some_and(|r| r.len() > 2000), "{name}");
+        assert!(c.read_reference().unwrap().is_some_and(|r| r.len() > 2000), "{name}");
         if name.starts_with("kingston") {
-            assert_eq!(all.raw_obs.map(|o| o.len()), Some(3523));
-            assert_eq!(all.wheel_speed.map(|w| w.len()), Some(3532));
-            assert_eq!(all.gnss_velocity.map(|v| v.len()), Some(3533));
+            assert_eq!(c.read_raw_obs().unwrap().map(|o| o.len()), Some(3523));
+            assert_eq!(c.read_wheel_speed().unwrap().map(|w| w.len()), Some(3532));
+            assert_eq!(c.read_gnss_velocity().unwrap().map(|v| v.len()), Some(3533));
         } else {
             // RTK fixes report 1 cm; the configured floor is 2 cm
             let s = c.gnss.effective_sigma_ned_m(&gnss[0].sigma_ned_m);

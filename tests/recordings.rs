@@ -41,7 +41,7 @@ fn kingston_full_gnss_attitude_matches_inspva() {
     let a = c.attitude.expect("INSPVA has attitude");
     let deg = |x: f64| x.to_degrees();
     eprintln!(
-        "Kingston: attitude std roll {:.3} pitch {:.3} heading {:.3} deg; position RMS N {:.2} E {:.2} U {:.2} m; counters {:?}",
+        "Kingston: attitude std roll {:.3} pitch {:.3} heading {:.3} deg; position RMS N {:.2} E {:.2} U {:.2} m; counters\n{}",
         deg(a.std_rad[0]),
         deg(a.std_rad[1]),
         deg(a.std_rad[2]),
@@ -58,7 +58,7 @@ fn kingston_full_gnss_attitude_matches_inspva() {
     // Position against INSPVA with GPS-only fixes (median sigma 3 m): measured 1.0 / 0.8 / 1.1 m RMS.
     assert!(c.rms_neu_m[0] < 1.6 && c.rms_neu_m[1] < 1.6 && c.rms_neu_m[2] < 2.0, "{:?}", c.rms_neu_m);
     // Nothing lost: every IMU sample mechanized, multipath outliers gated but the filter never locked out.
-    assert!(out.counters.position_rejected < 100, "{:?}", out.counters);
+    assert!(out.counters.kind(gins::nav::MeasurementKind::Position).rejected < 100, "{}", out.counters);
     // Time to steady state (paper's definition): measured 58 s from first motion, most of it slow city
     // turning where the antenna's track leaves the heading by more than 2 degrees (lever arm x yaw rate).
     let ttss = out.ttss_s(run.nav.heading_tolerance_rad, run.nav.track_min_speed_mps).expect("steady state");
@@ -72,7 +72,7 @@ fn drive_0708_full_rtk_fits_the_fixes() {
     let from = out.full_from.expect("the full state set comes in");
     let c = report::compare(&out.rows, &run.nav.antenna_lever_b_m, &run.recording, from).unwrap();
     eprintln!(
-        "drive_0708: residual to RTK RMS N {:.3} E {:.3} U {:.3} m p95 {:.3}; counters {:?}; TTSS {:?}",
+        "drive_0708: residual to RTK RMS N {:.3} E {:.3} U {:.3} m p95 {:.3}; counters\n{}; TTSS {:?}",
         c.rms_neu_m[0],
         c.rms_neu_m[1],
         c.rms_neu_m[2],
@@ -82,7 +82,7 @@ fn drive_0708_full_rtk_fits_the_fixes() {
     );
     // Measured: 3.2 / 3.7 / 1.2 cm RMS, p95 7 cm horizontal, 67 of 2183 fixes gated. Bounds 2x.
     assert!(c.rms_neu_m[0] < 0.07 && c.rms_neu_m[1] < 0.08 && c.rms_neu_m[2] < 0.03, "{:?}", c.rms_neu_m);
-    assert!(out.counters.position_rejected < 150, "{:?}", out.counters);
+    assert!(out.counters.kind(gins::nav::MeasurementKind::Position).rejected < 150, "{}", out.counters);
     // Measured TTSS 34 s (a heading re-seed while aligning); bound 60 s.
     let ttss = out.ttss_s(run.nav.heading_tolerance_rad, run.nav.track_min_speed_mps).expect("steady state");
     assert!(ttss < 60.0, "TTSS {ttss} s");

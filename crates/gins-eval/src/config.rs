@@ -39,7 +39,7 @@
 //! [measurements]
 //! position = true
 //! [alignment]
-//! mode = "gnss-velocity-heading"
+//! mode = "nine-first"
 //! [output]
 //! solution = "out/solution.csv"
 //! "#;
@@ -47,7 +47,7 @@
 //! std::fs::write(&path, text)?;
 //! let cfg = RunConfig::from_file_with_data_dir(&path, None)?;
 //! assert_eq!(cfg.inputs.imu.format, ImuFormat::KfGins);
-//! assert_eq!(cfg.alignment.mode, AlignmentMode::GnssVelocityHeading);
+//! assert_eq!(cfg.alignment.mode, AlignmentMode::NineFirst);
 //! assert_eq!(cfg.inputs.imu.path, dir.join("imu.txt"));
 //! // A misspelt key is an error that names it.
 //! std::fs::write(&path, text.replace("states = 15", "state = 15"))?;
@@ -82,6 +82,9 @@ pub struct RunConfig {
     /// Wheel pickoff / odometer (needed only with `measurements.wheel_speed`).
     #[serde(default)]
     pub wheel: Option<WheelConfig>,
+    /// What is known at the start.
+    #[serde(default)]
+    pub initial: InitialConfig,
     /// The filter's state set.
     pub filter: FilterConfig,
     /// Which measurement models run.
@@ -246,48 +249,89 @@ pub struct ImuConfig {
     /// Nominal output rate, Hz (default: from the median interval of the file).
     #[serde(default)]
     pub nominal_rate_hz: Option<f64>,
-    /// The noise and error model.
+    /// A named IMU class whose values serve for every `[imu.noise]` key not given.
+    #[serde(default)]
+    pub preset: Option<ImuPreset>,
+    /// The noise and error model; every key optional with a preset, all required without one.
+    #[serde(default)]
     pub noise: ImuNoise,
 }
 
-/// The IMU noise and error model, in datasheet units (the names say which).
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+/// IMU classes with their error figures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ImuPreset {
+    /// The BAE SiIMU01 of the paper (Table 2 and the inputs of Tables 5 and 6).
+    Siimu01,
+    /// A Honeywell HG1700-class tactical IMU (published class values, not a data sheet).
+    Hg1700,
+    /// A consumer (phone / automotive) MEMS IMU (class values).
+    ConsumerMems,
+}
+
+impl ImuPreset {
+    /// The preset's figures in datasheet units. Sources: SiIMU01, the paper's Table 2 (100 deg/h and 10 mg
+    /// turn-on, 5 deg/h and 0.5 mg instability, 1 m/s/sqrt(h)) and Table 5 (ARW 0.3 deg/sqrt(h) measured,
+    /// 1500 ppm gyro scale); the paper gives no correlation time, 300 s is assumed. HG1700 and consumer MEMS:
+    /// typical class values (ins-sim's error models use the same), not a data sheet.
+    pub fn noise(self) -> ImuNoise {
+        let full = |arw, vrw, gbi, gtau, abi, atau, g0, a0, zc| ImuNoise {
+            gyro_arw_deg_per_sqrt_h: Some(arw),
+            accel_vrw_mps_per_sqrt_h: Some(vrw),
+            gyro_bias_instability_deg_per_h: Some(gbi),
+            gyro_bias_tau_s: Some(gtau),
+            accel_bias_instability_mg: Some(abi),
+            accel_bias_tau_s: Some(atau),
+            initial_gyro_bias_sigma_deg_per_h: Some(g0),
+            initial_accel_bias_sigma_mg: Some(a0),
+            initial_gyro_z_column_sigma_ppm: Some(zc),
+        };
+        match self {
+            ImuPreset::Siimu01 => full(0.3, 1.0, 5.0, 300.0, 0.5, 300.0, 100.0, 10.0, 1500.0),
+            ImuPreset::Hg1700 => full(0.125, 0.03, 0.35, 300.0, 0.05, 300.0, 1.0, 1.0, 150.0),
+            ImuPreset::ConsumerMems => full(0.5, 0.25, 20.0, 300.0, 0.2, 300.0, 1800.0, 30.0, 5000.0),
+        }
+    }
+}
+
+/// The IMU noise and error model, in datasheet units (the names say which). Each key is optional when
+/// `imu.preset` is set (the preset's value serves) and required otherwise.
+#[derive(Clone, Copy, Debug, PartialEq, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ImuNoise {
     /// Gyro angle random walk, deg/sqrt(h).
-    pub gyro_arw_deg_per_sqrt_h: f64,
+    pub gyro_arw_deg_per_sqrt_h: Option<f64>,
     /// Accelerometer velocity random walk, (m/s)/sqrt(h).
-    pub accel_vrw_mps_per_sqrt_h: f64,
+    pub accel_vrw_mps_per_sqrt_h: Option<f64>,
     /// Gyro bias instability (1-sigma of the Gauss-Markov bias), deg/h.
-    pub gyro_bias_instability_deg_per_h: f64,
+    pub gyro_bias_instability_deg_per_h: Option<f64>,
     /// Correlation time of the gyro bias, s.
-    pub gyro_bias_tau_s: f64,
+    pub gyro_bias_tau_s: Option<f64>,
     /// Accelerometer bias instability (1-sigma of the Gauss-Markov bias), milli-g (1 mg = 9.80665e-3 m/s^2).
-    pub accel_bias_instability_mg: f64,
+    pub accel_bias_instability_mg: Option<f64>,
     /// Correlation time of the accelerometer bias, s.
-    pub accel_bias_tau_s: f64,
-    /// Prior 1-sigma of the gyro bias when its states come in, deg/h.
-    pub initial_gyro_bias_sigma_deg_per_h: f64,
+    pub accel_bias_tau_s: Option<f64>,
+    /// Prior 1-sigma of the gyro bias when its states come in (turn-on repeatability), deg/h.
+    pub initial_gyro_bias_sigma_deg_per_h: Option<f64>,
     /// Prior 1-sigma of the accelerometer bias, mg.
-    pub initial_accel_bias_sigma_mg: f64,
-    /// Prior 1-sigma of the z column of the gyro error matrix (z scale factor, x/y non-orthogonality to z) for
-    /// the 18-state filter, ppm (1e-6, as a fraction or as radians).
-    #[serde(default)]
+    pub initial_accel_bias_sigma_mg: Option<f64>,
+    /// Prior 1-sigma of the z column of the gyro error matrix (z scale factor, x/y non-orthogonality to z),
+    /// ppm; used by the 18-state set.
     pub initial_gyro_z_column_sigma_ppm: Option<f64>,
 }
 
-/// [`ImuNoise`] in SI.
+/// [`ImuNoise`] in SI, every value present.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ImuNoiseSi {
     /// Gyro angle random walk, rad/sqrt(s) (the square root of the rate-noise PSD, rad^2/s).
     pub gyro_arw_rad_per_sqrt_s: f64,
     /// Accelerometer velocity random walk, (m/s)/sqrt(s).
     pub accel_vrw_mps_per_sqrt_s: f64,
-    /// Gyro bias 1-sigma, rad/s.
+    /// Gyro bias instability 1-sigma, rad/s.
     pub gyro_bias_sigma_radps: f64,
     /// Gyro bias correlation time, s.
     pub gyro_bias_tau_s: f64,
-    /// Accelerometer bias 1-sigma, m/s^2.
+    /// Accelerometer bias instability 1-sigma, m/s^2.
     pub accel_bias_sigma_mps2: f64,
     /// Accelerometer bias correlation time, s.
     pub accel_bias_tau_s: f64,
@@ -295,36 +339,102 @@ pub struct ImuNoiseSi {
     pub initial_gyro_bias_sigma_radps: f64,
     /// Prior accelerometer bias 1-sigma, m/s^2.
     pub initial_accel_bias_sigma_mps2: f64,
-    /// Prior 1-sigma of the gyro z column (dimensionless), if given.
-    pub initial_gyro_z_column_sigma: Option<f64>,
+    /// Prior 1-sigma of the gyro z column (dimensionless).
+    pub initial_gyro_z_column_sigma: f64,
 }
 
 /// m/s^2 per milli-g.
 pub const MPS2_PER_MG: f64 = 9.80665e-3;
 
+/// The ranges a noise figure may take, in its key's unit: beyond them no IMU class exists, so the value is
+/// a typo or a unit mix-up.
+const NOISE_RANGES: [(&str, f64, f64); 9] = [
+    ("gyro_arw_deg_per_sqrt_h", 1e-4, 100.0),
+    ("accel_vrw_mps_per_sqrt_h", 1e-5, 60.0),
+    ("gyro_bias_instability_deg_per_h", 1e-5, 36_000.0),
+    ("gyro_bias_tau_s", 1.0, 1e7),
+    ("accel_bias_instability_mg", 1e-5, 200.0),
+    ("accel_bias_tau_s", 1.0, 1e7),
+    ("initial_gyro_bias_sigma_deg_per_h", 1e-4, 36_000.0),
+    ("initial_accel_bias_sigma_mg", 1e-4, 200.0),
+    ("initial_gyro_z_column_sigma_ppm", 0.1, 1e5),
+];
+
 impl ImuNoise {
-    /// The same model in SI: deg -> rad, h -> s (`1/sqrt(h) = 1/60 /sqrt(s)`), mg -> m/s^2, ppm -> 1.
-    pub fn to_si(&self) -> ImuNoiseSi {
-        let deg = core::f64::consts::PI / 180.0;
-        ImuNoiseSi {
-            gyro_arw_rad_per_sqrt_s: self.gyro_arw_deg_per_sqrt_h * deg / 60.0,
-            accel_vrw_mps_per_sqrt_s: self.accel_vrw_mps_per_sqrt_h / 60.0,
-            gyro_bias_sigma_radps: self.gyro_bias_instability_deg_per_h * deg / 3600.0,
-            gyro_bias_tau_s: self.gyro_bias_tau_s,
-            accel_bias_sigma_mps2: self.accel_bias_instability_mg * MPS2_PER_MG,
-            accel_bias_tau_s: self.accel_bias_tau_s,
-            initial_gyro_bias_sigma_radps: self.initial_gyro_bias_sigma_deg_per_h * deg / 3600.0,
-            initial_accel_bias_sigma_mps2: self.initial_accel_bias_sigma_mg * MPS2_PER_MG,
-            initial_gyro_z_column_sigma: self.initial_gyro_z_column_sigma_ppm.map(|p| p * 1e-6),
-        }
+    fn values(&self) -> [Option<f64>; 9] {
+        [
+            self.gyro_arw_deg_per_sqrt_h,
+            self.accel_vrw_mps_per_sqrt_h,
+            self.gyro_bias_instability_deg_per_h,
+            self.gyro_bias_tau_s,
+            self.accel_bias_instability_mg,
+            self.accel_bias_tau_s,
+            self.initial_gyro_bias_sigma_deg_per_h,
+            self.initial_accel_bias_sigma_mg,
+            self.initial_gyro_z_column_sigma_ppm,
+        ]
     }
+
+    /// The model in SI, with the preset's values where a key is not given: deg -> rad, h -> s
+    /// (`1/sqrt(h) = 1/60 /sqrt(s)`), mg -> m/s^2, ppm -> 1. Errors name the missing or out-of-range key.
+    pub fn to_si(&self, preset: Option<ImuPreset>) -> Result<ImuNoiseSi, String> {
+        let base = preset.map(ImuPreset::noise).unwrap_or_default().values();
+        let mut v = [0.0; 9];
+        for (k, ((name, lo, hi), (mine, theirs))) in NOISE_RANGES.iter().zip(self.values().iter().zip(base)).enumerate()
+        {
+            let x = mine.or(theirs).ok_or_else(|| {
+                format!("`imu.noise.{name}` is missing: give it, or an `imu.preset` (siimu01, hg1700, consumer-mems)")
+            })?;
+            if !(x.is_finite() && x >= *lo && x <= *hi) {
+                return Err(format!("`imu.noise.{name}` = {x}: outside [{lo}, {hi}], no IMU class has that"));
+            }
+            v[k] = x;
+        }
+        let deg = core::f64::consts::PI / 180.0;
+        Ok(ImuNoiseSi {
+            gyro_arw_rad_per_sqrt_s: v[0] * deg / 60.0,
+            accel_vrw_mps_per_sqrt_s: v[1] / 60.0,
+            gyro_bias_sigma_radps: v[2] * deg / 3600.0,
+            gyro_bias_tau_s: v[3],
+            accel_bias_sigma_mps2: v[4] * MPS2_PER_MG,
+            accel_bias_tau_s: v[5],
+            initial_gyro_bias_sigma_radps: v[6] * deg / 3600.0,
+            initial_accel_bias_sigma_mps2: v[7] * MPS2_PER_MG,
+            initial_gyro_z_column_sigma: v[8] * 1e-6,
+        })
+    }
+}
+
+/// What is known at the start (all optional; the position always comes from the first fix).
+#[derive(Clone, Copy, Debug, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialConfig {
+    /// Initial IMU velocity north, east, down, m/s.
+    #[serde(default, deserialize_with = "opt_vec3")]
+    pub velocity_ned_mps: Option<[f64; 3]>,
+    /// Its 1-sigma, m/s (default 0.5).
+    #[serde(default)]
+    pub velocity_sigma_mps: Option<f64>,
+    /// Initial roll, pitch, heading of the body frame, deg.
+    #[serde(default, deserialize_with = "opt_vec3")]
+    pub attitude_deg: Option<[f64; 3]>,
+    /// Their 1-sigma, deg (required with `attitude_deg`).
+    #[serde(default, deserialize_with = "opt_vec3")]
+    pub attitude_sigma_deg: Option<[f64; 3]>,
+    /// Initial gyro bias estimate, body x, y, z, deg/h.
+    #[serde(default, deserialize_with = "opt_vec3")]
+    pub gyro_bias_deg_per_h: Option<[f64; 3]>,
+    /// Initial accelerometer bias estimate, body x, y, z, mg.
+    #[serde(default, deserialize_with = "opt_vec3")]
+    pub accel_bias_mg: Option<[f64; 3]>,
 }
 
 /// The GNSS antenna and timing.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GnssConfig {
-    /// Antenna phase centre from the IMU (body origin), body FRD, m.
+    /// Antenna phase centre from the IMU (body origin), body FRD, m (exactly 3 numbers).
+    #[serde(deserialize_with = "vec3")]
     pub antenna_lever_arm_m: [f64; 3],
     /// Added to every GNSS time stamp, s.
     #[serde(default)]
@@ -349,6 +459,17 @@ fn one() -> f64 {
     1.0
 }
 
+/// Exactly three numbers (serde's array impl would let a TOML array of 4 through, truncated).
+fn vec3<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    let v = Vec::<f64>::deserialize(d)?;
+    <[f64; 3]>::try_from(v.as_slice())
+        .map_err(|_| serde::de::Error::custom(format!("expected exactly 3 numbers (x, y, z), found {}", v.len())))
+}
+
+fn opt_vec3<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 3]>, D::Error> {
+    vec3(d).map(Some)
+}
+
 impl GnssConfig {
     /// The lever arm as a vector, body FRD, m.
     pub fn antenna_lever_arm_b_m(&self) -> Vector3<f64> {
@@ -362,28 +483,12 @@ impl GnssConfig {
     }
 }
 
-/// Every input of a run, read.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RunInputs {
-    /// IMU samples (body frame, time offset applied) and the gaps found.
-    pub imu: io::ImuData,
-    /// GNSS fixes (ellipsoidal heights, GNSS time offset applied).
-    pub gnss: Vec<io::GnssFix>,
-    /// Separate GNSS velocities, if configured.
-    pub gnss_velocity: Option<Vec<io::VelocityFix>>,
-    /// The reference, if configured.
-    pub reference: Option<Vec<io::ReferencePoint>>,
-    /// Wheel speeds, if configured.
-    pub wheel_speed: Option<Vec<io::OdometerSpeed>>,
-    /// Raw observations, if configured.
-    pub raw_obs: Option<Vec<io::kingston::ObsEpoch>>,
-}
-
 /// The wheel pickoff.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WheelConfig {
-    /// The wheel contact point (or the axle centre) from the IMU, body FRD, m.
+    /// The wheel contact point (or the axle centre) from the IMU, body FRD, m (exactly 3 numbers).
+    #[serde(deserialize_with = "vec3")]
     pub lever_arm_m: [f64; 3],
     /// Added to every speed time stamp, s.
     #[serde(default)]
@@ -455,9 +560,27 @@ pub struct FilterConfig {
     /// More blocks.
     #[serde(default)]
     pub extra_states: Vec<ExtraState>,
-    /// Chi-square gate on the normalised innovation squared of a measurement (default: the navigator's).
+    /// Robust weighting of the updates (defaults: the navigator's).
     #[serde(default)]
-    pub gate_chi2: Option<f64>,
+    pub robust: Option<RobustConfig>,
+}
+
+/// Robust weighting (IGG-III) and fault handling; each key optional.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobustConfig {
+    /// Normalised innovation (sigmas per degree of freedom) below which a measurement has full weight.
+    #[serde(default)]
+    pub downweight_from_sigma: Option<f64>,
+    /// Normalised innovation above which a measurement is rejected.
+    #[serde(default)]
+    pub reject_from_sigma: Option<f64>,
+    /// Rejected fixes with one consistent offset for this long re-anchor the position, s.
+    #[serde(default)]
+    pub fault_window_s: Option<f64>,
+    /// Estimate the scale of the fixes' reported sigmas from the innovations.
+    #[serde(default)]
+    pub adapt_fix_sigma: Option<bool>,
 }
 
 /// Measurement models, each on or off.
@@ -492,8 +615,6 @@ pub enum AlignmentMode {
     NineFirst,
     /// Every state from the start (the paper's Table 11 comparison).
     AllStates,
-    /// Heading from the GNSS velocity as soon as the speed allows, then the full set.
-    GnssVelocityHeading,
 }
 
 /// Alignment.
@@ -505,7 +626,8 @@ pub struct AlignmentConfig {
     /// A starting heading, deg (otherwise from motion).
     #[serde(default)]
     pub initial_heading_deg: Option<f64>,
-    /// 1-sigma of that starting heading, deg.
+    /// 1-sigma of the starting heading, deg: of `initial_heading_deg` when given, else of the heading taken
+    /// from the GNSS track (default 5).
     #[serde(default)]
     pub initial_heading_sigma_deg: Option<f64>,
     /// Speed above which the GNSS velocity direction is trusted as heading, m/s.
@@ -599,72 +721,96 @@ impl RunConfig {
 
     /// Consistency checks beyond the types: finite and positive numbers, the inputs each switch needs.
     fn check(&self) -> Result<(), Error> {
-        let n = &self.imu.noise;
-        let positive = [
-            ("imu.noise.gyro_arw_deg_per_sqrt_h", n.gyro_arw_deg_per_sqrt_h),
-            ("imu.noise.accel_vrw_mps_per_sqrt_h", n.accel_vrw_mps_per_sqrt_h),
-            ("imu.noise.gyro_bias_instability_deg_per_h", n.gyro_bias_instability_deg_per_h),
-            ("imu.noise.gyro_bias_tau_s", n.gyro_bias_tau_s),
-            ("imu.noise.accel_bias_instability_mg", n.accel_bias_instability_mg),
-            ("imu.noise.accel_bias_tau_s", n.accel_bias_tau_s),
-            ("imu.noise.initial_gyro_bias_sigma_deg_per_h", n.initial_gyro_bias_sigma_deg_per_h),
-            ("imu.noise.initial_accel_bias_sigma_mg", n.initial_accel_bias_sigma_mg),
-            ("gnss.position_sigma_scale", self.gnss.position_sigma_scale),
-        ];
-        for (k, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(self.bad(format!("`{k}` = {v}: must be a finite number > 0")));
-            }
-        }
+        self.imu.noise.to_si(self.imu.preset).map_err(|r| self.bad(r))?;
+        // (key, value, largest magnitude): finite, and within what is physical for the key.
         let r = self.imu.sensor_to_body;
-        let mut finite = vec![
-            ("imu.sensor_to_body.roll_deg", r.roll_deg),
-            ("imu.sensor_to_body.pitch_deg", r.pitch_deg),
-            ("imu.sensor_to_body.yaw_deg", r.yaw_deg),
-            ("imu.time_offset_s", self.imu.time_offset_s),
-            ("gnss.time_offset_s", self.gnss.time_offset_s),
-            ("gnss.min_position_sigma_m", self.gnss.min_position_sigma_m),
+        let mut bounded: Vec<(&str, f64, f64)> = vec![
+            ("imu.sensor_to_body.roll_deg", r.roll_deg, 360.0),
+            ("imu.sensor_to_body.pitch_deg", r.pitch_deg, 360.0),
+            ("imu.sensor_to_body.yaw_deg", r.yaw_deg, 360.0),
+            ("imu.time_offset_s", self.imu.time_offset_s, 10.0),
+            ("gnss.time_offset_s", self.gnss.time_offset_s, 10.0),
+            ("gnss.min_position_sigma_m", self.gnss.min_position_sigma_m, 100.0),
+            ("gnss.position_sigma_scale", self.gnss.position_sigma_scale, 100.0),
         ];
-        finite.extend(self.gnss.antenna_lever_arm_m.iter().map(|v| ("gnss.antenna_lever_arm_m", *v)));
+        let lever = gins_nav::MAX_LEVER_ARM_M;
+        bounded.extend(self.gnss.antenna_lever_arm_m.iter().map(|v| ("gnss.antenna_lever_arm_m", *v, lever)));
         if let Some(u) = self.inputs.geoid_undulation_m {
-            finite.push(("inputs.geoid_undulation_m", u));
+            // The geoid is within about 110 m of the ellipsoid everywhere.
+            bounded.push(("inputs.geoid_undulation_m", u, 200.0));
         }
         if let Some(h) = self.alignment.initial_heading_deg {
-            finite.push(("alignment.initial_heading_deg", h));
+            bounded.push(("alignment.initial_heading_deg", h, 360.0));
         }
         if let Some(w) = &self.wheel {
-            finite.extend(w.lever_arm_m.iter().map(|v| ("wheel.lever_arm_m", *v)));
-            finite.push(("wheel.time_offset_s", w.time_offset_s));
-            if !(w.speed_sigma_mps.is_finite() && w.speed_sigma_mps > 0.0) {
-                return Err(self.bad(format!("`wheel.speed_sigma_mps` = {}: must be > 0", w.speed_sigma_mps)));
-            }
+            bounded.extend(w.lever_arm_m.iter().map(|v| ("wheel.lever_arm_m", *v, lever)));
+            bounded.push(("wheel.time_offset_s", w.time_offset_s, 10.0));
         }
-        for (k, v) in finite {
+        let i = &self.initial;
+        for (k, v, max) in [
+            ("initial.velocity_ned_mps", i.velocity_ned_mps, 2000.0),
+            ("initial.attitude_deg", i.attitude_deg, 360.0),
+            ("initial.gyro_bias_deg_per_h", i.gyro_bias_deg_per_h, 36_000.0),
+            ("initial.accel_bias_mg", i.accel_bias_mg, 200.0),
+        ] {
+            bounded.extend(v.iter().flatten().map(|x| (k, *x, max)));
+        }
+        for (k, v, max) in bounded {
             if !v.is_finite() {
                 return Err(self.bad(format!("`{k}` = {v}: must be finite")));
             }
-        }
-        let wheel_offset_s = self.wheel.map_or(0.0, |w| w.time_offset_s);
-        if [self.imu.time_offset_s, self.gnss.time_offset_s, wheel_offset_s].iter().any(|o| o.abs() > 10.0) {
-            return Err(self.bad("time offsets over 10 s are not offsets but wrong files".into()));
-        }
-        for (k, o) in [
-            ("imu.nominal_rate_hz", self.imu.nominal_rate_hz),
-            ("imu.noise.initial_gyro_z_column_sigma_ppm", n.initial_gyro_z_column_sigma_ppm),
-            ("gnss.velocity_sigma_mps", self.gnss.velocity_sigma_mps),
-            ("gnss.carrier_phase_sigma_m", self.gnss.carrier_phase_sigma_m),
-            ("filter.gate_chi2", self.filter.gate_chi2),
-            ("alignment.initial_heading_sigma_deg", self.alignment.initial_heading_sigma_deg),
-            ("alignment.min_speed_mps", self.alignment.min_speed_mps),
-        ] {
-            if let Some(v) = o {
-                if !(v.is_finite() && v > 0.0) {
-                    return Err(self.bad(format!("`{k}` = {v}: must be a finite number > 0")));
-                }
+            if v.abs() > max {
+                return Err(self.bad(format!("`{k}` = {v}: beyond {max}, not a physical value for this key")));
             }
         }
         if self.gnss.min_position_sigma_m < 0.0 {
             return Err(self.bad("`gnss.min_position_sigma_m` must be >= 0".into()));
+        }
+        // Optional values that must be positive (and below a bound) when given.
+        let robust = self.filter.robust.unwrap_or(RobustConfig {
+            downweight_from_sigma: None,
+            reject_from_sigma: None,
+            fault_window_s: None,
+            adapt_fix_sigma: None,
+        });
+        for (k, o, max) in [
+            ("imu.nominal_rate_hz", self.imu.nominal_rate_hz, 10_000.0),
+            ("gnss.velocity_sigma_mps", self.gnss.velocity_sigma_mps, 100.0),
+            ("gnss.carrier_phase_sigma_m", self.gnss.carrier_phase_sigma_m, 1.0),
+            ("gnss.position_sigma_scale", Some(self.gnss.position_sigma_scale), 100.0),
+            ("wheel.speed_sigma_mps", self.wheel.map(|w| w.speed_sigma_mps), 10.0),
+            ("alignment.initial_heading_sigma_deg", self.alignment.initial_heading_sigma_deg, 180.0),
+            ("alignment.min_speed_mps", self.alignment.min_speed_mps, 100.0),
+            ("initial.velocity_sigma_mps", self.initial.velocity_sigma_mps, 100.0),
+            ("filter.robust.downweight_from_sigma", robust.downweight_from_sigma, 100.0),
+            ("filter.robust.reject_from_sigma", robust.reject_from_sigma, 1000.0),
+            ("filter.robust.fault_window_s", robust.fault_window_s, 3600.0),
+        ] {
+            if let Some(v) = o {
+                if !(v.is_finite() && v > 0.0 && v <= max) {
+                    return Err(self.bad(format!("`{k}` = {v}: must be a number in (0, {max}]")));
+                }
+            }
+        }
+        if let Some(s) = self.initial.attitude_sigma_deg {
+            if s.iter().any(|x| !(x.is_finite() && *x > 0.0 && *x <= 180.0)) {
+                return Err(self.bad(format!("`initial.attitude_sigma_deg` = {s:?}: each must be in (0, 180]")));
+            }
+        }
+        if self.initial.attitude_deg.is_some() != self.initial.attitude_sigma_deg.is_some() {
+            return Err(self.bad("`initial.attitude_deg` and `initial.attitude_sigma_deg` go together".into()));
+        }
+        if self.initial.attitude_deg.is_some() && self.alignment.initial_heading_deg.is_some() {
+            return Err(self.bad(
+                "`initial.attitude_deg` and `alignment.initial_heading_deg` both give a heading: keep one".into(),
+            ));
+        }
+        if self.extra(ExtraState::GyroScaleMisalignment) && self.filter.states == StateSet::Eighteen {
+            return Err(self.bad(
+                "`filter.extra_states` has gyro-scale-misalignment, which includes the 18-state z column: use \
+                 `states = 15` with it"
+                    .into(),
+            ));
         }
         // Heights: a file in MSL needs the undulation.
         let heights = [
@@ -722,33 +868,6 @@ impl RunConfig {
             Some(Heights::Msl) => HeightDatum::Msl { undulation_m: self.inputs.geoid_undulation_m.unwrap_or(0.0) },
             _ => HeightDatum::Ellipsoid,
         }
-    }
-
-    /// Read every configured input, the IMU and the raw observations (the two large files) in parallel with the
-    /// rest.
-    pub fn read_inputs(&self) -> Result<RunInputs, Error> {
-        let ((imu, raw_obs), (gnss, (gnss_velocity, (reference, wheel_speed)))) = rayon::join(
-            || rayon::join(|| self.read_imu(), || self.read_raw_obs()),
-            || {
-                rayon::join(
-                    || self.read_gnss(),
-                    || {
-                        rayon::join(
-                            || self.read_gnss_velocity(),
-                            || rayon::join(|| self.read_reference(), || self.read_wheel_speed()),
-                        )
-                    },
-                )
-            },
-        );
-        Ok(RunInputs {
-            imu: imu?,
-            gnss: gnss?,
-            gnss_velocity: gnss_velocity?,
-            reference: reference?,
-            wheel_speed: wheel_speed?,
-            raw_obs: raw_obs?,
-        })
     }
 
     /// The options the IMU reader needs.

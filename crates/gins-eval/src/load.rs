@@ -10,8 +10,10 @@ use ins_kf::{ErrorModel, StateSet as KfStateSet};
 
 use crate::config::{self, AlignmentMode as CfgAlign, ExtraState, RunConfig, StateSet};
 use gins_io::{self as io, Error};
-use gins_nav::{AlignmentMode, HeadingInit, ImuNoise, NavConfig};
+use gins_nav::{AlignmentMode, HeadingInit, ImuNoise, InitialState, NavConfig};
 use gins_nav::{Policy, Recording, ReferencePointKind};
+use ins_core::Euler;
+use nalgebra::Vector3;
 
 /// GPS L1 carrier wavelength, m (c / 1575.42 MHz).
 pub const L1_WAVELENGTH_M: f64 = gnss_obs::SPEED_OF_LIGHT_MPS / 1_575.42e6;
@@ -31,17 +33,19 @@ pub struct LoadedRun {
     pub imu_gaps: Vec<(GpsTime, f64)>,
 }
 
-/// The navigator settings a configuration describes.
-pub fn nav_config(c: &RunConfig) -> NavConfig {
-    let si = c.imu.noise.to_si();
+/// The navigator settings a configuration describes. Every value comes from the configuration (or its
+/// `imu.preset`); what a configuration cannot say (alignment thresholds, detector settings) is the
+/// navigator's documented algorithm default, not a sensor's figure. Errors name the key.
+pub fn nav_config(c: &RunConfig) -> Result<NavConfig, Error> {
+    let bad = |reason: String| Error::Config { file: c.source.clone(), reason };
+    let si = c.imu.noise.to_si(c.imu.preset).map_err(bad)?;
     let d = std::f64::consts::PI / 180.0;
-    let mut n = NavConfig::siimu01();
-    n.imu = ImuNoise {
+    // Turn-on bias as the prior of a random walk whose PSD is the Gauss-Markov instability's
+    // (2 sigma^2 / tau): a decaying Gauss-Markov state would forget the turn-on uncertainty it cannot
+    // observe yet and make the filter overconfident.
+    let imu = ImuNoise {
         gyro_arw_rad_per_sqrt_s: si.gyro_arw_rad_per_sqrt_s,
         accel_vrw_mps_per_sqrt_s: si.accel_vrw_mps_per_sqrt_s,
-        // Turn-on bias as the prior of a random walk whose PSD is the Gauss-Markov instability's
-        // (2 sigma^2 / tau): a decaying Gauss-Markov state would forget the turn-on uncertainty it cannot
-        // observe yet and make the filter overconfident.
         gyro_bias: ErrorModel::random_walk(
             si.initial_gyro_bias_sigma_radps,
             2.0 * si.gyro_bias_sigma_radps.powi(2) / si.gyro_bias_tau_s,
@@ -50,21 +54,33 @@ pub fn nav_config(c: &RunConfig) -> NavConfig {
             si.initial_accel_bias_sigma_mps2,
             2.0 * si.accel_bias_sigma_mps2.powi(2) / si.accel_bias_tau_s,
         ),
-        gyro_z_column: ErrorModel::random_constant(si.initial_gyro_z_column_sigma.unwrap_or(1e-3)),
+        gyro_z_column: ErrorModel::random_constant(si.initial_gyro_z_column_sigma),
     };
+    let mut n = NavConfig::new(imu);
     n.state_set = match c.filter.states {
         StateSet::Nine => KfStateSet::Nav9,
         StateSet::Fifteen => KfStateSet::Bias15,
         StateSet::Eighteen => KfStateSet::ZColumn18,
     };
+    // Extra blocks. Odometer scale: 2 % prior (a tyre's radius changes by about that with pressure and
+    // wear) and a slow random walk; lever arm: 0.5 m prior (a lever arm measured with a tape is better);
+    // scale/misalignment matrices: the preset's scale-factor figure, or 1000 ppm.
     n.odometer_scale = c.extra(ExtraState::OdometerScale).then(|| ErrorModel::random_walk(0.02, 1e-8));
     n.lever_arm_state = c.extra(ExtraState::AntennaLeverArm).then(|| ErrorModel::random_constant(0.5));
+    let matrix = ErrorModel::random_constant(si.initial_gyro_z_column_sigma.max(1e-4));
+    n.gyro_matrix_state = c.extra(ExtraState::GyroScaleMisalignment).then_some(matrix);
+    n.accel_matrix_state = c.extra(ExtraState::AccelScaleMisalignment).then_some(matrix);
     n.antenna_lever_b_m = c.gnss.antenna_lever_arm_b_m();
     if let Some(w) = &c.wheel {
         n.wheel_lever_b_m = w.lever_arm_b_m();
         n.wheel_sigma_mps = w.speed_sigma_mps;
     }
-    n.gate_probability = Some(c.filter.gate_chi2.unwrap_or(0.9999));
+    if let Some(r) = c.filter.robust {
+        n.robust.downweight_from = r.downweight_from_sigma.unwrap_or(n.robust.downweight_from);
+        n.robust.reject_from = r.reject_from_sigma.unwrap_or(n.robust.reject_from);
+        n.robust.fault_window_s = r.fault_window_s.unwrap_or(n.robust.fault_window_s);
+        n.robust.adapt_fix_sigma = r.adapt_fix_sigma.unwrap_or(n.robust.adapt_fix_sigma);
+    }
     n.position_sigma_floor_m = c.gnss.min_position_sigma_m.max(1e-3);
     n.position_sigma_scale = c.gnss.position_sigma_scale;
     n.use_gnss_velocity = c.measurements.velocity;
@@ -73,19 +89,30 @@ pub fn nav_config(c: &RunConfig) -> NavConfig {
     let sigma = c.alignment.initial_heading_sigma_deg.unwrap_or(5.0) * d;
     n.alignment = match c.alignment.mode {
         CfgAlign::AllStates => AlignmentMode::AllStates,
-        CfgAlign::NineFirst | CfgAlign::GnssVelocityHeading => AlignmentMode::NineFirst,
+        CfgAlign::NineFirst => AlignmentMode::NineFirst,
     };
-    n.heading = match (c.alignment.initial_heading_deg, c.alignment.mode) {
-        (Some(h), _) => HeadingInit::Given { heading_rad: h * d, sigma_rad: sigma },
-        _ => HeadingInit::GnssVelocity { min_speed_mps: min_speed, sigma_rad: sigma },
+    n.heading = match c.alignment.initial_heading_deg {
+        Some(h) => HeadingInit::Given { heading_rad: h * d, sigma_rad: sigma },
+        None => HeadingInit::GnssVelocity { min_speed_mps: min_speed, sigma_rad: sigma },
     };
     n.track_min_speed_mps = min_speed;
+    let i = &c.initial;
+    n.initial = InitialState {
+        velocity_ned_mps: i.velocity_ned_mps.map(|v| (Vector3::from(v), i.velocity_sigma_mps.unwrap_or(0.5))),
+        attitude: match (i.attitude_deg, i.attitude_sigma_deg) {
+            (Some(a), Some(s)) => Some((Euler::new(a[0] * d, a[1] * d, a[2] * d), Vector3::from(s) * d)),
+            _ => None,
+        },
+        gyro_bias_radps: i.gyro_bias_deg_per_h.map_or(Vector3::zeros(), |b| Vector3::from(b) * d / 3600.0),
+        accel_bias_mps2: i.accel_bias_mg.map_or(Vector3::zeros(), |b| Vector3::from(b) * config::MPS2_PER_MG),
+    };
     n.dd.phase_sign = PhaseSign::OppositeToRange;
     n.dd.sat_state_epoch = SatStateEpoch::TransmitTimeReceiveFrame;
     if let Some(s) = c.gnss.carrier_phase_sigma_m {
         n.dd.sigma_floor_zenith_m = s;
     }
-    n
+    n.validate().map_err(|e| bad(format!("the navigator refuses this configuration: {e}")))?;
+    Ok(n)
 }
 
 /// Kingston raw observations as double-difference input (L1 ADR in the NovAtel sign; satellite clock
@@ -146,12 +173,8 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
     let fixes = c.read_gnss()?;
     let velocities = c.read_gnss_velocity()?.unwrap_or_default();
     let reference = c.read_reference()?.unwrap_or_default();
-    let mut wheel = if what.wheel { c.read_wheel_speed()?.unwrap_or_default() } else { Vec::new() };
-    if let Some(w) = &c.wheel {
-        for x in &mut wheel {
-            x.time = x.time.add_seconds(w.time_offset_s);
-        }
-    }
+    // The wheel time offset is applied once, by the reader call.
+    let wheel = if what.wheel { c.read_wheel_speed()?.unwrap_or_default() } else { Vec::new() };
     let carrier =
         if what.carrier { c.read_raw_obs()?.map(|r| carrier_epochs(&r)).unwrap_or_default() } else { Vec::new() };
     let reference_point = match c.inputs.reference.as_ref().map(|r| r.format) {
@@ -180,7 +203,7 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
             reference,
             reference_point,
         },
-        nav: nav_config(c),
+        nav: nav_config(c)?,
         policy,
         imu_gaps,
     })

@@ -13,8 +13,11 @@ pub struct HeadingEpoch {
     pub time: GpsTime,
     /// INS heading, rad.
     pub ins_heading_rad: f64,
-    /// Track (direction of the horizontal GNSS velocity), rad.
+    /// Track (direction of the horizontal GNSS antenna velocity), rad: what the paper compares with.
     pub track_rad: f64,
+    /// Track of the IMU point: the antenna velocity less the lever-arm rotation term `C_b^n (w x l)`, rad.
+    /// A heading compared with this is not penalised for the antenna swinging sideways in a turn.
+    pub imu_track_rad: f64,
     /// Horizontal speed, m/s.
     pub speed_mps: f64,
 }
@@ -30,10 +33,32 @@ pub fn time_to_steady_state(
     run_len: usize,
     min_speed_mps: f64,
 ) -> Option<f64> {
+    steady_state_by(epochs, first_motion, tolerance_rad, run_len, min_speed_mps, |e| e.track_rad)
+}
+
+/// As [`time_to_steady_state`], against the IMU point's track ([`HeadingEpoch::imu_track_rad`]).
+pub fn time_to_steady_state_imu_track(
+    epochs: &[HeadingEpoch],
+    first_motion: GpsTime,
+    tolerance_rad: f64,
+    run_len: usize,
+    min_speed_mps: f64,
+) -> Option<f64> {
+    steady_state_by(epochs, first_motion, tolerance_rad, run_len, min_speed_mps, |e| e.imu_track_rad)
+}
+
+fn steady_state_by(
+    epochs: &[HeadingEpoch],
+    first_motion: GpsTime,
+    tolerance_rad: f64,
+    run_len: usize,
+    min_speed_mps: f64,
+    track: impl Fn(&HeadingEpoch) -> f64,
+) -> Option<f64> {
     let mut run_start: Option<GpsTime> = None;
     let mut run = 0usize;
     for e in epochs.iter().filter(|e| e.time >= first_motion && e.speed_mps >= min_speed_mps) {
-        if wrap_pi(e.ins_heading_rad - e.track_rad).abs() <= tolerance_rad {
+        if wrap_pi(e.ins_heading_rad - track(e)).abs() <= tolerance_rad {
             if run == 0 {
                 run_start = Some(e.time);
             }
@@ -100,7 +125,13 @@ mod tests {
         let mut v = Vec::new();
         for k in 0..40 {
             let err = if k < 20 { 0.2 } else { 0.01 };
-            v.push(HeadingEpoch { time: t0 + k as f64, ins_heading_rad: 1.0 + err, track_rad: 1.0, speed_mps: 5.0 });
+            v.push(HeadingEpoch {
+                time: t0 + k as f64,
+                ins_heading_rad: 1.0 + err,
+                track_rad: 1.0,
+                imu_track_rad: 1.0,
+                speed_mps: 5.0,
+            });
         }
         let t = time_to_steady_state(&v, t0 + 5.0, 2f64.to_radians(), 10, 1.0).unwrap();
         assert!((t - 15.0).abs() < 1e-9);

@@ -42,6 +42,58 @@ impl RunOutput {
     pub fn ttss_s(&self, tolerance_rad: f64, min_speed_mps: f64) -> Option<f64> {
         metrics::time_to_steady_state(&self.headings, self.first_motion?, tolerance_rad, 10, min_speed_mps)
     }
+
+    /// Time to steady state against the IMU point's track (the lever arm times the yaw rate removed from the
+    /// antenna's), s from first motion; same tolerance and run length as the paper's.
+    pub fn ttss_imu_track_s(&self, tolerance_rad: f64, min_speed_mps: f64) -> Option<f64> {
+        metrics::time_to_steady_state_imu_track(&self.headings, self.first_motion?, tolerance_rad, 10, min_speed_mps)
+    }
+
+    /// Whether the run can be trusted: it produced solutions, left initialisation (a heading was found),
+    /// and used most of the position fixes offered. An error says why not.
+    pub fn check(&self) -> Result<(), RunFailure> {
+        if self.rows.is_empty() {
+            return Err(RunFailure::NoSolution);
+        }
+        let initialised = self.rows.iter().filter(|r| r.status != FilterStatus::Aligning).count();
+        if initialised == 0 {
+            return Err(RunFailure::NeverAligned { epochs: self.rows.len() });
+        }
+        let p = self.counters.kind(gins_nav::MeasurementKind::Position);
+        if p.offered >= 10 && (p.used() as f64) < 0.5 * p.offered as f64 {
+            return Err(RunFailure::MostFixesRejected { used: p.used(), offered: p.offered });
+        }
+        Ok(())
+    }
+}
+
+/// Why a run's result is not trustworthy.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunFailure {
+    /// No epoch produced a solution.
+    #[error(
+        "the run navigated nothing: no epoch produced a solution (do the IMU and GNSS time spans overlap? is the \
+         GPS week right?)"
+    )]
+    NoSolution,
+    /// The navigator never found a heading.
+    #[error(
+        "the navigator never left initialisation in {epochs} epochs: no heading (the vehicle never moved faster \
+         than the heading speed threshold, and no heading was given)"
+    )]
+    NeverAligned {
+        /// Epochs with a solution.
+        epochs: usize,
+    },
+    /// The filter refused most of the fixes.
+    #[error("the filter used only {used} of {offered} position fixes: the noise model or the inputs are wrong")]
+    MostFixesRejected {
+        /// Fixes used.
+        used: u64,
+        /// Fixes offered.
+        offered: u64,
+    },
 }
 
 /// A solution row from the navigator's solution (roll/pitch/heading sigmas from the NED attitude covariance
@@ -94,10 +146,15 @@ pub fn run_full(rec: &Recording, nav: Navigator, policy: &Policy) -> Result<RunO
         }
         rows.push(to_row(t, &sol, sol.status == Status::Navigating));
         if let Some(v) = gnss_velocity_at(rec, t) {
+            // The IMU point's velocity: the antenna's less the lever-arm rotation term C_b^n (w x l).
+            let g = sol.nav.geodetic();
+            let c_bn = earth::c_ne(g.lat_rad, g.lon_rad).transpose() * sol.nav.att_be.to_rotation_matrix().into_inner();
+            let v_imu = v - c_bn * nav.body_rate_radps().cross(&sol.aux.lever_arm_b_m);
             headings.push(HeadingEpoch {
                 time: t,
                 ins_heading_rad: sol.nav.euler().heading_rad,
                 track_rad: v.y.atan2(v.x),
+                imu_track_rad: v_imu.y.atan2(v_imu.x),
                 speed_mps: v.xy().norm(),
             });
         }
@@ -105,7 +162,7 @@ pub fn run_full(rec: &Recording, nav: Navigator, policy: &Policy) -> Result<RunO
     Ok(RunOutput {
         rows,
         headings,
-        counters: *s.nav.counters(),
+        counters: s.nav.counters().clone(),
         first_motion: s.nav.first_motion(),
         full_from,
         measurement_errors: (s.log.measurement_errors, s.log.first_messages.clone()),

@@ -1,50 +1,85 @@
 //! The integrated navigator: the paper's INS task (IMU rate) and Kalman filter task (GNSS rate), closed
 //! loop, with the alignment procedure.
 //!
-//! [`Navigator`] consumes events in time order: IMU samples ([`Navigator::imu`]) and measurements at the
-//! current INS time ([`Navigator::gnss_position`], [`Navigator::gnss_velocity`], [`Navigator::wheel_speed`],
-//! [`Navigator::carrier_epoch`]). [`crate::Session`] merges recorded streams and splits IMU samples at
-//! measurement epochs, so that every measurement is applied at its exact time.
+//! ## Feeding it
+//! [`Navigator`] consumes IMU samples ([`Navigator::imu`]) and observations at the current INS time
+//! ([`Navigator::push`]). The observations of one epoch are applied together by [`Navigator::end_epoch`] (or
+//! by the next IMU sample, which ends the epoch first), in a fixed order: position, velocity, carrier phase,
+//! wheel, user models, NHC (then ZUPT while at rest). So the result does not depend on the order in which a
+//! caller pushes the observations of an epoch. A live stream is fed sample by sample: bring the INS to the
+//! observation time (split the IMU sample that spans it with [`ImuSample::split_at`]), push what arrived for
+//! that time, end the epoch, read [`Navigator::solution`]. [`crate::Session`] does exactly that for a recorded
+//! [`crate::Recording`].
+//!
+//! Every measurement goes through one path ([`MeasurementModel`] in a [`ModelContext`], then the filter update
+//! with the robust gate, the counters and the closed-loop reset); a user model joins with
+//! [`Observation::Model`].
 //!
 //! ## Alignment (no gyrocompassing)
 //! 1. *Initializing*: IMU samples are averaged while the vehicle is at rest (levelling: roll and pitch from
-//!    the mean specific force). The first GNSS fix gives the position.
-//! 2. *Heading*: with [`HeadingInit::GnssVelocity`] the heading is taken from the GNSS velocity direction as
-//!    soon as the speed exceeds the threshold (the practical fast path); with [`HeadingInit::Given`] the
-//!    filter starts from a given heading with a given (possibly large) sigma and pulls it in from motion, as
-//!    the paper does.
+//!    the mean specific force). The first GNSS fix gives the position (a configured initial velocity,
+//!    attitude and biases are used as given).
+//! 2. *Heading*: with [`HeadingInit::GnssVelocity`] the heading is taken from the GNSS track as soon as the
+//!    speed exceeds the threshold: the receiver's velocity where there is one, else the velocity between
+//!    successive position fixes. With [`HeadingInit::Given`] the filter starts from a given heading.
 //! 3. *Aligning* ([`AlignmentMode::NineFirst`], the paper's procedure): only the 9 navigation states are
 //!    estimated until the heading is validated: the last `validation_epochs` position updates were all
-//!    accepted with a mean NIS per degree of freedom below 3, and the median of |INS heading - GNSS velocity
-//!    direction| over the last `validation_epochs` epochs with speed is within `heading_tolerance_rad`.
-//!    During this phase the attitude and velocity process noise also cover the unestimated turn-on biases.
-//!    Then the bias and extra blocks join with their priors (*Navigating*).
-//!    [`AlignmentMode::AllStates`] estimates every state from the start (the paper's Table 11 comparison).
+//!    accepted with a mean NIS per degree of freedom below 3, and the median of |INS heading - GNSS track|
+//!    over the last `validation_epochs` moving epochs is within `heading_tolerance_rad`. A heading the track
+//!    contradicts for the whole window (median beyond `reseed_heading_rad`) is re-seeded from the track,
+//!    whatever its first source, so any initial heading error, up to 180 deg, is recovered. During this phase
+//!    the attitude and velocity process noise also cover the unestimated turn-on biases. Then the bias and
+//!    extra blocks join with their priors (*Navigating*). [`AlignmentMode::AllStates`] estimates every state
+//!    from the start (the paper's Table 11 comparison).
+//!
+//! ## Faults
+//! Every update is weighted robustly (IGG-III, [`RobustConfig`]). A run of rejected position fixes that
+//! starts with a jump of the fixes against the INS (far more than the INS drifts in one interval) is a fix
+//! fault: it is bridged by the change between consecutive rejected fixes (a constant fault cancels in it),
+//! and a consistent offset that persists for `fault_window_s` is taken as a real change (a receiver
+//! re-converging): the position is re-anchored. A run that starts without a jump is the INS drifting off
+//! the fixes (an overconfident filter): the position covariance is opened to the
+//! offset and the fix applied once three fixes in a row agree on the offset (multipath scatters; a drift
+//! does not). An IMU gap longer than `max_gap_s` re-initialises the navigator from the next fix, keeping
+//! the attitude and the IMU calibration; nothing before the gap is lost.
 
+use std::collections::VecDeque;
 use std::sync::Arc;
 
-use gnss_obs::tdcp::{self, ObsEpoch, PhaseSign, SatStateEpoch, TdcpConfig};
-use gnss_obs::{FixPosition, GnssPosition, GnssVelocity, GyroBlocks, Nhc, OdometerScaleBlock, WheelSpeed, Zupt};
+use gnss_obs::tdcp::{self, ObsEpoch};
+use gnss_obs::{FixPosition, GnssPosition, GnssVelocity, MeasurementModel, ModelContext, Nhc, SvId, WheelSpeed, Zupt};
 use ins_core::attitude::wrap_pi;
 use ins_core::{Euler, Geodetic, GpsTime, ImuCompensation, ImuSample, Mechanizer, NavState, earth};
 use ins_kf::{
-    AuxParams, BlockId, ErrorModel, ErrorStateFilter, FilterConfig, Gate, LayoutConfig, ParamBlock, StateBlock,
+    AuxParams, BlockId, ErrorStateFilter, Gate, LayoutConfig, MatrixBlock, Measurement, ParamBlock, Sensor, StateBlock,
     StateLayout, StateSet,
 };
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
-use crate::input::{GnssFix, OdometerSpeed as WheelObs};
+use crate::config::{AlignmentMode, HeadingInit, NavConfig};
+use crate::counters::{MeasurementKind, NavCounters};
+use crate::input::{GnssFix, OdometerSpeed};
 
 /// The largest GNSS velocity component the navigator accepts, m/s.
 pub const MAX_GNSS_SPEED_MPS: f64 = 2000.0;
 
 /// The largest innovation (m) a GNSS fix may have to be applied without the gate (while initialising, or
-/// after repeated rejections).
+/// when re-anchoring after a persistent offset): a fix further off is refused whatever the filter thinks.
 pub const MAX_UNGATED_INNOVATION_M: f64 = 1.0e4;
 
-/// The position-clone tag reserved for the drift reference ([`Navigator::start_drift_clone`]); double
-/// differences use the tags below it.
+/// The position-clone tag reserved for the drift reference ([`Navigator::start_drift_clone`]).
 pub const DRIFT_CLONE_TAG: u32 = u32::MAX;
+
+/// The position-clone tag reserved for the fix-displacement bridge over rejected fixes.
+pub const FIX_CLONE_TAG: u32 = u32::MAX - 1;
+
+/// The heading sigma a re-seed from the GNSS track gets when the heading was given, rad (5 deg: the track
+/// of a car at speed, sideslip and the lever-arm rotation term included).
+const TRACK_HEADING_SIGMA_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
+
+/// Median of NIS per degree of freedom of a consistent 3-row measurement (chi-square with 3 dof, divided by
+/// 3): the target of the fix-sigma scale estimate.
+const MEDIAN_NIS_PER_DOF_3: f64 = 0.7887;
 
 /// Errors of the navigator.
 #[derive(Debug, thiserror::Error)]
@@ -59,18 +94,6 @@ pub enum NavError {
         t_end: GpsTime,
         /// The previous sample's end time.
         previous: GpsTime,
-    },
-    /// A data gap longer than the navigator bridges.
-    #[error(
-        "IMU gap of {gap_s:.3} s before the sample ending at {t_end} is longer than the {max_s} s the navigator bridges"
-    )]
-    ImuGap {
-        /// Gap length, s.
-        gap_s: f64,
-        /// The sample after the gap.
-        t_end: GpsTime,
-        /// The configured limit, s.
-        max_s: f64,
     },
     /// A measurement whose time is not the INS time (the caller must bring the INS to the epoch first).
     #[error("{what} at {time} arrives while the INS is at {ins_time} ({late_s:+.3} s late); rejected")]
@@ -119,214 +142,132 @@ pub enum NavError {
     Model(#[from] gnss_obs::Error),
 }
 
-/// IMU noise and error model, in SI units.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ImuNoise {
-    /// Gyro angle random walk, rad/sqrt(s).
-    pub gyro_arw_rad_per_sqrt_s: f64,
-    /// Accelerometer velocity random walk, (m/s)/sqrt(s).
-    pub accel_vrw_mps_per_sqrt_s: f64,
-    /// Gyro bias model (rad/s): turn-on sigma as prior, instability as Gauss-Markov.
-    pub gyro_bias: ErrorModel,
-    /// Accelerometer bias model (m/s^2).
-    pub accel_bias: ErrorModel,
-    /// Gyro z-column (z scale, x/y into z) model, dimensionless.
-    pub gyro_z_column: ErrorModel,
+/// One observation for the current epoch ([`Navigator::push`]).
+#[derive(Clone, Debug)]
+pub enum Observation {
+    /// A GNSS position fix (antenna).
+    Position(GnssFix),
+    /// A GNSS antenna velocity, NED, with its 1-sigma per axis, m/s.
+    Velocity {
+        /// Epoch.
+        time: GpsTime,
+        /// Velocity north, east, down, m/s.
+        vel_ned_mps: Vector3<f64>,
+        /// Its 1-sigma, m/s.
+        sigma_ned_mps: Vector3<f64>,
+    },
+    /// A carrier-phase epoch: double differences against the previous epoch's clone. `select` limits the
+    /// satellites (the best 2 or 3 of an outage); `None` uses all.
+    Carrier {
+        /// The observations.
+        obs: Arc<ObsEpoch>,
+        /// Satellites to use.
+        select: Option<Vec<SvId>>,
+    },
+    /// A wheel (odometer) speed.
+    Wheel(OdometerSpeed),
+    /// A user-defined measurement model, applied through the same path as the built-in ones.
+    Model {
+        /// Epoch.
+        time: GpsTime,
+        /// The model.
+        model: Arc<dyn MeasurementModel>,
+    },
+    /// The non-holonomic constraint at this epoch (applied when moving faster than 1 m/s).
+    Nhc {
+        /// Epoch.
+        time: GpsTime,
+    },
 }
 
-impl ImuNoise {
-    /// The SiIMU01 of the paper's Table 2: ARW 1 deg/sqrt(h) (Table 5 measured 0.3), VRW 1 m/s/sqrt(h), gyro
-    /// bias 100 deg/h turn-on with 5 deg/h instability, accelerometer 10 mg turn-on with 0.5 mg instability,
-    /// z-column 1500 ppm scale / 1 mrad misalignment.
-    pub fn siimu01() -> Self {
-        let d = std::f64::consts::PI / 180.0;
-        Self {
-            gyro_arw_rad_per_sqrt_s: 0.3 * d / 60.0,
-            accel_vrw_mps_per_sqrt_s: 1.0 / 60.0,
-            // The turn-on biases are constants (the prior); the instability makes them wander. A random walk
-            // whose PSD is that of the 5 deg/h / 0.5 mg Gauss-Markov instability (300 s) keeps the turn-on
-            // variance instead of letting a decaying Gauss-Markov model forget it.
-            gyro_bias: ErrorModel::random_walk(100.0 * d / 3600.0, 2.0 * (5.0 * d / 3600.0f64).powi(2) / 300.0),
-            accel_bias: ErrorModel::random_walk(0.1, 2.0 * (0.5e-3 * 9.81f64).powi(2) / 300.0),
-            gyro_z_column: ErrorModel::random_constant(1.5e-3),
+impl Observation {
+    /// Its epoch.
+    pub fn time(&self) -> GpsTime {
+        match self {
+            Observation::Position(f) => f.time,
+            Observation::Velocity { time, .. } | Observation::Model { time, .. } | Observation::Nhc { time } => *time,
+            Observation::Carrier { obs, .. } => obs.time,
+            Observation::Wheel(w) => w.time,
+        }
+    }
+
+    /// Which kind of measurement it is.
+    pub fn kind(&self) -> MeasurementKind {
+        match self {
+            Observation::Position(_) => MeasurementKind::Position,
+            Observation::Velocity { .. } => MeasurementKind::Velocity,
+            Observation::Carrier { .. } => MeasurementKind::DoubleDifference,
+            Observation::Wheel(_) => MeasurementKind::Wheel,
+            Observation::Model { model, .. } => MeasurementKind::User(model.label()),
+            Observation::Nhc { .. } => MeasurementKind::Nhc,
+        }
+    }
+
+    fn rank(&self) -> u8 {
+        match self {
+            Observation::Position(_) => 0,
+            Observation::Velocity { .. } => 1,
+            Observation::Carrier { .. } => 2,
+            Observation::Wheel(_) => 3,
+            Observation::Model { .. } => 4,
+            Observation::Nhc { .. } => 5,
         }
     }
 }
 
-/// How the heading is first obtained.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum HeadingInit {
-    /// From the GNSS velocity direction once the horizontal speed exceeds `min_speed_mps` (plus the known
-    /// mounting yaw already in the sensor-to-body rotation). Heading sigma after initialisation:
-    /// `sigma_rad`.
-    GnssVelocity {
-        /// Speed threshold, m/s.
-        min_speed_mps: f64,
-        /// Heading sigma at initialisation, rad.
-        sigma_rad: f64,
-    },
-    /// A given heading with a given sigma (the filter pulls it in from motion).
-    Given {
-        /// Initial heading, rad.
-        heading_rad: f64,
-        /// Its sigma, rad.
-        sigma_rad: f64,
-    },
-}
-
-/// Which states are estimated during alignment.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum AlignmentMode {
-    /// The paper's procedure: 9 states until the heading is validated, then the full set.
-    NineFirst,
-    /// Every state of the full set from the start.
-    AllStates,
-}
-
-/// Navigator settings.
+/// What became of one observation.
 #[derive(Clone, Debug, PartialEq)]
-pub struct NavConfig {
-    /// IMU error model.
-    pub imu: ImuNoise,
-    /// The state set once navigating.
-    pub state_set: StateSet,
-    /// Estimate an odometer scale-factor state (with wheel speed): its model.
-    pub odometer_scale: Option<ErrorModel>,
-    /// Estimate the antenna lever arm: its model (m).
-    pub lever_arm_state: Option<ErrorModel>,
-    /// Alignment procedure.
-    pub alignment: AlignmentMode,
-    /// How heading is first obtained.
-    pub heading: HeadingInit,
-    /// GNSS antenna lever arm, body FRD, IMU to antenna phase centre, m.
-    pub antenna_lever_b_m: Vector3<f64>,
-    /// Wheel contact point lever arm, body FRD, m.
-    pub wheel_lever_b_m: Vector3<f64>,
-    /// Chi-square gate probability for GNSS position updates (e.g. 0.9999); `None` = no gate.
-    pub gate_probability: Option<f64>,
-    /// Floor on each GNSS position sigma, m.
-    pub position_sigma_floor_m: f64,
-    /// Scale applied to the fixes' reported sigmas (receivers' sigmas are rarely calibrated).
-    pub position_sigma_scale: f64,
-    /// Use GNSS velocity as a measurement too (not only for heading).
-    pub use_gnss_velocity: bool,
-    /// GNSS velocity sigma floor, m/s.
-    pub velocity_sigma_floor_mps: f64,
-    /// Non-holonomic constraint sigma, m/s (lateral and vertical; used where the run's policy says so).
-    pub nhc_sigma_mps: f64,
-    /// Zero-velocity update sigma (m/s) if used while the IMU says the vehicle is at rest.
-    pub zupt_sigma_mps: Option<f64>,
-    /// Wheel speed sigma, m/s.
-    pub wheel_sigma_mps: f64,
-    /// Carrier-phase double-difference settings (`clone_id` and `selected` are set per interval).
-    pub dd: TdcpConfig,
-    /// Longest interval a double difference spans, s.
-    pub dd_max_interval_s: f64,
-    /// Heading agreement for validation and time to steady state, rad (paper: 2 deg).
-    pub heading_tolerance_rad: f64,
-    /// Consecutive epochs for validation (paper: 10).
-    pub validation_epochs: usize,
-    /// While aligning with a heading from the track: re-seed the heading from the track when the median
-    /// disagreement over the validation window exceeds this, rad.
-    pub reseed_heading_rad: f64,
-    /// Minimum speed for a GNSS track to be compared with the heading, m/s.
-    pub track_min_speed_mps: f64,
-    /// Longest IMU gap bridged by holding the last rates, s.
-    pub max_gap_s: f64,
-    /// After this many consecutive gate rejections of GNSS positions the next fix is applied without the
-    /// gate (and counted): a filter that has drifted off is pulled back instead of locking itself out.
-    pub max_consecutive_rejections: u32,
-    /// Filter settings.
-    pub filter: FilterConfig,
-    /// At-rest detector: gyro magnitude (bias removed) below this, rad/s, over the detection window.
-    pub static_gyro_radps: f64,
-    /// At-rest detector: specific-force standard deviation below this, m/s^2.
-    pub static_accel_std_mps2: f64,
-    /// At-rest detector window, s.
-    pub static_window_s: f64,
+pub enum Outcome {
+    /// Applied with this weight (1 full, below 1 down-weighted) and normalised innovation squared.
+    Applied {
+        /// IGG-III weight.
+        weight: f64,
+        /// NIS.
+        nis: f64,
+    },
+    /// Applied without the gate (initialisation, re-anchoring).
+    Ungated,
+    /// Rejected by the gate (too far from the prediction).
+    Rejected {
+        /// NIS.
+        nis: f64,
+    },
+    /// Not used because of the navigator's state (not initialised, heading unknown, standing still for NHC).
+    NotUsed,
+    /// The model could not be formed: why.
+    Refused(String),
 }
 
-impl NavConfig {
-    /// Defaults for the SiIMU01 with RTK fixes.
-    pub fn siimu01() -> Self {
-        let d = std::f64::consts::PI / 180.0;
-        Self {
-            imu: ImuNoise::siimu01(),
-            state_set: StateSet::ZColumn18,
-            odometer_scale: None,
-            lever_arm_state: None,
-            alignment: AlignmentMode::NineFirst,
-            heading: HeadingInit::GnssVelocity { min_speed_mps: 3.0, sigma_rad: 5.0 * d },
-            antenna_lever_b_m: Vector3::zeros(),
-            wheel_lever_b_m: Vector3::zeros(),
-            gate_probability: Some(0.9999),
-            position_sigma_floor_m: 0.01,
-            position_sigma_scale: 1.0,
-            use_gnss_velocity: false,
-            velocity_sigma_floor_mps: 0.03,
-            nhc_sigma_mps: 0.1,
-            zupt_sigma_mps: Some(0.02),
-            wheel_sigma_mps: 0.05,
-            dd: TdcpConfig::new(PhaseSign::SameAsRange, SatStateEpoch::TransmitTimeTransmitFrame),
-            dd_max_interval_s: 2.5,
-            heading_tolerance_rad: 2.0 * d,
-            validation_epochs: 10,
-            reseed_heading_rad: 6.0 * d,
-            track_min_speed_mps: 3.0,
-            max_gap_s: 0.5,
-            max_consecutive_rejections: 5,
-            filter: FilterConfig::default(),
-            static_gyro_radps: 3.0 * d,
-            static_accel_std_mps2: 0.3,
-            static_window_s: 1.0,
-        }
+impl Outcome {
+    /// Whether the observation changed the estimate.
+    pub fn used(&self) -> bool {
+        matches!(self, Outcome::Applied { .. } | Outcome::Ungated)
+    }
+}
+
+/// What one epoch's observations did, in the order they were applied.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EpochReport {
+    /// Each observation's kind and outcome.
+    pub outcomes: Vec<(MeasurementKind, Outcome)>,
+}
+
+impl EpochReport {
+    /// Whether an observation of this kind was used.
+    pub fn used(&self, kind: MeasurementKind) -> bool {
+        self.outcomes.iter().any(|(k, o)| *k == kind && o.used())
     }
 
-    /// The filter's layout settings. With `consider_biases` (the 9-state phase, where the biases are not
-    /// estimated) the attitude and velocity noise also cover the unestimated turn-on biases: a constant bias
-    /// `b` grows the error by `b t`, which a random walk of PSD `b^2 * 1 s` matches over the 1 s filter
-    /// interval. Without it a 10 mg accelerometer bias drives the 9-state filter off the fixes.
-    fn layout_config(
-        &self,
-        pos_sigma_m: f64,
-        vel_sigma_mps: f64,
-        att_sigma_rad: Vector3<f64>,
-        consider_biases: bool,
-    ) -> LayoutConfig {
-        let (ga, va) = if consider_biases {
-            (self.imu.gyro_bias.sigma.powi(2), self.imu.accel_bias.sigma.powi(2))
-        } else {
-            (0.0, 0.0)
-        };
-        LayoutConfig {
-            position_sigma_m: pos_sigma_m,
-            velocity_sigma_mps: vel_sigma_mps,
-            attitude_sigma_rad: att_sigma_rad,
-            arw_psd_rad2ps: self.imu.gyro_arw_rad_per_sqrt_s.powi(2) + ga,
-            vrw_psd_m2ps3: self.imu.accel_vrw_mps_per_sqrt_s.powi(2) + va,
-            gyro_bias: self.imu.gyro_bias,
-            accel_bias: self.imu.accel_bias,
-            gyro_z_column: self.imu.gyro_z_column,
-        }
-    }
-
-    fn gate(&self) -> Gate {
-        self.gate_probability.map_or(Gate::None, Gate::ChiSquare)
-    }
-
-    fn gyro_blocks(&self, status: Status) -> GyroBlocks {
-        match (status, self.state_set) {
-            (Status::Navigating, StateSet::ZColumn18) => GyroBlocks::BiasAndZColumn,
-            (Status::Navigating, StateSet::Bias15) => GyroBlocks::Bias,
-            _ => GyroBlocks::None,
-        }
+    /// The first outcome of this kind.
+    pub fn outcome(&self, kind: MeasurementKind) -> Option<&Outcome> {
+        self.outcomes.iter().find(|(k, _)| *k == kind).map(|(_, o)| o)
     }
 }
 
 /// Where the navigator is in its alignment.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Status {
-    /// No position yet, or no heading yet.
+    /// No position yet, or no heading yet (after a long IMU gap too, until the next fix).
     Initializing,
     /// Nine states, heading not yet validated.
     Aligning,
@@ -345,40 +286,7 @@ impl Status {
     }
 }
 
-/// Counters of what the navigator did with its input.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct NavCounters {
-    /// IMU samples mechanized.
-    pub imu_samples: u64,
-    /// IMU gaps bridged.
-    pub imu_gaps_bridged: u64,
-    /// GNSS position updates applied.
-    pub position_updates: u64,
-    /// GNSS position fixes rejected by the gate.
-    pub position_rejected: u64,
-    /// GNSS velocity updates applied.
-    pub velocity_updates: u64,
-    /// Double-difference updates applied.
-    pub dd_updates: u64,
-    /// Double-difference updates rejected (gate or too few satellites).
-    pub dd_rejected: u64,
-    /// Wheel speed updates applied.
-    pub wheel_updates: u64,
-    /// Wheel speed updates rejected by the gate.
-    pub wheel_rejected: u64,
-    /// Zero-velocity updates applied.
-    pub zupt_updates: u64,
-    /// Non-holonomic updates applied.
-    pub nhc_updates: u64,
-    /// Measurements rejected because they did not arrive at the INS epoch.
-    pub late_rejected: u64,
-    /// GNSS fixes applied without the gate after too many consecutive rejections.
-    pub gate_overrides: u64,
-    /// Heading re-seeded from the GNSS track while aligning.
-    pub heading_reseeds: u64,
-}
-
-fn median(v: &std::collections::VecDeque<f64>) -> f64 {
+fn median(v: &VecDeque<f64>) -> f64 {
     let mut x: Vec<f64> = v.iter().copied().collect();
     x.sort_by(f64::total_cmp);
     x.get(x.len() / 2).copied().unwrap_or(f64::NAN)
@@ -403,12 +311,25 @@ pub struct Solution {
     pub accel_bias_mps2: Vector3<f64>,
     /// Gyro z-column estimate `[M(0,2), M(1,2), M(2,2)]`.
     pub gyro_z_column: Vector3<f64>,
+    /// The other estimated parameters (lever arm, odometer scale, time offset).
+    pub aux: AuxSummary,
+}
+
+/// The scalar and vector parameter estimates of [`AuxParams`], copyable for solution rows.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct AuxSummary {
+    /// Antenna lever arm estimate, body, m.
+    pub lever_arm_b_m: Vector3<f64>,
+    /// Odometer scale-factor estimate (dimensionless).
+    pub odometer_scale: f64,
+    /// IMU time offset estimate, s.
+    pub time_offset_s: f64,
 }
 
 /// Running statistics of the IMU for the at-rest detector and levelling.
 #[derive(Clone, Debug, Default)]
 struct RestDetector {
-    window: std::collections::VecDeque<(f64, Vector3<f64>, Vector3<f64>)>,
+    window: VecDeque<(f64, Vector3<f64>, Vector3<f64>)>,
     span_s: f64,
 }
 
@@ -450,6 +371,34 @@ struct DdStart {
     obs: Arc<ObsEpoch>,
 }
 
+/// The state of the fix-fault handling: rejected fixes in a row, and the clone at the last rejected fix.
+#[derive(Clone, Debug, Default)]
+struct FaultState {
+    /// First rejected fix of the current run.
+    since: Option<GpsTime>,
+    /// Whether the run began with a jump of the fixes (the fix moved against the INS by far more than the
+    /// INS can drift in one interval): then the fixes are suspect and the run is bridged. Otherwise the INS
+    /// drifted off the fixes (an overconfident filter) and it is re-anchored after a few rejections.
+    jump: bool,
+    /// Rejected fixes in the current run.
+    count: u32,
+    /// Innovations (NED, m) of the rejected fixes of the current run.
+    innovations: Vec<Vector3<f64>>,
+    /// The previous rejected fix: its antenna position (ECEF) and NED sigmas, with the IMU position estimate
+    /// and attitude at that epoch (kept corrected like the clone).
+    clone: Option<(Vector3<f64>, Vector3<f64>, NavState)>,
+}
+
+/// How the navigator starts (or restarts) the filter.
+#[derive(Clone, Copy, Debug)]
+struct StartPoint {
+    euler: Euler,
+    /// 1-sigma of roll, pitch, heading, rad.
+    sigma_rph: Vector3<f64>,
+    vel_ned: Vector3<f64>,
+    vel_sigma_mps: f64,
+}
+
 /// The navigator.
 #[derive(Clone, Debug)]
 pub struct Navigator {
@@ -460,56 +409,70 @@ pub struct Navigator {
     comp: ImuCompensation,
     aux: AuxParams,
     last_raw: Option<ImuSample>,
-    last_w_b: Vector3<f64>,
+    raw_w_b: Vector3<f64>,
+    raw_f_b: Vector3<f64>,
     rest: RestDetector,
     heading_known: bool,
     /// |INS heading - GNSS track| of the latest moving epochs (the validation window).
-    track_diff: std::collections::VecDeque<f64>,
-    nis_hist: std::collections::VecDeque<f64>,
+    track_diff: VecDeque<f64>,
+    nis_hist: VecDeque<f64>,
     dd_start: Option<DdStart>,
     dd_tag: u32,
-    consecutive_rejections: u32,
-    consecutive_dd_rejections: u32,
+    fault: FaultState,
+    /// The previous fix (time, antenna ECEF, NED sigmas) for the track between fixes.
+    prev_fix: Option<(GpsTime, Vector3<f64>, Vector3<f64>)>,
+    /// Estimated scale of the fixes' variances (>= 1).
+    fix_variance_scale: f64,
+    /// The state before an IMU gap too long to bridge, to restart from.
+    resume: Option<NavState>,
+    /// The innovation (NED, m) of the last fix used.
+    last_innovation_ned: Option<Vector3<f64>>,
+    pending: Vec<Observation>,
+    last_report: EpochReport,
     counters: NavCounters,
     first_motion: Option<GpsTime>,
 }
 
 impl Navigator {
-    /// A navigator waiting for its first IMU samples and GNSS fix.
+    /// A navigator waiting for its first IMU samples and GNSS fix. The configuration is checked
+    /// ([`NavConfig::validate`]).
     pub fn new(cfg: NavConfig) -> Result<Self, NavError> {
-        for (field, v) in [
-            ("position_sigma_floor_m", cfg.position_sigma_floor_m),
-            ("position_sigma_scale", cfg.position_sigma_scale),
-            ("velocity_sigma_floor_mps", cfg.velocity_sigma_floor_mps),
-            ("wheel_sigma_mps", cfg.wheel_sigma_mps),
-            ("nhc_sigma_mps", cfg.nhc_sigma_mps),
-            ("heading_tolerance_rad", cfg.heading_tolerance_rad),
-            ("static_window_s", cfg.static_window_s),
-        ] {
-            if !v.is_finite() || v <= 0.0 {
-                return Err(NavError::Config { field, value: v, reason: "must be finite and positive" });
-            }
+        cfg.validate()?;
+        if cfg.gyro_matrix_state.is_some() && cfg.state_set == StateSet::ZColumn18 {
+            return Err(NavError::Config {
+                field: "gyro_matrix_state",
+                value: 18.0,
+                reason: "the full gyro matrix includes the 18-state z column: use the 15-state set with it",
+            });
         }
-        if !cfg.max_gap_s.is_finite() || cfg.max_gap_s < 0.0 {
-            return Err(NavError::Config { field: "max_gap_s", value: cfg.max_gap_s, reason: "must be >= 0" });
-        }
+        let mut comp = ImuCompensation::default();
+        comp.gyro_bias_radps = cfg.initial.gyro_bias_radps;
+        comp.accel_bias_mps2 = cfg.initial.accel_bias_mps2;
+        comp.refresh()?;
+        let aux = AuxParams { lever_arm_b_m: cfg.antenna_lever_b_m, ..AuxParams::default() };
         Ok(Self {
             cfg,
             status: Status::Initializing,
             mech: None,
             kf: None,
-            comp: ImuCompensation::default(),
-            aux: AuxParams::default(),
+            comp,
+            aux,
             last_raw: None,
-            last_w_b: Vector3::zeros(),
+            raw_w_b: Vector3::zeros(),
+            raw_f_b: Vector3::zeros(),
             rest: RestDetector::default(),
             heading_known: false,
-            track_diff: Default::default(),
-            nis_hist: Default::default(),
+            track_diff: VecDeque::new(),
+            nis_hist: VecDeque::new(),
             dd_start: None,
             dd_tag: 0,
-            consecutive_rejections: 0,
-            consecutive_dd_rejections: 0,
+            fault: FaultState::default(),
+            prev_fix: None,
+            fix_variance_scale: 1.0,
+            resume: None,
+            last_innovation_ned: None,
+            pending: Vec::new(),
+            last_report: EpochReport::default(),
             counters: NavCounters::default(),
             first_motion: None,
         })
@@ -528,6 +491,11 @@ impl Navigator {
     /// Counters.
     pub fn counters(&self) -> &NavCounters {
         &self.counters
+    }
+
+    /// The report of the last epoch ended.
+    pub fn last_report(&self) -> &EpochReport {
+        &self.last_report
     }
 
     /// The first epoch the navigator saw the vehicle move (GNSS speed above the track threshold).
@@ -550,6 +518,22 @@ impl Navigator {
         &self.comp
     }
 
+    /// The other estimated parameters (antenna lever arm, odometer scale, time offset, user blocks).
+    pub fn aux(&self) -> &AuxParams {
+        &self.aux
+    }
+
+    /// The scale the navigator applies to the fixes' reported variances, estimated from the innovations
+    /// (1 when the sigmas are honest or the estimate is off).
+    pub fn fix_variance_scale(&self) -> f64 {
+        self.fix_variance_scale
+    }
+
+    /// The compensated body angular rate of the latest IMU sample, rad/s (body FRD).
+    pub fn body_rate_radps(&self) -> Vector3<f64> {
+        self.comp.rate_radps(&self.raw_w_b)
+    }
+
     /// Time of the latest IMU sample seen.
     pub fn imu_time(&self) -> Option<GpsTime> {
         self.last_raw.map(|s| s.t_end)
@@ -557,11 +541,13 @@ impl Navigator {
 
     /// Where the antenna is according to the INS, ECEF m.
     pub fn antenna_position_e_m(&self) -> Option<Vector3<f64>> {
-        self.state().map(|s| s.pos_e_m + s.att_be * self.cfg.antenna_lever_b_m)
+        self.state().map(|s| s.pos_e_m + s.att_be * self.aux.lever_arm_b_m)
     }
 
-    /// Integrate one raw IMU sample (body frame, before compensation). Duplicate and backwards time stamps
-    /// are errors naming the sample; gaps up to `max_gap_s` are bridged by holding the previous rates.
+    /// Integrate one raw IMU sample (body frame, before compensation). Observations pushed for the current
+    /// epoch are applied first ([`Navigator::end_epoch`]). Duplicate and backwards time stamps are errors
+    /// naming the sample; gaps up to `max_gap_s` are bridged by holding the previous rates; a longer gap
+    /// re-initialises the navigator from the next fix (counted; the attitude and IMU calibration are kept).
     pub fn imu(&mut self, raw: &ImuSample) -> Result<(), NavError> {
         raw.validate()?;
         if let Some(prev) = self.last_raw {
@@ -569,23 +555,31 @@ impl Navigator {
                 return Err(NavError::ImuTimeOrder { t_end: raw.t_end, previous: prev.t_end });
             }
         }
+        if !self.pending.is_empty() {
+            self.end_epoch()?;
+        }
         let comp = self.comp.apply(raw);
-        self.rest.push(raw.dt_s, comp.dtheta_rad / raw.dt_s, comp.dv_mps / raw.dt_s, self.cfg.static_window_s);
-        self.last_w_b = comp.dtheta_rad / raw.dt_s;
-        if let Some(mech) = self.mech.as_mut() {
-            let gap_s = raw.t_start().seconds_since(mech.state().time);
+        self.raw_w_b = raw.dtheta_rad / raw.dt_s;
+        self.raw_f_b = raw.dv_mps / raw.dt_s;
+        let w_b = comp.dtheta_rad / raw.dt_s;
+        self.rest.push(raw.dt_s, w_b, comp.dv_mps / raw.dt_s, self.cfg.static_window_s);
+        let gap_s = self.mech.as_ref().map(|m| raw.t_start().seconds_since(m.state().time));
+        if let Some(gap_s) = gap_s {
             if gap_s > ins_core::continuity_tolerance_s(raw.dt_s) {
                 if gap_s > self.cfg.max_gap_s {
-                    return Err(NavError::ImuGap { gap_s, t_end: raw.t_end, max_s: self.cfg.max_gap_s });
+                    self.reinitialise_after_gap();
+                } else if let (Some(mech), kf) = (self.mech.as_mut(), self.kf.as_mut()) {
+                    // Bridge: hold the current sample's rates over the gap.
+                    let bridge = ImuSample::from_rates(raw.t_start(), gap_s, w_b, comp.dv_mps / raw.dt_s)?;
+                    if let Some(kf) = kf {
+                        kf.accumulate(mech.state(), &bridge)?;
+                    }
+                    mech.step(&bridge)?;
+                    self.counters.imu_gaps_bridged += 1;
                 }
-                // Bridge: hold the current sample's rates over the gap.
-                let bridge = ImuSample::from_rates(raw.t_start(), gap_s, self.last_w_b, comp.dv_mps / raw.dt_s)?;
-                if let Some(kf) = self.kf.as_mut() {
-                    kf.accumulate(mech.state(), &bridge)?;
-                }
-                mech.step(&bridge)?;
-                self.counters.imu_gaps_bridged += 1;
             }
+        }
+        if let Some(mech) = self.mech.as_mut() {
             if let Some(kf) = self.kf.as_mut() {
                 kf.accumulate(mech.state(), &comp)?;
             }
@@ -596,15 +590,192 @@ impl Navigator {
         Ok(())
     }
 
-    fn check_epoch(&mut self, what: &'static str, time: GpsTime) -> Result<(), NavError> {
-        if let Some(m) = &self.mech {
-            let ins_time = m.state().time;
-            if ins_time != time {
-                self.counters.late_rejected += 1;
-                return Err(NavError::NotAtEpoch { what, time, ins_time, late_s: ins_time.seconds_since(time) });
+    /// Drop the filter after a gap too long to bridge; the next fix restarts it from the state before the
+    /// gap (attitude and velocity, with wide sigmas).
+    fn reinitialise_after_gap(&mut self) {
+        if let Some(m) = self.mech.take() {
+            self.resume = self.heading_known.then(|| *m.state());
+        }
+        self.kf = None;
+        self.dd_start = None;
+        self.fault = FaultState::default();
+        self.prev_fix = None;
+        self.status = Status::Initializing;
+        self.track_diff.clear();
+        self.nis_hist.clear();
+        self.rest = RestDetector::default();
+        self.counters.imu_gaps_reinitialised += 1;
+    }
+
+    /// Queue an observation for the current epoch. It must be at the INS time (the end of the last IMU
+    /// sample); values are checked now (an error names the field), the update happens at
+    /// [`Navigator::end_epoch`].
+    pub fn push(&mut self, obs: Observation) -> Result<(), NavError> {
+        let kind = obs.kind();
+        self.counters.bump(kind).offered += 1;
+        let checked = self.check_observation(&obs);
+        if checked.is_err() {
+            self.counters.bump(kind).refused += 1;
+        }
+        checked?;
+        self.pending.push(obs);
+        Ok(())
+    }
+
+    fn check_observation(&self, obs: &Observation) -> Result<(), NavError> {
+        let time = obs.time();
+        match obs {
+            Observation::Position(fix) => check_fix(fix)?,
+            Observation::Velocity { vel_ned_mps, sigma_ned_mps, .. } => {
+                let bad = |field: &'static str, value: f64, reason: &'static str| NavError::BadMeasurement {
+                    what: "GNSS velocity",
+                    time,
+                    field,
+                    value,
+                    reason,
+                };
+                for v in vel_ned_mps.iter() {
+                    if !v.is_finite() || v.abs() > MAX_GNSS_SPEED_MPS {
+                        return Err(bad("velocity", *v, "not finite or faster than 2 km/s"));
+                    }
+                }
+                for v in sigma_ned_mps.iter() {
+                    if !v.is_finite() || *v <= 0.0 {
+                        return Err(bad("sigma", *v, "a velocity sigma must be finite and positive"));
+                    }
+                }
             }
+            Observation::Wheel(w) => {
+                if !w.speed_mps.is_finite() || w.speed_mps.abs() > 200.0 {
+                    return Err(NavError::BadMeasurement {
+                        what: "wheel speed",
+                        time,
+                        field: "speed",
+                        value: w.speed_mps,
+                        reason: "not finite or beyond 200 m/s",
+                    });
+                }
+            }
+            Observation::Carrier { .. } | Observation::Model { .. } | Observation::Nhc { .. } => {}
+        }
+        // Before the first fix only a fix at the end of an IMU sample can start the navigator; anything else
+        // is not used (not an error).
+        let ins_time = match &self.mech {
+            Some(m) => m.state().time,
+            None => return Ok(()),
+        };
+        if ins_time != time {
+            return Err(NavError::NotAtEpoch {
+                what: obs.kind().as_str(),
+                time,
+                ins_time,
+                late_s: ins_time.seconds_since(time),
+            });
         }
         Ok(())
+    }
+
+    /// Apply the observations pushed for this epoch, in the canonical order (position, velocity, carrier,
+    /// wheel, user models, NHC; ZUPT after a position while at rest), and say what became of each.
+    pub fn end_epoch(&mut self) -> Result<EpochReport, NavError> {
+        let mut obs = std::mem::take(&mut self.pending);
+        obs.sort_by_key(Observation::rank);
+        let mut report = EpochReport::default();
+        let has_velocity = obs.iter().any(|o| matches!(o, Observation::Velocity { .. }));
+        for o in obs {
+            let kind = o.kind();
+            let outcome = match o {
+                Observation::Position(fix) => {
+                    let prev = self.prev_fix;
+                    let out = self.apply_position(&fix)?;
+                    if out.used() && self.cfg.zupt_sigma_mps.is_some() {
+                        let z = self.zupt_if_at_rest()?;
+                        if let Some(z) = z {
+                            report.outcomes.push((MeasurementKind::Zupt, z));
+                        }
+                    }
+                    if !has_velocity {
+                        self.track_from_fixes(&fix, prev)?;
+                    }
+                    out
+                }
+                Observation::Velocity { time, vel_ned_mps, sigma_ned_mps } => {
+                    self.apply_velocity(time, &vel_ned_mps, &sigma_ned_mps, true)?
+                }
+                Observation::Carrier { obs, select } => self.apply_carrier(obs, select.as_deref())?,
+                Observation::Wheel(w) => self.apply_wheel(&w)?,
+                Observation::Model { model, .. } => {
+                    if self.moving_or_aligned() {
+                        self.update(kind, model.as_ref(), self.cfg.robust.gate())?
+                    } else {
+                        Outcome::NotUsed
+                    }
+                }
+                Observation::Nhc { .. } => self.apply_nhc()?,
+            };
+            if outcome == Outcome::NotUsed {
+                self.counters.bump(kind).not_used += 1;
+            }
+            report.outcomes.push((kind, outcome));
+        }
+        self.maybe_validate()?;
+        self.last_report = report.clone();
+        Ok(report)
+    }
+
+    fn moving_or_aligned(&self) -> bool {
+        matches!(self.status, Status::Aligning | Status::Navigating)
+    }
+
+    /// The context a model is evaluated in.
+    fn measurement_of(&self, model: &dyn MeasurementModel) -> Option<Result<Measurement, gnss_obs::Error>> {
+        let (kf, mech) = (self.kf.as_ref()?, self.mech.as_ref()?);
+        let ctx = ModelContext {
+            nav: mech.state(),
+            compensation: &self.comp,
+            raw_omega_ib_b_radps: self.raw_w_b,
+            raw_f_ib_b_mps2: self.raw_f_b,
+            aux: &self.aux,
+            layout: kf.layout(),
+        };
+        Some(model.measurement(&ctx))
+    }
+
+    /// The one measurement path: form the model's measurement, update with the gate, count, close the loop.
+    fn update(&mut self, kind: MeasurementKind, model: &dyn MeasurementModel, gate: Gate) -> Result<Outcome, NavError> {
+        match self.measurement_of(model) {
+            None => Ok(Outcome::NotUsed),
+            Some(Err(e)) => {
+                self.counters.bump(kind).refused += 1;
+                Ok(Outcome::Refused(e.to_string()))
+            }
+            Some(Ok(m)) => self.apply_measurement(kind, &m, gate),
+        }
+    }
+
+    /// Update with a formed measurement, count it, close the loop if it was used.
+    fn apply_measurement(&mut self, kind: MeasurementKind, m: &Measurement, gate: Gate) -> Result<Outcome, NavError> {
+        let Some(kf) = self.kf.as_mut() else { return Ok(Outcome::NotUsed) };
+        let rep = kf.update(m, gate)?;
+        let c = self.counters.bump(kind);
+        let outcome = if rep.rejected {
+            c.rejected += 1;
+            Outcome::Rejected { nis: rep.nis }
+        } else if gate == Gate::None {
+            c.ungated += 1;
+            Outcome::Ungated
+        } else {
+            if rep.weight < 1.0 {
+                c.downweighted += 1;
+            } else {
+                c.applied += 1;
+            }
+            Outcome::Applied { weight: rep.weight, nis: rep.nis }
+        };
+        if outcome.used() {
+            self.close_loop()?;
+        }
+        Ok(outcome)
     }
 
     /// Levelled roll and pitch from the mean specific force at rest, or level if the vehicle moves.
@@ -618,52 +789,24 @@ impl Navigator {
         (0.0, 0.0, false)
     }
 
-    fn start(
-        &mut self,
-        time: GpsTime,
-        antenna: &Geodetic,
-        sigma_ned_m: &Vector3<f64>,
-        vel_ned: Vector3<f64>,
-        heading: Option<(f64, f64)>,
-    ) -> Result<(), NavError> {
-        let d = std::f64::consts::PI / 180.0;
-        let (roll, pitch, levelled) = self.levelled();
-        let (heading_rad, heading_sigma) = heading.unwrap_or((0.0, std::f64::consts::PI));
-        let att = Euler::new(roll, pitch, heading_rad);
-        let mut nav = NavState::from_geodetic(time, antenna, &vel_ned, &att);
-        nav.pos_e_m -= nav.att_be * self.cfg.antenna_lever_b_m;
-        let tilt = if levelled { 0.5 * d } else { 5.0 * d };
-        // Attitude sigma in NED, rotated to ECEF as a diagonal bound (ECEF axes mix tilt and heading).
-        let c_ne = earth::c_ne(antenna.lat_rad, antenna.lon_rad);
-        let p_ned = Matrix3::from_diagonal(&Vector3::new(tilt * tilt, tilt * tilt, heading_sigma * heading_sigma));
-        let p_e = c_ne * p_ned * c_ne.transpose();
-        let att_sigma = Vector3::new(p_e[(0, 0)].sqrt(), p_e[(1, 1)].sqrt(), p_e[(2, 2)].sqrt());
-        let pos_sigma = sigma_ned_m.max().max(self.cfg.position_sigma_floor_m) * self.cfg.position_sigma_scale.max(1.0);
-        let set = match self.cfg.alignment {
-            AlignmentMode::NineFirst if !matches!(self.status, Status::Navigating) => StateSet::Nav9,
-            _ => self.cfg.state_set,
-        };
-        let lc = self.cfg.layout_config(pos_sigma, 0.5, att_sigma, set == StateSet::Nav9);
-        let mut blocks = lc.blocks(set)?;
-        if set != StateSet::Nav9 {
-            blocks.extend(self.extra_blocks()?);
+    /// The layout settings. With `consider_biases` (the 9-state phase, where the biases are not estimated)
+    /// the attitude and velocity noise also cover the unestimated turn-on biases: a constant bias `b` grows
+    /// the error by `b t`, which a random walk of PSD `b^2 * 1 s` matches over the 1 s filter interval.
+    /// Without it a 10 mg accelerometer bias drives the 9-state filter off the fixes.
+    fn layout_config(&self, pos_sigma_m: f64, vel_sigma_mps: f64, consider_biases: bool) -> LayoutConfig {
+        let imu = &self.cfg.imu;
+        let (ga, va) =
+            if consider_biases { (imu.gyro_bias.sigma.powi(2), imu.accel_bias.sigma.powi(2)) } else { (0.0, 0.0) };
+        LayoutConfig {
+            position_sigma_m: pos_sigma_m,
+            velocity_sigma_mps: vel_sigma_mps,
+            attitude_sigma_rad: Vector3::repeat(0.01),
+            arw_psd_rad2ps: imu.gyro_arw_rad_per_sqrt_s.powi(2) + ga,
+            vrw_psd_m2ps3: imu.accel_vrw_mps_per_sqrt_s.powi(2) + va,
+            gyro_bias: imu.gyro_bias,
+            accel_bias: imu.accel_bias,
+            gyro_z_column: imu.gyro_z_column,
         }
-        let mut kf = ErrorStateFilter::new(StateLayout::new(blocks)?, self.cfg.filter)?;
-        // The attitude prior as the full rotated NED covariance (correlated in ECEF).
-        let (o, _) =
-            kf.layout().range(BlockId::Attitude).ok_or(ins_kf::Error::UnknownBlock { block: BlockId::Attitude })?;
-        let mut p = kf.covariance().clone();
-        p.view_mut((o, o), (3, 3)).copy_from(&p_e);
-        kf.set_covariance(p)?;
-        self.mech = Some(Mechanizer::new(nav)?);
-        self.kf = Some(kf);
-        self.dd_start = None;
-        self.status = if set == StateSet::Nav9 { Status::Aligning } else { Status::Navigating };
-        if !self.heading_known {
-            // Without a heading the navigator holds position only; it still counts as initialising.
-            self.status = Status::Initializing;
-        }
-        Ok(())
     }
 
     fn extra_blocks(&self) -> Result<Vec<Arc<dyn StateBlock>>, NavError> {
@@ -674,95 +817,289 @@ impl Navigator {
         if let Some(m) = self.cfg.lever_arm_state {
             v.push(Arc::new(ParamBlock::lever_arm(m)?));
         }
+        let all = [[true; 3]; 3];
+        if let Some(m) = self.cfg.gyro_matrix_state {
+            v.push(Arc::new(MatrixBlock::new(BlockId::GyroMatrix, Sensor::Gyro, all, m)?));
+        }
+        if let Some(m) = self.cfg.accel_matrix_state {
+            v.push(Arc::new(MatrixBlock::new(BlockId::AccelMatrix, Sensor::Accel, all, m)?));
+        }
         Ok(v)
     }
 
-    /// Apply a GNSS position fix at the current INS epoch (initialises the navigator at the first fix).
-    /// Returns whether the fix was used (false: rejected by the gate, counted).
-    pub fn gnss_position(&mut self, fix: &GnssFix) -> Result<bool, NavError> {
-        let bad = |field: &'static str, value: f64, reason: &'static str| NavError::BadMeasurement {
-            what: "GNSS position",
-            time: fix.time,
-            field,
-            value,
-            reason,
+    /// (Re)start the filter at an antenna fix with the given attitude and velocity.
+    fn start(
+        &mut self,
+        time: GpsTime,
+        antenna: &Geodetic,
+        sigma_ned_m: &Vector3<f64>,
+        sp: StartPoint,
+    ) -> Result<(), NavError> {
+        let mut nav = NavState::from_geodetic(time, antenna, &sp.vel_ned, &sp.euler);
+        nav.pos_e_m -= nav.att_be * self.aux.lever_arm_b_m;
+        // Attitude sigma in NED rotated to ECEF (correlated there: ECEF axes mix tilt and heading).
+        let c_ne = earth::c_ne(antenna.lat_rad, antenna.lon_rad);
+        let p_e = c_ne * Matrix3::from_diagonal(&sp.sigma_rph.component_mul(&sp.sigma_rph)) * c_ne.transpose();
+        let pos_sigma = sigma_ned_m.max().max(self.cfg.position_sigma_floor_m) * self.cfg.position_sigma_scale.max(1.0);
+        let set = match self.cfg.alignment {
+            AlignmentMode::NineFirst => StateSet::Nav9,
+            AlignmentMode::AllStates => self.cfg.state_set,
         };
-        for (field, v) in
-            [("latitude", fix.position.lat_rad), ("longitude", fix.position.lon_rad), ("height", fix.position.height_m)]
-        {
-            if !v.is_finite() {
-                return Err(bad(field, v, "not finite"));
-            }
+        let lc = self.layout_config(pos_sigma, sp.vel_sigma_mps, set == StateSet::Nav9);
+        let mut blocks = lc.blocks(set)?;
+        if set != StateSet::Nav9 {
+            blocks.extend(self.extra_blocks()?);
         }
-        if fix.position.lat_rad.abs() > std::f64::consts::FRAC_PI_2 {
-            return Err(bad("latitude", fix.position.lat_rad, "beyond +-90 deg"));
-        }
-        if fix.position.lon_rad.abs() > 2.0 * std::f64::consts::PI {
-            return Err(bad("longitude", fix.position.lon_rad, "beyond +-360 deg"));
-        }
-        if !(-1.0e4..=1.0e7).contains(&fix.position.height_m) {
-            return Err(bad("height", fix.position.height_m, "not between -10 km and 10 000 km"));
-        }
-        for v in fix.sigma_ned_m.iter() {
-            if !v.is_finite() || *v <= 0.0 {
-                return Err(bad("sigma", *v, "a position sigma must be finite and positive"));
-            }
-        }
-        if self.mech.is_none() {
-            if self.last_raw.is_none() {
-                return Ok(false);
-            }
-            let heading = match self.cfg.heading {
-                HeadingInit::Given { heading_rad, sigma_rad } => {
-                    self.heading_known = true;
-                    Some((heading_rad, sigma_rad))
-                }
-                HeadingInit::GnssVelocity { .. } => None,
-            };
-            let t = self.last_raw.map(|s| s.t_end).unwrap_or(fix.time);
-            if t != fix.time {
-                // The navigator starts at an IMU sample end; the fix must be at that time.
-                self.counters.late_rejected += 1;
-                return Ok(false);
-            }
-            self.start(fix.time, &fix.position, &fix.sigma_ned_m, Vector3::zeros(), heading)?;
-            return Ok(true);
-        }
-        self.check_epoch("GNSS position", fix.time)?;
-        let sigma = (fix.sigma_ned_m * self.cfg.position_sigma_scale).map(|s| s.max(self.cfg.position_sigma_floor_m));
-        let model = GnssPosition::new(FixPosition::Geodetic(fix.position), sigma, self.cfg.antenna_lever_b_m)?;
-        let nav = *self.state().ok_or(NavError::Config { field: "state", value: 0.0, reason: "not initialised" })?;
-        let m = model.measurement(&nav)?;
-        // While the heading is unknown, hold the solution to the fixes with a wide gate.
-        // The gate is overridden only for a fix within reach (10 km): a wrong fix that far off is refused
-        // whatever the filter thinks, so that one absurd fix cannot blow up the covariance.
-        let within_reach = m.innovation.amax() < MAX_UNGATED_INNOVATION_M;
-        let override_gate = self.consecutive_rejections >= self.cfg.max_consecutive_rejections && within_reach;
-        let gate = if (self.status == Status::Initializing && within_reach) || override_gate {
-            Gate::None
+        let mut kf = ErrorStateFilter::new(StateLayout::new(blocks)?, self.cfg.filter)?;
+        let (o, _) =
+            kf.layout().range(BlockId::Attitude).ok_or(ins_kf::Error::UnknownBlock { block: BlockId::Attitude })?;
+        let mut p = kf.covariance().clone();
+        p.view_mut((o, o), (3, 3)).copy_from(&p_e);
+        kf.set_covariance(p)?;
+        self.mech = Some(Mechanizer::new(nav)?);
+        self.kf = Some(kf);
+        self.dd_start = None;
+        self.fault = FaultState::default();
+        self.status = if !self.heading_known {
+            // Without a heading the navigator holds position only; it still counts as initialising.
+            Status::Initializing
+        } else if set == StateSet::Nav9 {
+            Status::Aligning
         } else {
-            self.cfg.gate()
+            Status::Navigating
         };
-        let kf = self.kf.as_mut().ok_or(NavError::Config { field: "filter", value: 0.0, reason: "not initialised" })?;
-        let rep = kf.update(&m, gate)?;
-        if rep.rejected {
-            self.counters.position_rejected += 1;
-            self.consecutive_rejections += 1;
-            self.push_nis(f64::INFINITY);
-            return Ok(false);
+        Ok(())
+    }
+
+    /// The start point at the first fix (or after a long IMU gap).
+    fn first_start_point(&mut self) -> StartPoint {
+        let d = std::f64::consts::PI / 180.0;
+        if let Some(prev) = self.resume.take() {
+            // After a gap too long to bridge: the attitude and velocity from before it, with sigmas wide enough
+            // for a second of unobserved turning and acceleration.
+            self.heading_known = true;
+            let g = prev.geodetic();
+            let vel_ned = earth::c_ne(g.lat_rad, g.lon_rad).transpose() * prev.vel_e_mps;
+            return StartPoint {
+                euler: prev.euler(),
+                sigma_rph: Vector3::new(2.0 * d, 2.0 * d, 30.0 * d),
+                vel_ned,
+                vel_sigma_mps: 5.0,
+            };
         }
-        if override_gate {
-            self.counters.gate_overrides += 1;
+        let (roll, pitch, levelled) = self.levelled();
+        let tilt = if levelled { 0.5 * d } else { 5.0 * d };
+        let (vel_ned, vel_sigma_mps) = self.cfg.initial.velocity_ned_mps.unwrap_or((Vector3::zeros(), 0.5));
+        if let Some((e, s)) = self.cfg.initial.attitude {
+            self.heading_known = true;
+            return StartPoint { euler: e, sigma_rph: s, vel_ned, vel_sigma_mps };
         }
-        self.consecutive_rejections = 0;
-        self.counters.position_updates += 1;
-        self.push_nis(rep.nis / 3.0);
-        self.close_loop()?;
-        if self.cfg.zupt_sigma_mps.is_some() {
-            self.zupt_if_at_rest()?;
+        let (heading, heading_sigma) = match self.cfg.heading {
+            HeadingInit::Given { heading_rad, sigma_rad } => {
+                self.heading_known = true;
+                (heading_rad, sigma_rad)
+            }
+            HeadingInit::GnssVelocity { .. } => (0.0, std::f64::consts::PI),
+        };
+        StartPoint {
+            euler: Euler::new(roll, pitch, heading),
+            sigma_rph: Vector3::new(tilt, tilt, heading_sigma),
+            vel_ned,
+            vel_sigma_mps,
         }
-        self.maybe_validate()?;
-        Ok(true)
+    }
+
+    /// A GNSS position fix: initialises the navigator at the first fix; afterwards a robustly weighted
+    /// update, with the fault bridge and re-anchoring (module docs).
+    fn apply_position(&mut self, fix: &GnssFix) -> Result<Outcome, NavError> {
+        let kind = MeasurementKind::Position;
+        if self.mech.is_none() {
+            let Some(last) = self.last_raw else { return Ok(Outcome::NotUsed) };
+            if last.t_end != fix.time {
+                // The navigator starts at an IMU sample end; the fix must be at that time.
+                self.counters.bump(kind).refused += 1;
+                return Ok(Outcome::Refused(format!(
+                    "first fix at {} is not at the end of an IMU sample ({})",
+                    fix.time, last.t_end
+                )));
+            }
+            let sp = self.first_start_point();
+            self.start(fix.time, &fix.position, &fix.sigma_ned_m, sp)?;
+            self.counters.bump(kind).ungated += 1;
+            self.prev_fix = Some((fix.time, fix.position.to_ecef(), fix.sigma_ned_m));
+            return Ok(Outcome::Ungated);
+        }
+        let sigma = (fix.sigma_ned_m * self.cfg.position_sigma_scale * self.fix_variance_scale.sqrt())
+            .map(|s| s.max(self.cfg.position_sigma_floor_m));
+        let model = GnssPosition::new(FixPosition::Geodetic(fix.position), sigma, self.aux.lever_arm_b_m)?;
+        let m = match self.measurement_of(&model) {
+            None => return Ok(Outcome::NotUsed),
+            Some(Err(e)) => {
+                self.counters.bump(kind).refused += 1;
+                return Ok(Outcome::Refused(e.to_string()));
+            }
+            Some(Ok(m)) => m,
+        };
+        // While the heading is unknown, hold the solution to the fixes without a gate, within reach (10 km):
+        // a wrong fix that far off is refused whatever the filter thinks.
+        let within_reach = m.innovation.amax() < MAX_UNGATED_INNOVATION_M;
+        let gate =
+            if self.status == Status::Initializing && within_reach { Gate::None } else { self.cfg.robust.gate() };
+        let mut outcome = self.apply_measurement(kind, &m, gate)?;
+        let r_fix = fix.position.to_ecef();
+        match &outcome {
+            Outcome::Rejected { .. } => {
+                self.push_nis(f64::INFINITY);
+                let c_en = earth::c_ne(fix.position.lat_rad, fix.position.lon_rad).transpose();
+                let dz_ned = c_en * Vector3::new(m.innovation[0], m.innovation[1], m.innovation[2]);
+                if self.fault.since.is_none() {
+                    // The onset: a jump if the innovation changed by more than 5 sigma of a fix difference
+                    // since the last fix used.
+                    let jump_m = self.last_innovation_ned.map_or(f64::INFINITY, |l| (dz_ned - l).norm());
+                    self.fault.jump = jump_m > 5.0 * std::f64::consts::SQRT_2 * sigma.norm();
+                    self.fault.since = Some(fix.time);
+                }
+                self.fault.count += 1;
+                self.fault.innovations.push(dz_ned);
+                let since = self.fault.since.unwrap_or(fix.time);
+                let reanchor = if self.fault.jump {
+                    self.bridge_rejected_fix(r_fix, &sigma)?;
+                    fix.time.seconds_since(since) >= self.cfg.robust.fault_window_s
+                        && consistent_offset(&self.fault.innovations, &sigma)
+                } else {
+                    // The INS drifted off (its covariance was too small): once three fixes in a row agree on
+                    // the offset (multipath scatters, a drift does not), open the position covariance to it.
+                    self.fault.count >= 3 && consistent_offset(&self.fault.innovations, &sigma)
+                };
+                if reanchor && within_reach {
+                    outcome = self.reanchor(&m, &c_en.transpose(), &sigma)?;
+                    self.last_innovation_ned = None;
+                }
+            }
+            Outcome::Applied { weight, nis } => {
+                self.push_nis(nis / 3.0);
+                self.end_fault()?;
+                let c_en = earth::c_ne(fix.position.lat_rad, fix.position.lon_rad).transpose();
+                self.last_innovation_ned = Some(c_en * Vector3::new(m.innovation[0], m.innovation[1], m.innovation[2]));
+                if self.cfg.robust.adapt_fix_sigma && self.status != Status::Initializing && *weight > 0.0 {
+                    // Variance-component estimate of the fixes' sigma scale: a slow multiplicative update
+                    // towards the scale that makes the median NIS per degree of freedom that of a consistent
+                    // 3-row measurement, never below the reported sigmas.
+                    let ratio = (nis / 3.0 / MEDIAN_NIS_PER_DOF_3).clamp(0.5, 2.0);
+                    self.fix_variance_scale = (self.fix_variance_scale * ratio.powf(0.05)).clamp(1.0, 100.0);
+                }
+            }
+            Outcome::Ungated => self.end_fault()?,
+            _ => {}
+        }
+        self.prev_fix = Some((fix.time, r_fix, fix.sigma_ned_m));
+        Ok(outcome)
+    }
+
+    /// A rejected fix: the change since the previous rejected fix (antenna, ECEF) measures the position
+    /// change, since a constant fault cancels in it; then a clone for the next one.
+    fn bridge_rejected_fix(&mut self, r_fix_e: Vector3<f64>, sigma_ned_m: &Vector3<f64>) -> Result<(), NavError> {
+        let Some(nav) = self.state().copied() else { return Ok(()) };
+        let lever = self.aux.lever_arm_b_m;
+        if let Some((r_prev, sig_prev, nav_prev)) = self.fault.clone.take() {
+            if self.kf.as_ref().is_some_and(|k| k.layout().contains(BlockId::PositionClone(FIX_CLONE_TAG))) {
+                let predicted = (nav.pos_e_m + nav.att_be * lever) - (nav_prev.pos_e_m + nav_prev.att_be * lever);
+                let dz = predicted - (r_fix_e - r_prev);
+                let g = nav.geodetic();
+                let c = earth::c_ne(g.lat_rad, g.lon_rad);
+                let var = sigma_ned_m.component_mul(sigma_ned_m) + sig_prev.component_mul(&sig_prev);
+                let r = c * Matrix3::from_diagonal(&var) * c.transpose();
+                let m = Measurement {
+                    label: "fix-displacement",
+                    innovation: DVector::from_column_slice(dz.as_slice()),
+                    jacobian: vec![
+                        (BlockId::Position, DMatrix::identity(3, 3)),
+                        (BlockId::PositionClone(FIX_CLONE_TAG), -DMatrix::identity(3, 3)),
+                    ],
+                    noise_cov: DMatrix::from_fn(3, 3, |i, j| r[(i, j)]),
+                };
+                // The clone's correction is fed back in close_loop, through `fault.clone` (restored first).
+                self.fault.clone = Some((r_prev, sig_prev, nav_prev));
+                self.counters.bump(MeasurementKind::FixDisplacement).offered += 1;
+                self.apply_measurement(MeasurementKind::FixDisplacement, &m, self.cfg.robust.gate())?;
+                self.fault.clone = None;
+            }
+        }
+        self.drop_clone(FIX_CLONE_TAG)?;
+        if let Some(kf) = self.kf.as_mut() {
+            kf.clone_position(FIX_CLONE_TAG)?;
+        }
+        let nav = self.state().copied().unwrap_or(nav);
+        self.fault.clone = Some((r_fix_e, *sigma_ned_m, nav));
+        Ok(())
+    }
+
+    fn end_fault(&mut self) -> Result<(), NavError> {
+        if self.fault.since.is_some() || self.fault.clone.is_some() {
+            self.fault = FaultState::default();
+            self.drop_clone(FIX_CLONE_TAG)?;
+        }
+        Ok(())
+    }
+
+    /// A persistent, consistent offset: the fixes have moved for good (a receiver re-converging). The
+    /// position covariance is opened to the offset and the fix applied without the gate.
+    fn reanchor(
+        &mut self,
+        m: &Measurement,
+        c_ne: &Matrix3<f64>,
+        sigma_ned_m: &Vector3<f64>,
+    ) -> Result<Outcome, NavError> {
+        let Some(kf) = self.kf.as_mut() else { return Ok(Outcome::NotUsed) };
+        let (o, _) =
+            kf.layout().range(BlockId::Position).ok_or(ins_kf::Error::UnknownBlock { block: BlockId::Position })?;
+        let dz_ned = c_ne.transpose() * Vector3::new(m.innovation[0], m.innovation[1], m.innovation[2]);
+        let var = dz_ned.component_mul(&dz_ned) + sigma_ned_m.component_mul(sigma_ned_m);
+        let pe = c_ne * Matrix3::from_diagonal(&var) * c_ne.transpose();
+        let mut p = kf.covariance().clone();
+        for i in 0..p.nrows() {
+            for k in o..o + 3 {
+                p[(i, k)] = 0.0;
+                p[(k, i)] = 0.0;
+            }
+        }
+        p.view_mut((o, o), (3, 3)).copy_from(&pe);
+        kf.set_covariance(p)?;
+        self.end_fault()?;
+        self.counters.reanchors += 1;
+        self.apply_measurement(MeasurementKind::Position, m, Gate::None)
+    }
+
+    fn drop_clone(&mut self, tag: u32) -> Result<(), NavError> {
+        if let Some(kf) = self.kf.as_mut() {
+            let id = BlockId::PositionClone(tag);
+            if kf.layout().contains(id) {
+                kf.drop_block(id)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Without a receiver velocity: the velocity between this fix and the previous one (antenna, NED, at the
+    /// interval's midpoint) for first motion, heading initialisation and validation. Never an update: it
+    /// comes from the same fixes.
+    fn track_from_fixes(
+        &mut self,
+        fix: &GnssFix,
+        prev: Option<(GpsTime, Vector3<f64>, Vector3<f64>)>,
+    ) -> Result<(), NavError> {
+        let Some((t0, r0, s0)) = prev else { return Ok(()) };
+        let dt = fix.time.seconds_since(t0);
+        if !(dt > 0.0 && dt <= 2.5) {
+            return Ok(());
+        }
+        let c_en = earth::c_ne(fix.position.lat_rad, fix.position.lon_rad).transpose();
+        let v = c_en * (fix.position.to_ecef() - r0) / dt;
+        let s = (s0.component_mul(&s0) + fix.sigma_ned_m.component_mul(&fix.sigma_ned_m)).map(f64::sqrt) / dt;
+        if v.iter().any(|x| !x.is_finite() || x.abs() > MAX_GNSS_SPEED_MPS) {
+            return Ok(());
+        }
+        self.apply_velocity(fix.time, &v, &s, false).map(|_| ())
     }
 
     fn push_nis(&mut self, nis_per_dof: f64) {
@@ -775,12 +1112,20 @@ impl Navigator {
     /// Subtract the estimated errors from the INS, the IMU compensation and the parameters; reset.
     fn close_loop(&mut self) -> Result<(), NavError> {
         let (Some(kf), Some(mech)) = (self.kf.as_mut(), self.mech.as_mut()) else { return Ok(()) };
-        // A pending double-difference start holds the INS position at its epoch: its clone's estimated
-        // error is fed back into that stored position before the reset zeroes it.
+        // Pending clones hold the INS position at their epochs: their estimated errors are fed back into the
+        // stored positions before the reset zeroes them.
+        let dx = kf.error_state();
+        let clone_dx = |tag: u32| {
+            kf.layout().range(BlockId::PositionClone(tag)).map(|(o, _)| Vector3::new(dx[o], dx[o + 1], dx[o + 2]))
+        };
         if let Some(start) = self.dd_start.as_mut() {
-            if let Some((o, _)) = kf.layout().range(BlockId::PositionClone(start.tag)) {
-                let dx = kf.error_state();
-                start.nav.pos_e_m -= Vector3::new(dx[o], dx[o + 1], dx[o + 2]);
+            if let Some(d) = clone_dx(start.tag) {
+                start.nav.pos_e_m -= d;
+            }
+        }
+        if let Some((_, _, nav_prev)) = self.fault.clone.as_mut() {
+            if let Some(d) = clone_dx(FIX_CLONE_TAG) {
+                nav_prev.pos_e_m -= d;
             }
         }
         let mut nav = *mech.state();
@@ -789,49 +1134,34 @@ impl Navigator {
         Ok(())
     }
 
-    fn zupt_if_at_rest(&mut self) -> Result<(), NavError> {
-        let Some(sigma) = self.cfg.zupt_sigma_mps else { return Ok(()) };
+    fn zupt_if_at_rest(&mut self) -> Result<Option<Outcome>, NavError> {
+        let Some(sigma) = self.cfg.zupt_sigma_mps else { return Ok(None) };
         if !self.rest.at_rest(&self.cfg) {
-            return Ok(());
+            return Ok(None);
         }
-        let (Some(kf), Some(mech)) = (self.kf.as_mut(), self.mech.as_ref()) else { return Ok(()) };
-        let m = Zupt::new(sigma)?.measurement(mech.state())?;
-        let rep = kf.update(&m, Gate::ChiSquare(0.9999))?;
-        if !rep.rejected {
-            self.counters.zupt_updates += 1;
-            self.close_loop()?;
-        }
-        Ok(())
+        self.counters.bump(MeasurementKind::Zupt).offered += 1;
+        let out = self.update(MeasurementKind::Zupt, &Zupt::new(sigma)?, self.cfg.robust.gate())?;
+        Ok(Some(out))
     }
 
-    /// Apply a GNSS velocity at the current INS epoch: first motion, heading initialisation and
-    /// validation; a measurement update too if `use_gnss_velocity`.
-    pub fn gnss_velocity(
+    fn track_heading_sigma(&self) -> f64 {
+        match self.cfg.heading {
+            HeadingInit::GnssVelocity { sigma_rad, .. } => sigma_rad,
+            HeadingInit::Given { .. } => TRACK_HEADING_SIGMA_RAD,
+        }
+    }
+
+    /// A GNSS velocity (`as_update`: the receiver's; otherwise derived from the fixes): first motion,
+    /// heading initialisation and validation; an update too if `use_gnss_velocity` and from the receiver.
+    fn apply_velocity(
         &mut self,
         time: GpsTime,
         vel_ned_mps: &Vector3<f64>,
         sigma_ned_mps: &Vector3<f64>,
-    ) -> Result<(), NavError> {
+        as_update: bool,
+    ) -> Result<Outcome, NavError> {
         if self.mech.is_none() {
-            return Ok(());
-        }
-        self.check_epoch("GNSS velocity", time)?;
-        let bad = |field: &'static str, value: f64, reason: &'static str| NavError::BadMeasurement {
-            what: "GNSS velocity",
-            time,
-            field,
-            value,
-            reason,
-        };
-        for v in vel_ned_mps.iter() {
-            if !v.is_finite() || v.abs() > MAX_GNSS_SPEED_MPS {
-                return Err(bad("velocity", *v, "not finite or faster than 2 km/s"));
-            }
-        }
-        for v in sigma_ned_mps.iter() {
-            if !v.is_finite() || *v <= 0.0 {
-                return Err(bad("sigma", *v, "a velocity sigma must be finite and positive"));
-            }
+            return Ok(Outcome::NotUsed);
         }
         let speed = vel_ned_mps.xy().norm();
         let track = vel_ned_mps.y.atan2(vel_ned_mps.x);
@@ -841,32 +1171,30 @@ impl Navigator {
         if !self.heading_known {
             if let HeadingInit::GnssVelocity { min_speed_mps, sigma_rad } = self.cfg.heading {
                 if speed >= min_speed_mps {
-                    let nav = *self.state().ok_or(NavError::Config {
-                        field: "state",
-                        value: 0.0,
-                        reason: "not initialised",
-                    })?;
-                    let antenna = earth::ecef_to_geodetic(&(nav.pos_e_m + nav.att_be * self.cfg.antenna_lever_b_m));
+                    let Some(nav) = self.state().copied() else { return Ok(Outcome::NotUsed) };
+                    let antenna = earth::ecef_to_geodetic(&(nav.pos_e_m + nav.att_be * self.aux.lever_arm_b_m));
                     let sig =
                         self.kf.as_ref().and_then(|k| k.block_sigma(BlockId::Position).ok()).unwrap_or(vec![1.0; 3]);
                     self.heading_known = true;
                     // Roll and pitch: keep what the INS has (levelled at rest and held by ZUPTs).
                     let e = nav.euler();
                     self.rest = RestDetector::default();
-                    self.start_with_attitude(
-                        time,
-                        &antenna,
-                        &Vector3::new(sig[0], sig[1], sig[2]),
-                        *vel_ned_mps,
-                        e.roll_rad,
-                        e.pitch_rad,
-                        track,
-                        sigma_rad,
-                    )?;
-                    return Ok(());
+                    let d = std::f64::consts::PI / 180.0;
+                    let tilt = if self.levelled().2 { 0.5 * d } else { 5.0 * d };
+                    let sp = StartPoint {
+                        euler: Euler::new(e.roll_rad, e.pitch_rad, track),
+                        sigma_rph: Vector3::new(tilt, tilt, sigma_rad),
+                        vel_ned: *vel_ned_mps,
+                        vel_sigma_mps: 0.5,
+                    };
+                    self.start(time, &antenna, &Vector3::new(sig[0], sig[1], sig[2]), sp)?;
+                    if as_update {
+                        self.counters.bump(MeasurementKind::Velocity).ungated += 1;
+                    }
+                    return Ok(Outcome::Ungated);
                 }
             }
-            return Ok(());
+            return Ok(Outcome::NotUsed);
         }
         if speed >= self.cfg.track_min_speed_mps {
             let h = self.state().map(|s| s.euler().heading_rad).unwrap_or(0.0);
@@ -874,44 +1202,30 @@ impl Navigator {
             while self.track_diff.len() > self.cfg.validation_epochs.max(1) {
                 self.track_diff.pop_front();
             }
-            // Still aligning with a heading seeded from the track, and the heading has wandered off it (an
-            // unestimated gyro bias of hundreds of deg/h does that in seconds): seed it again.
+            // Still aligning and the heading has wandered off the track for the whole window (an unestimated
+            // gyro bias of hundreds of deg/h does that in seconds; a given heading may simply be wrong): seed
+            // it again from the track.
             if self.status == Status::Aligning
-                && matches!(self.cfg.heading, HeadingInit::GnssVelocity { .. })
                 && self.track_diff.len() >= self.cfg.validation_epochs.max(1)
                 && median(&self.track_diff) > self.cfg.reseed_heading_rad
             {
                 self.reseed_heading(track)?;
             }
         }
-        if self.cfg.use_gnss_velocity {
+        if as_update && self.cfg.use_gnss_velocity && self.moving_or_aligned() {
+            let Some(nav) = self.state().copied() else { return Ok(Outcome::NotUsed) };
             let sigma = sigma_ned_mps.map(|s| s.max(self.cfg.velocity_sigma_floor_mps));
-            let nav =
-                *self.state().ok_or(NavError::Config { field: "state", value: 0.0, reason: "not initialised" })?;
-            let model = GnssVelocity::from_ned(
-                *vel_ned_mps,
-                &nav.geodetic(),
-                sigma,
-                self.cfg.antenna_lever_b_m,
-                self.last_w_b,
-            )?
-            .with_gyro_blocks(self.cfg.gyro_blocks(self.status));
-            let m = model.measurement(&nav)?;
-            if let Some(kf) = self.kf.as_mut() {
-                let rep = kf.update(&m, self.cfg.gate())?;
-                if !rep.rejected {
-                    self.counters.velocity_updates += 1;
-                    self.close_loop()?;
-                }
-            }
+            let model =
+                GnssVelocity::from_ned(*vel_ned_mps, &nav.geodetic(), sigma, self.aux.lever_arm_b_m, Vector3::zeros())?;
+            return self.update(MeasurementKind::Velocity, &model, self.cfg.robust.gate());
         }
-        self.maybe_validate()
+        Ok(Outcome::NotUsed)
     }
 
     /// Set the heading to `heading_rad`, keeping roll, pitch, position and velocity, with the heading
-    /// variance of the initialisation and its correlations cleared.
+    /// variance of a track-derived heading and its correlations cleared.
     fn reseed_heading(&mut self, heading_rad: f64) -> Result<(), NavError> {
-        let HeadingInit::GnssVelocity { sigma_rad, .. } = self.cfg.heading else { return Ok(()) };
+        let sigma_rad = self.track_heading_sigma();
         let (Some(mech), Some(kf)) = (self.mech.as_mut(), self.kf.as_mut()) else { return Ok(()) };
         let mut nav = *mech.state();
         let e = nav.euler();
@@ -941,31 +1255,6 @@ impl Navigator {
         Ok(())
     }
 
-    fn start_with_attitude(
-        &mut self,
-        time: GpsTime,
-        antenna: &Geodetic,
-        sigma_ned_m: &Vector3<f64>,
-        vel_ned: Vector3<f64>,
-        roll: f64,
-        pitch: f64,
-        heading: f64,
-        heading_sigma: f64,
-    ) -> Result<(), NavError> {
-        // Re-initialise with the heading from the track, keeping levelled roll and pitch.
-        let keep = self.rest.clone();
-        self.start(time, antenna, sigma_ned_m, vel_ned, Some((heading, heading_sigma)))?;
-        self.rest = keep;
-        if let Some(mech) = self.mech.as_mut() {
-            let mut nav = *mech.state();
-            let e = Euler::new(roll, pitch, heading);
-            nav.att_be = nav.q_ne() * e.to_quaternion();
-            nav.pos_e_m = earth::geodetic_to_ecef(antenna) - nav.att_be * self.cfg.antenna_lever_b_m;
-            mech.correct(nav)?;
-        }
-        Ok(())
-    }
-
     fn maybe_validate(&mut self) -> Result<(), NavError> {
         if self.status != Status::Aligning || self.cfg.alignment != AlignmentMode::NineFirst {
             return Ok(());
@@ -978,14 +1267,24 @@ impl Navigator {
         if consistent && agree {
             // The full layout with the ordinary noise (no bias consideration any more), the 9 states'
             // covariance kept and the new blocks' priors.
-            let lc = self.cfg.layout_config(1.0, 1.0, Vector3::repeat(0.01), false);
+            let lc = self.layout_config(1.0, 1.0, false);
             let mut all = lc.blocks(self.cfg.state_set)?;
             all.extend(self.extra_blocks()?);
             if let Some(kf) = self.kf.as_mut() {
                 let mut grown = kf.clone();
                 grown.expand(all[3..].to_vec())?;
-                let mut full = ErrorStateFilter::new(StateLayout::new(all)?, self.cfg.filter)?;
-                full.set_covariance(grown.covariance().clone())?;
+                // Clones (drift, double differences, fix bridge) stay where they are: rebuild the layout
+                // with the new navigation noise, the clones after the new blocks.
+                let mut blocks = all;
+                for s in grown.layout().slots() {
+                    if matches!(s.block.id(), BlockId::PositionClone(_)) {
+                        blocks.push(s.block.clone());
+                    }
+                }
+                let order: Vec<BlockId> = blocks.iter().map(|b| b.id()).collect();
+                let p = reorder(&grown, &order)?;
+                let mut full = ErrorStateFilter::new(StateLayout::new(blocks)?, self.cfg.filter)?;
+                full.set_covariance(p)?;
                 *kf = full;
             }
             self.status = Status::Navigating;
@@ -993,116 +1292,69 @@ impl Navigator {
         Ok(())
     }
 
-    /// Apply a wheel speed at the current INS epoch. Returns whether it was used.
-    pub fn wheel_speed(&mut self, w: &WheelObs) -> Result<bool, NavError> {
-        if !matches!(self.status, Status::Aligning | Status::Navigating) {
-            return Ok(false);
+    fn apply_wheel(&mut self, w: &OdometerSpeed) -> Result<Outcome, NavError> {
+        if !self.moving_or_aligned() {
+            return Ok(Outcome::NotUsed);
         }
-        self.check_epoch("wheel speed", w.time)?;
-        let nav = *self.state().ok_or(NavError::Config { field: "state", value: 0.0, reason: "not initialised" })?;
-        let has_scale = self.kf.as_ref().is_some_and(|k| k.layout().contains(BlockId::OdometerScale));
-        let block = if has_scale { OdometerScaleBlock::Estimated } else { OdometerScaleBlock::Fixed };
-        let model = WheelSpeed::new(w.speed_mps, self.cfg.wheel_sigma_mps, self.cfg.wheel_lever_b_m, self.last_w_b)?
-            .with_odometer_scale(self.aux.odometer_scale, block)?
-            .with_gyro_blocks(self.cfg.gyro_blocks(self.status));
-        let m = model.measurement(&nav)?;
-        let kf = self.kf.as_mut().ok_or(NavError::Config { field: "filter", value: 0.0, reason: "not initialised" })?;
-        let rep = kf.update(&m, self.cfg.gate())?;
-        if rep.rejected {
-            self.counters.wheel_rejected += 1;
-            return Ok(false);
-        }
-        self.counters.wheel_updates += 1;
-        self.close_loop()?;
-        Ok(true)
+        let model = WheelSpeed::new(w.speed_mps, self.cfg.wheel_sigma_mps, self.cfg.wheel_lever_b_m, Vector3::zeros())?;
+        self.update(MeasurementKind::Wheel, &model, self.cfg.robust.gate())
     }
 
-    /// Apply the non-holonomic constraint at the current epoch (if configured and moving).
-    pub fn nhc(&mut self) -> Result<bool, NavError> {
-        let sigma = self.cfg.nhc_sigma_mps;
-        if !matches!(self.status, Status::Aligning | Status::Navigating) {
-            return Ok(false);
+    fn apply_nhc(&mut self) -> Result<Outcome, NavError> {
+        if !self.moving_or_aligned() {
+            return Ok(Outcome::NotUsed);
         }
-        let nav = *self.state().ok_or(NavError::Config { field: "state", value: 0.0, reason: "not initialised" })?;
-        if nav.vel_e_mps.norm() < 1.0 {
-            return Ok(false);
+        if self.state().is_none_or(|n| n.vel_e_mps.norm() < 1.0) {
+            return Ok(Outcome::NotUsed);
         }
-        let m = Nhc::new(sigma, sigma, self.cfg.wheel_lever_b_m, self.last_w_b)?
-            .with_gyro_blocks(self.cfg.gyro_blocks(self.status))
-            .measurement(&nav)?;
-        let kf = self.kf.as_mut().ok_or(NavError::Config { field: "filter", value: 0.0, reason: "not initialised" })?;
-        let rep = kf.update(&m, self.cfg.gate())?;
-        if rep.rejected {
-            return Ok(false);
-        }
-        self.counters.nhc_updates += 1;
-        self.close_loop()?;
-        Ok(true)
+        let s = self.cfg.nhc_sigma_mps;
+        let model = Nhc::new(s, s, self.cfg.wheel_lever_b_m, Vector3::zeros())?;
+        self.update(MeasurementKind::Nhc, &model, self.cfg.robust.gate())
     }
 
-    /// Apply a carrier-phase epoch at the current INS epoch: a double-difference update against the
-    /// previous epoch's clone (if any), then a new clone for the next interval. `select` limits the
-    /// satellites (e.g. the best 2 or 3 of an outage); `None` uses all. Returns whether an update was applied.
-    pub fn carrier_epoch(&mut self, obs: Arc<ObsEpoch>, select: Option<&[gnss_obs::SvId]>) -> Result<bool, NavError> {
-        if !matches!(self.status, Status::Aligning | Status::Navigating) {
+    /// A carrier-phase epoch: a double-difference update against the previous epoch's clone (if any), then
+    /// a new clone for the next interval.
+    fn apply_carrier(&mut self, obs: Arc<ObsEpoch>, select: Option<&[SvId]>) -> Result<Outcome, NavError> {
+        let kind = MeasurementKind::DoubleDifference;
+        if !self.moving_or_aligned() {
             self.end_carrier()?;
-            return Ok(false);
+            return Ok(Outcome::NotUsed);
         }
-        self.check_epoch("carrier phase", obs.time)?;
-        let nav = *self.state().ok_or(NavError::Config { field: "state", value: 0.0, reason: "not initialised" })?;
-        let mut used = false;
+        let Some(nav) = self.state().copied() else { return Ok(Outcome::NotUsed) };
+        let mut outcome = Outcome::NotUsed;
         if let Some(start) = self.dd_start.clone() {
             let dt = obs.time.seconds_since(start.nav.time);
             if dt > 0.0 && dt <= self.cfg.dd_max_interval_s {
                 let mut cfg = self.cfg.dd.clone();
                 cfg.clone_id = start.tag;
                 cfg.selected = select.map(|s| s.to_vec());
-                match tdcp::double_differences(&start.obs, &obs, &start.nav, &nav, &self.cfg.antenna_lever_b_m, &cfg) {
-                    Ok(dd) => {
-                        let kf = self.kf.as_mut().ok_or(NavError::Config {
-                            field: "filter",
-                            value: 0.0,
-                            reason: "not initialised",
-                        })?;
-                        // As for the fixes: after too many consecutive gate rejections the next one is applied
-                        // ungated (the model's own slip screening has already run), so that a drifted INS is
-                        // pulled back instead of locking the carrier phase out exactly when it is needed.
-                        let override_gate = self.consecutive_dd_rejections >= self.cfg.max_consecutive_rejections;
-                        let gate = if override_gate { Gate::None } else { self.cfg.gate() };
-                        let rep = kf.update(&dd.measurement, gate)?;
-                        if rep.rejected {
-                            self.counters.dd_rejected += 1;
-                            self.consecutive_dd_rejections += 1;
-                        } else {
-                            self.counters.dd_updates += 1;
-                            self.consecutive_dd_rejections = 0;
-                            used = true;
-                            self.close_loop()?;
+                outcome =
+                    match tdcp::double_differences(&start.obs, &obs, &start.nav, &nav, &self.aux.lever_arm_b_m, &cfg) {
+                        Ok(dd) => self.apply_measurement(kind, &dd.measurement, self.cfg.robust.gate())?,
+                        Err(e) => {
+                            self.counters.bump(kind).refused += 1;
+                            Outcome::Refused(e.to_string())
                         }
-                    }
-                    Err(_) => self.counters.dd_rejected += 1,
-                }
+                    };
             }
         }
         self.end_carrier()?;
-        self.dd_tag = (self.dd_tag + 1) % DRIFT_CLONE_TAG;
+        self.dd_tag = (self.dd_tag + 1) % FIX_CLONE_TAG;
         let tag = self.dd_tag;
         if let Some(kf) = self.kf.as_mut() {
             kf.clone_position(tag)?;
         }
-        let nav = *self.state().ok_or(NavError::Config { field: "state", value: 0.0, reason: "not initialised" })?;
+        let nav = self.state().copied().unwrap_or(nav);
         self.dd_start = Some(DdStart { tag, nav, obs });
-        Ok(used)
+        Ok(outcome)
     }
 
     /// Start measuring the position change from now: a position clone with the reserved tag
     /// [`DRIFT_CLONE_TAG`], so that [`Navigator::drift_sigma_ned_m`] can give the 1-sigma of
-    /// `r(now later) - r(now)` from the filter's own covariance (the outage sweep's drift sigma).
+    /// `r(later) - r(now)` from the filter's own covariance (the outage sweep's drift sigma).
     pub fn start_drift_clone(&mut self) -> Result<(), NavError> {
+        self.drop_clone(DRIFT_CLONE_TAG)?;
         if let Some(kf) = self.kf.as_mut() {
-            if kf.layout().contains(BlockId::PositionClone(DRIFT_CLONE_TAG)) {
-                kf.drop_block(BlockId::PositionClone(DRIFT_CLONE_TAG))?;
-            }
             kf.clone_position(DRIFT_CLONE_TAG)?;
         }
         Ok(())
@@ -1127,17 +1379,13 @@ impl Navigator {
     /// Forget any pending double-difference interval (its clone is dropped).
     pub fn end_carrier(&mut self) -> Result<(), NavError> {
         if let Some(start) = self.dd_start.take() {
-            if let Some(kf) = self.kf.as_mut() {
-                let id = BlockId::PositionClone(start.tag);
-                if kf.layout().contains(id) {
-                    kf.drop_block(id)?;
-                }
-            }
+            self.drop_clone(start.tag)?;
         }
         Ok(())
     }
 
-    /// The current solution with its sigmas (None before initialisation).
+    /// The current solution with its sigmas (None before initialisation). Observations pushed but not yet
+    /// applied ([`Navigator::end_epoch`]) are not in it.
     pub fn solution(&self) -> Option<Solution> {
         let mech = self.mech.as_ref()?;
         let kf = self.kf.as_ref()?;
@@ -1151,7 +1399,7 @@ impl Navigator {
                 .map(|(o, _)| {
                     let b = p.fixed_view::<3, 3>(o, o).into_owned();
                     let n = c_en * b * c_en.transpose();
-                    Vector3::new(n[(0, 0)].sqrt(), n[(1, 1)].sqrt(), n[(2, 2)].sqrt())
+                    Vector3::new(n[(0, 0)].max(0.0).sqrt(), n[(1, 1)].max(0.0).sqrt(), n[(2, 2)].max(0.0).sqrt())
                 })
                 .unwrap_or_default()
         };
@@ -1165,12 +1413,114 @@ impl Navigator {
             gyro_bias_radps: self.comp.gyro_bias_radps,
             accel_bias_mps2: self.comp.accel_bias_mps2,
             gyro_z_column: Vector3::new(m[(0, 2)], m[(1, 2)], m[(2, 2)]),
+            aux: AuxSummary {
+                lever_arm_b_m: self.aux.lever_arm_b_m,
+                odometer_scale: self.aux.odometer_scale,
+                time_offset_s: self.aux.time_offset_s,
+            },
         })
     }
 
-    /// 1-sigma north/east/down of the IMU position, m (the attitude's contribution at the antenna, through
-    /// the lever arm, is below 1 mm for lever arms under a metre and left out).
+    /// 1-sigma north/east/down of the IMU position, m.
     pub fn position_sigma_ned_m(&self) -> Option<Vector3<f64>> {
         self.solution().map(|s| s.sigma_pos_ned_m)
     }
+
+    /// Push one observation and end the epoch at once (for callers with one observation per epoch); returns
+    /// whether it was used.
+    fn push_alone(&mut self, obs: Observation) -> Result<bool, NavError> {
+        let kind = obs.kind();
+        self.push(obs)?;
+        Ok(self.end_epoch()?.used(kind))
+    }
+
+    /// A GNSS position fix alone at this epoch ([`Navigator::push`] + [`Navigator::end_epoch`]).
+    pub fn gnss_position(&mut self, fix: &GnssFix) -> Result<bool, NavError> {
+        self.push_alone(Observation::Position(*fix))
+    }
+
+    /// A GNSS velocity alone at this epoch.
+    pub fn gnss_velocity(
+        &mut self,
+        time: GpsTime,
+        vel_ned_mps: &Vector3<f64>,
+        sigma_ned_mps: &Vector3<f64>,
+    ) -> Result<bool, NavError> {
+        self.push_alone(Observation::Velocity { time, vel_ned_mps: *vel_ned_mps, sigma_ned_mps: *sigma_ned_mps })
+    }
+
+    /// A wheel speed alone at this epoch.
+    pub fn wheel_speed(&mut self, w: &OdometerSpeed) -> Result<bool, NavError> {
+        self.push_alone(Observation::Wheel(*w))
+    }
+
+    /// The non-holonomic constraint alone at this epoch.
+    pub fn nhc(&mut self) -> Result<bool, NavError> {
+        let Some(time) = self.state().map(|s| s.time) else { return Ok(false) };
+        self.push_alone(Observation::Nhc { time })
+    }
+
+    /// A carrier-phase epoch alone at this epoch.
+    pub fn carrier_epoch(&mut self, obs: Arc<ObsEpoch>, select: Option<&[SvId]>) -> Result<bool, NavError> {
+        self.push_alone(Observation::Carrier { obs, select: select.map(<[SvId]>::to_vec) })
+    }
+}
+
+/// Check a fix's values: finite, a latitude within +-90 deg, a height between -10 km and 10 000 km,
+/// positive sigmas.
+fn check_fix(fix: &GnssFix) -> Result<(), NavError> {
+    let bad = |field: &'static str, value: f64, reason: &'static str| NavError::BadMeasurement {
+        what: "GNSS position",
+        time: fix.time,
+        field,
+        value,
+        reason,
+    };
+    for (field, v) in
+        [("latitude", fix.position.lat_rad), ("longitude", fix.position.lon_rad), ("height", fix.position.height_m)]
+    {
+        if !v.is_finite() {
+            return Err(bad(field, v, "not finite"));
+        }
+    }
+    if fix.position.lat_rad.abs() > std::f64::consts::FRAC_PI_2 {
+        return Err(bad("latitude", fix.position.lat_rad, "beyond +-90 deg"));
+    }
+    if fix.position.lon_rad.abs() > 2.0 * std::f64::consts::PI {
+        return Err(bad("longitude", fix.position.lon_rad, "beyond +-360 deg"));
+    }
+    if !(-1.0e4..=1.0e7).contains(&fix.position.height_m) {
+        return Err(bad("height", fix.position.height_m, "not between -10 km and 10 000 km"));
+    }
+    for v in fix.sigma_ned_m.iter() {
+        if !v.is_finite() || *v <= 0.0 {
+            return Err(bad("sigma", *v, "a position sigma must be finite and positive"));
+        }
+    }
+    Ok(())
+}
+
+/// Whether the innovations of a run of rejected fixes (NED, m) are one offset rather than noise: each
+/// component's spread about the mean is within three sigmas of the fix, or a quarter of the offset.
+fn consistent_offset(innovations: &[Vector3<f64>], sigma_ned_m: &Vector3<f64>) -> bool {
+    let n = innovations.len();
+    if n < 3 {
+        return false;
+    }
+    let mean = innovations.iter().sum::<Vector3<f64>>() / n as f64;
+    (0..3).all(|k| {
+        let var = innovations.iter().map(|v| (v[k] - mean[k]).powi(2)).sum::<f64>() / (n - 1) as f64;
+        var.sqrt() <= (3.0 * sigma_ned_m[k]).max(0.25 * mean.norm())
+    })
+}
+
+/// The covariance of a filter with its blocks in a new order (every id of `order` must be in the layout).
+fn reorder(kf: &ErrorStateFilter, order: &[BlockId]) -> Result<DMatrix<f64>, NavError> {
+    let mut idx = Vec::with_capacity(kf.dim());
+    for id in order {
+        let (o, d) = kf.layout().range(*id).ok_or(ins_kf::Error::UnknownBlock { block: *id })?;
+        idx.extend(o..o + d);
+    }
+    let p = kf.covariance();
+    Ok(DMatrix::from_fn(idx.len(), idx.len(), |i, j| p[(idx[i], idx[j])]))
 }

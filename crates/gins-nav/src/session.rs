@@ -9,7 +9,7 @@ use ins_core::{GpsTime, ImuSample};
 use nalgebra::Vector3;
 
 use crate::input::{GnssFix, OdometerSpeed, ReferencePoint, VelocityFix};
-use crate::nav::{NavError, Navigator};
+use crate::nav::{NavError, Navigator, Observation, Outcome};
 
 /// Which physical point a reference trajectory describes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -128,9 +128,13 @@ pub struct RunLog {
 
 impl RunLog {
     fn note(&mut self, e: &NavError) {
+        self.note_text(&e.to_string());
+    }
+
+    fn note_text(&mut self, why: &str) {
         self.measurement_errors += 1;
         if self.first_messages.len() < 10 {
-            self.first_messages.push(e.to_string());
+            self.first_messages.push(why.to_string());
         }
     }
 }
@@ -222,21 +226,19 @@ impl Session {
             };
             self.advance_imu_to(rec, t)?;
             let at_epoch = self.nav.imu_time() == Some(t);
-            // Every stream's events at this time, in a fixed order: position, velocity, carrier, wheel.
+            // Every stream's events at this time are pushed, then applied together in the navigator's
+            // canonical order (the order of the pushes does not matter).
             let mut fix_epoch = false;
+            let mut obs: Vec<Observation> = Vec::new();
             while let Some(f) = fixes.get(self.fix_i).filter(|f| f.time == t) {
                 self.fix_i += 1;
                 fix_epoch = true;
                 if policy.positions && at_epoch {
-                    if let Err(e) = self.nav.gnss_position(f) {
-                        self.log.note(&e);
-                    }
+                    obs.push(Observation::Position(*f));
                 }
                 if policy.velocities && at_epoch {
                     if let (Some(v), Some(s)) = (f.vel_ned_mps, f.sigma_vel_ned_mps) {
-                        if let Err(e) = self.nav.gnss_velocity(t, &v, &s) {
-                            self.log.note(&e);
-                        }
+                        obs.push(Observation::Velocity { time: t, vel_ned_mps: v, sigma_ned_mps: s });
                     }
                 }
             }
@@ -244,38 +246,37 @@ impl Session {
                 self.vel_i += 1;
                 if policy.velocities && at_epoch {
                     let s = Vector3::repeat(rec.velocity_sigma_mps);
-                    if let Err(e) = self.nav.gnss_velocity(t, &v.vel_ned_mps, &s) {
-                        self.log.note(&e);
-                    }
+                    obs.push(Observation::Velocity { time: t, vel_ned_mps: v.vel_ned_mps, sigma_ned_mps: s });
                 }
             }
             while let Some(c) = rec.carrier.get(self.car_i).filter(|c| c.time == t) {
                 self.car_i += 1;
                 match (&policy.carrier, at_epoch) {
-                    (Some(sel), true) => {
-                        if let Err(e) = self.nav.carrier_epoch(c.clone(), sel.as_deref()) {
-                            self.log.note(&e);
-                        }
-                    }
-                    _ => {
-                        let _ = self.nav.end_carrier();
-                    }
+                    (Some(sel), true) => obs.push(Observation::Carrier { obs: c.clone(), select: sel.clone() }),
+                    _ => self.nav.end_carrier()?,
                 }
             }
             while let Some(w) = rec.wheel.get(self.wheel_i).filter(|w| w.time == t) {
                 self.wheel_i += 1;
                 if policy.wheel && at_epoch {
-                    if let Err(e) = self.nav.wheel_speed(w) {
-                        self.log.note(&e);
-                    }
+                    obs.push(Observation::Wheel(*w));
+                }
+            }
+            if fix_epoch && policy.nhc && at_epoch {
+                obs.push(Observation::Nhc { time: t });
+            }
+            for o in obs {
+                if let Err(e) = self.nav.push(o) {
+                    self.log.note(&e);
+                }
+            }
+            let report = self.nav.end_epoch()?;
+            for (_, o) in &report.outcomes {
+                if let Outcome::Refused(why) = o {
+                    self.log.note_text(why);
                 }
             }
             if fix_epoch {
-                if policy.nhc && at_epoch {
-                    if let Err(e) = self.nav.nhc() {
-                        self.log.note(&e);
-                    }
-                }
                 on_epoch(&self.nav, t);
             }
         }

@@ -1,0 +1,355 @@
+//! The navigator's settings, in SI units.
+
+use gnss_obs::tdcp::{PhaseSign, SatStateEpoch, TdcpConfig};
+use ins_kf::{ErrorModel, FilterConfig, Gate, StateSet};
+use nalgebra::Vector3;
+
+use crate::NavError;
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+
+/// IMU noise and error model, in SI units (the same white noise on each axis: the filter's attitude and
+/// velocity states are resolved in ECEF, where body-axis noise mixes).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImuNoise {
+    /// Gyro angle random walk, rad/sqrt(s).
+    pub gyro_arw_rad_per_sqrt_s: f64,
+    /// Accelerometer velocity random walk, (m/s)/sqrt(s).
+    pub accel_vrw_mps_per_sqrt_s: f64,
+    /// Gyro bias model (rad/s): turn-on sigma as prior, instability as its driving noise.
+    pub gyro_bias: ErrorModel,
+    /// Accelerometer bias model (m/s^2).
+    pub accel_bias: ErrorModel,
+    /// Gyro z-column (z scale, x/y into z) model, dimensionless.
+    pub gyro_z_column: ErrorModel,
+}
+
+impl ImuNoise {
+    /// The SiIMU01 of the paper's Table 2: ARW 0.3 deg/sqrt(h) (Table 5, "based on raw data collected"; the
+    /// data sheet says 1), VRW 1 m/s/sqrt(h), gyro bias 100 deg/h turn-on with 5 deg/h instability,
+    /// accelerometer 10 mg turn-on (0.1 m/s^2) with 0.5 mg instability, z-column 1500 ppm scale / 1 mrad
+    /// misalignment. The turn-on biases are random walks whose PSD is that of the instability as a 300 s
+    /// Gauss-Markov process (`2 sigma^2 / tau`; the paper gives no correlation time): a decaying Gauss-Markov
+    /// model would forget the turn-on variance it cannot observe yet.
+    pub fn siimu01() -> Self {
+        Self {
+            gyro_arw_rad_per_sqrt_s: 0.3 * DEG / 60.0,
+            accel_vrw_mps_per_sqrt_s: 1.0 / 60.0,
+            gyro_bias: ErrorModel::random_walk(100.0 * DEG / 3600.0, 2.0 * (5.0 * DEG / 3600.0f64).powi(2) / 300.0),
+            accel_bias: ErrorModel::random_walk(0.1, 2.0 * (0.5e-3 * 9.80665f64).powi(2) / 300.0),
+            gyro_z_column: ErrorModel::random_constant(1.5e-3),
+        }
+    }
+}
+
+/// How the heading is first obtained.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum HeadingInit {
+    /// From the GNSS track once the horizontal speed exceeds `min_speed_mps`: the GNSS velocity where the
+    /// receiver gives one, else the velocity between successive position fixes. Heading sigma after
+    /// initialisation: `sigma_rad`.
+    GnssVelocity {
+        /// Speed threshold, m/s.
+        min_speed_mps: f64,
+        /// Heading sigma at initialisation, rad.
+        sigma_rad: f64,
+    },
+    /// A given heading with a given sigma (the filter pulls it in from motion; while aligning, a heading
+    /// that the GNSS track contradicts for the whole validation window is re-seeded from the track, so even
+    /// a heading 180 deg off is recovered).
+    Given {
+        /// Initial heading, rad.
+        heading_rad: f64,
+        /// Its sigma, rad.
+        sigma_rad: f64,
+    },
+}
+
+/// Which states are estimated during alignment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AlignmentMode {
+    /// The paper's procedure: 9 states until the heading is validated, then the full set.
+    NineFirst,
+    /// Every state of the full set from the start.
+    AllStates,
+}
+
+/// A known initial state: what a user knows at the start of a recording (each part optional, each with its
+/// sigma). Position always comes from the first GNSS fix.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct InitialState {
+    /// Initial velocity of the IMU, NED, m/s, and its 1-sigma per axis, m/s.
+    pub velocity_ned_mps: Option<(Vector3<f64>, f64)>,
+    /// Initial attitude (roll, pitch, heading of the body frame, rad) and its 1-sigma (roll, pitch, heading),
+    /// rad. With it the heading is known from the start.
+    pub attitude: Option<(ins_core::Euler, Vector3<f64>)>,
+    /// Initial gyro bias estimate, body, rad/s (compensated from the first sample).
+    pub gyro_bias_radps: Vector3<f64>,
+    /// Initial accelerometer bias estimate, body, m/s^2.
+    pub accel_bias_mps2: Vector3<f64>,
+}
+
+/// How measurements that disagree with the prediction are treated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobustConfig {
+    /// IGG-III weighting of every update ([`Gate::Robust`]): full weight up to `downweight_from` sigmas per
+    /// degree of freedom, less weight up to `reject_from`, rejected beyond.
+    pub downweight_from: f64,
+    /// See `downweight_from`.
+    pub reject_from: f64,
+    /// Position fixes rejected without a break for this long, whose innovations agree with each other (a
+    /// consistent offset, not noise), are a real change of the GNSS solution (a receiver re-converging):
+    /// the position is re-anchored to the fixes, s. Shorter fault runs are bridged: while fixes are
+    /// rejected, the change between consecutive rejected fixes still constrains the position change (a
+    /// constant fix bias cancels in it).
+    pub fault_window_s: f64,
+    /// Estimate a scale of the fixes' reported sigmas from the innovations (variance-component estimation
+    /// over a window of fixes, never below 1): receivers' sigmas are rarely calibrated.
+    pub adapt_fix_sigma: bool,
+}
+
+impl Default for RobustConfig {
+    fn default() -> Self {
+        Self { downweight_from: 2.5, reject_from: 8.0, fault_window_s: 30.0, adapt_fix_sigma: false }
+    }
+}
+
+impl RobustConfig {
+    /// The filter gate these settings make.
+    pub fn gate(&self) -> Gate {
+        Gate::Robust { downweight_from: self.downweight_from, reject_from: self.reject_from }
+    }
+}
+
+/// Navigator settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NavConfig {
+    /// IMU error model.
+    pub imu: ImuNoise,
+    /// The state set once navigating.
+    pub state_set: StateSet,
+    /// Estimate an odometer scale-factor state (with wheel speed): its model.
+    pub odometer_scale: Option<ErrorModel>,
+    /// Estimate the antenna lever arm: its model (m).
+    pub lever_arm_state: Option<ErrorModel>,
+    /// Estimate the full gyro scale-factor and misalignment matrix (9 elements): its model (dimensionless).
+    pub gyro_matrix_state: Option<ErrorModel>,
+    /// Estimate the full accelerometer scale-factor and misalignment matrix (9 elements).
+    pub accel_matrix_state: Option<ErrorModel>,
+    /// Alignment procedure.
+    pub alignment: AlignmentMode,
+    /// How heading is first obtained.
+    pub heading: HeadingInit,
+    /// What is known at the start besides the first fix.
+    pub initial: InitialState,
+    /// GNSS antenna lever arm, body FRD, IMU to antenna phase centre, m.
+    pub antenna_lever_b_m: Vector3<f64>,
+    /// Wheel contact point lever arm, body FRD, m.
+    pub wheel_lever_b_m: Vector3<f64>,
+    /// Robust weighting and fault handling.
+    pub robust: RobustConfig,
+    /// Floor on each GNSS position sigma, m.
+    pub position_sigma_floor_m: f64,
+    /// Scale applied to the fixes' reported sigmas.
+    pub position_sigma_scale: f64,
+    /// Use GNSS velocity as a measurement too (not only for heading).
+    pub use_gnss_velocity: bool,
+    /// GNSS velocity sigma floor, m/s.
+    pub velocity_sigma_floor_mps: f64,
+    /// Non-holonomic constraint sigma, m/s (lateral and vertical).
+    pub nhc_sigma_mps: f64,
+    /// Zero-velocity update sigma (m/s) if used while the IMU says the vehicle is at rest.
+    pub zupt_sigma_mps: Option<f64>,
+    /// Wheel speed sigma, m/s.
+    pub wheel_sigma_mps: f64,
+    /// Carrier-phase double-difference settings (`clone_id` and `selected` are set per interval).
+    pub dd: TdcpConfig,
+    /// Longest interval a double difference spans, s.
+    pub dd_max_interval_s: f64,
+    /// Heading agreement for validation and time to steady state, rad (paper: 2 deg).
+    pub heading_tolerance_rad: f64,
+    /// Consecutive epochs for validation (paper: 10).
+    pub validation_epochs: usize,
+    /// While aligning: re-seed the heading from the track when the median disagreement over the
+    /// validation window exceeds this, rad.
+    pub reseed_heading_rad: f64,
+    /// Minimum speed for a GNSS track to be compared with the heading, m/s.
+    pub track_min_speed_mps: f64,
+    /// Longest IMU gap bridged by holding the last rates, s. Longer gaps re-initialise the navigator from
+    /// the next fix (keeping attitude and IMU calibration), counted and marked in the solution.
+    pub max_gap_s: f64,
+    /// Filter settings.
+    pub filter: FilterConfig,
+    /// At-rest detector: gyro magnitude (bias removed) below this, rad/s, over the detection window.
+    pub static_gyro_radps: f64,
+    /// At-rest detector: specific-force standard deviation below this, m/s^2.
+    pub static_accel_std_mps2: f64,
+    /// At-rest detector window, s.
+    pub static_window_s: f64,
+}
+
+impl NavConfig {
+    /// The SiIMU01 ([`ImuNoise::siimu01`]) with the algorithm defaults of [`NavConfig::new`].
+    pub fn siimu01() -> Self {
+        Self::new(ImuNoise::siimu01())
+    }
+
+    /// An IMU's noise model with the navigator's algorithm defaults: 18 states, the paper's alignment (9
+    /// states until the heading is validated over 10 epochs within 2 deg), heading from the GNSS track above
+    /// 3 m/s, robust weighting, ZUPT at rest, zero lever arms. Set the lever arms and the measurement sigmas
+    /// of your sensors.
+    pub fn new(imu: ImuNoise) -> Self {
+        Self {
+            imu,
+            state_set: StateSet::ZColumn18,
+            odometer_scale: None,
+            lever_arm_state: None,
+            gyro_matrix_state: None,
+            accel_matrix_state: None,
+            alignment: AlignmentMode::NineFirst,
+            heading: HeadingInit::GnssVelocity { min_speed_mps: 3.0, sigma_rad: 5.0 * DEG },
+            initial: InitialState::default(),
+            antenna_lever_b_m: Vector3::zeros(),
+            wheel_lever_b_m: Vector3::zeros(),
+            robust: RobustConfig::default(),
+            position_sigma_floor_m: 0.01,
+            position_sigma_scale: 1.0,
+            use_gnss_velocity: false,
+            velocity_sigma_floor_mps: 0.03,
+            nhc_sigma_mps: 0.1,
+            zupt_sigma_mps: Some(0.02),
+            wheel_sigma_mps: 0.05,
+            dd: TdcpConfig::new(PhaseSign::SameAsRange, SatStateEpoch::TransmitTimeTransmitFrame),
+            dd_max_interval_s: 2.5,
+            heading_tolerance_rad: 2.0 * DEG,
+            validation_epochs: 10,
+            reseed_heading_rad: 6.0 * DEG,
+            track_min_speed_mps: 3.0,
+            max_gap_s: 0.5,
+            filter: FilterConfig::default(),
+            static_gyro_radps: 3.0 * DEG,
+            static_accel_std_mps2: 0.3,
+            static_window_s: 1.0,
+        }
+    }
+
+    /// Check every value: finite, positive where a sigma or a time, physical where a length.
+    pub fn validate(&self) -> Result<(), NavError> {
+        let bad =
+            |field: &'static str, value: f64, reason: &'static str| Err(NavError::Config { field, value, reason });
+        for (field, v) in [
+            ("position_sigma_floor_m", self.position_sigma_floor_m),
+            ("position_sigma_scale", self.position_sigma_scale),
+            ("velocity_sigma_floor_mps", self.velocity_sigma_floor_mps),
+            ("wheel_sigma_mps", self.wheel_sigma_mps),
+            ("nhc_sigma_mps", self.nhc_sigma_mps),
+            ("heading_tolerance_rad", self.heading_tolerance_rad),
+            ("reseed_heading_rad", self.reseed_heading_rad),
+            ("track_min_speed_mps", self.track_min_speed_mps),
+            ("static_window_s", self.static_window_s),
+            ("static_gyro_radps", self.static_gyro_radps),
+            ("static_accel_std_mps2", self.static_accel_std_mps2),
+            ("dd_max_interval_s", self.dd_max_interval_s),
+            ("robust.fault_window_s", self.robust.fault_window_s),
+        ] {
+            if !v.is_finite() || v <= 0.0 {
+                return bad(field, v, "must be finite and positive");
+            }
+        }
+        if let Some(z) = self.zupt_sigma_mps {
+            if !z.is_finite() || z <= 0.0 {
+                return bad("zupt_sigma_mps", z, "must be finite and positive");
+            }
+        }
+        if !self.max_gap_s.is_finite() || self.max_gap_s < 0.0 || self.max_gap_s > ins_core::MAX_SAMPLE_INTERVAL_S {
+            return bad("max_gap_s", self.max_gap_s, "must be between 0 and 1 s (longer gaps re-initialise)");
+        }
+        for (field, l) in [("antenna_lever_b_m", self.antenna_lever_b_m), ("wheel_lever_b_m", self.wheel_lever_b_m)] {
+            for v in l.iter() {
+                if !v.is_finite() || v.abs() > MAX_LEVER_ARM_M {
+                    return bad(field, *v, "a lever arm component must be finite and within 100 m");
+                }
+            }
+        }
+        let k = self.robust;
+        if !(k.downweight_from.is_finite() && k.downweight_from > 0.0 && k.reject_from > k.downweight_from) {
+            return bad("robust.reject_from", k.reject_from, "need 0 < downweight_from < reject_from");
+        }
+        let n = &self.imu;
+        let v = n.gyro_arw_rad_per_sqrt_s;
+        if !v.is_finite() || v <= 0.0 || v > MAX_ARW_RAD_PER_SQRT_S {
+            return bad("imu.gyro_arw_rad_per_sqrt_s", v, "must be positive and below 100 deg/sqrt(h)");
+        }
+        let v = n.accel_vrw_mps_per_sqrt_s;
+        if !v.is_finite() || v <= 0.0 || v > MAX_VRW_MPS_PER_SQRT_S {
+            return bad("imu.accel_vrw_mps_per_sqrt_s", v, "must be positive and below 60 (m/s)/sqrt(h)");
+        }
+        if n.gyro_bias.sigma > MAX_GYRO_BIAS_RADPS {
+            return bad("imu.gyro_bias.sigma", n.gyro_bias.sigma, "over 10 deg/s: no IMU class has that");
+        }
+        if n.accel_bias.sigma > MAX_ACCEL_BIAS_MPS2 {
+            return bad("imu.accel_bias.sigma", n.accel_bias.sigma, "over 2 m/s^2: no IMU class has that");
+        }
+        let (value, sigma_rad) = match self.heading {
+            HeadingInit::Given { heading_rad, sigma_rad } => (heading_rad, sigma_rad),
+            HeadingInit::GnssVelocity { min_speed_mps, sigma_rad } => (min_speed_mps, sigma_rad),
+        };
+        if !(value.is_finite() && sigma_rad.is_finite() && sigma_rad > 0.0) {
+            return bad(
+                "heading",
+                sigma_rad,
+                "heading (or speed threshold) and its sigma must be finite, the sigma positive",
+            );
+        }
+        if let HeadingInit::GnssVelocity { min_speed_mps, .. } = self.heading {
+            if min_speed_mps <= 0.0 {
+                return bad("heading.min_speed_mps", min_speed_mps, "must be positive");
+            }
+        }
+        let i = &self.initial;
+        for v in i.gyro_bias_radps.iter() {
+            if !v.is_finite() || v.abs() > MAX_GYRO_BIAS_RADPS {
+                return bad("initial.gyro_bias_radps", *v, "must be finite and within 10 deg/s");
+            }
+        }
+        for v in i.accel_bias_mps2.iter() {
+            if !v.is_finite() || v.abs() > MAX_ACCEL_BIAS_MPS2 {
+                return bad("initial.accel_bias_mps2", *v, "must be finite and within 2 m/s^2");
+            }
+        }
+        if let Some((v, s)) = i.velocity_ned_mps {
+            for x in v.iter() {
+                if !x.is_finite() || x.abs() > 2000.0 {
+                    return bad("initial.velocity_ned_mps", *x, "must be finite and within 2 km/s");
+                }
+            }
+            if !s.is_finite() || s <= 0.0 {
+                return bad("initial.velocity_sigma_mps", s, "must be finite and positive");
+            }
+        }
+        if let Some((e, s)) = i.attitude {
+            for x in [e.roll_rad, e.pitch_rad, e.heading_rad] {
+                if !x.is_finite() {
+                    return bad("initial.attitude", x, "must be finite");
+                }
+            }
+            for x in s.iter() {
+                if !x.is_finite() || *x <= 0.0 {
+                    return bad("initial.attitude_sigma_rad", *x, "must be finite and positive");
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The longest lever arm component accepted, m (a vehicle is not 100 m long).
+pub const MAX_LEVER_ARM_M: f64 = 100.0;
+/// The largest angle random walk accepted, rad/sqrt(s) (100 deg/sqrt(h): worse than any MEMS gyro sold).
+pub const MAX_ARW_RAD_PER_SQRT_S: f64 = 100.0 * DEG / 60.0;
+/// The largest velocity random walk accepted, (m/s)/sqrt(s) (60 (m/s)/sqrt(h)).
+pub const MAX_VRW_MPS_PER_SQRT_S: f64 = 1.0;
+/// The largest gyro bias sigma accepted, rad/s (10 deg/s).
+pub const MAX_GYRO_BIAS_RADPS: f64 = 10.0 * DEG;
+/// The largest accelerometer bias sigma accepted, m/s^2 (about 0.2 g).
+pub const MAX_ACCEL_BIAS_MPS2: f64 = 2.0;
