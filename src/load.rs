@@ -3,8 +3,8 @@
 
 use std::sync::Arc;
 
+use gnss_obs::PhaseSign;
 use gnss_obs::tdcp::{ObsEpoch, SatObs, SatStateEpoch};
-use gnss_obs::{PhaseSign, SvId};
 use ins_core::GpsTime;
 use ins_kf::{ErrorModel, StateSet as KfStateSet};
 
@@ -99,7 +99,7 @@ pub fn carrier_epochs(raw: &[io::kingston::ObsEpoch]) -> Vec<Arc<ObsEpoch>> {
                     .sats
                     .iter()
                     .map(|s| SatObs {
-                        sv: SvId(s.sv as u16),
+                        sv: s.sv,
                         phase_cycles: s.adr_l1_cycles,
                         phase_sigma_cycles: s.sigma_adr_l1_cycles.max(1e-3),
                         wavelength_m: L1_WAVELENGTH_M,

@@ -427,7 +427,7 @@ fn kingston_raw_obs_groups_epochs_and_keeps_missing_corrections() {
     let e = kingston::read_raw_obs(&p).unwrap();
     assert_eq!(e.len(), 2);
     assert_eq!(e[0].sats.len(), 2);
-    assert_eq!(e[0].sats[1].sv, 31);
+    assert_eq!(e[0].sats[1].sv, gnss_obs::SvId::gps(31).expect("PRN 31"));
     assert_eq!(e[0].sats[0].iono_corr_m, None);
     assert_eq!(e[0].sats[1].iono_corr_m, Some(-5.98));
     assert_relative_eq!(e[0].sats[0].carrier_phase_l1_cycles(), 123184717.07);

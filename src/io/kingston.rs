@@ -210,8 +210,8 @@ pub fn read_obd_speed(path: &Path, gps_week: u32) -> Result<Vec<WheelSpeed>, Err
 /// One satellite's observations at one epoch (`gps_raw_obs_1hz.csv`), SI except the carrier phases (cycles).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SatObservation {
-    /// GPS PRN.
-    pub sv: u8,
+    /// The satellite (the `sv_no` column: a GPS PRN; the recording is GPS only).
+    pub sv: gnss_obs::SvId,
     /// C/A code pseudorange, m.
     pub pseudorange_c1_m: f64,
     /// Its standard deviation, m.
@@ -287,13 +287,12 @@ pub fn read_raw_obs(path: &Path) -> Result<Vec<ObsEpoch>, Error> {
     let rows = table(path, &OBS_COLS, |l| {
         let week = l.whole(1, "gps_week", super::MAX_GPS_WEEK)?;
         let time = sow_time(l, week)?;
-        let sv = l.whole(2, "sv_no", 255)?;
-        if sv == 0 {
-            return Err(l.parse_error("sv_no", l.fields[2], "PRN 0"));
-        }
+        let sv = l.whole(2, "sv_no", u32::from(gnss_obs::SvId::MAX_PRN))?;
+        let sv = gnss_obs::SvId::gps(sv as u8)
+            .map_err(|_| l.parse_error("sv_no", l.fields[2], "not a GPS PRN (1 to 99)"))?;
         let f = |i: usize| l.f64(i, OBS_COLS[i]);
         let o = SatObservation {
-            sv: sv as u8,
+            sv,
             pseudorange_c1_m: f(3)?,
             sigma_c1_m: f(4)?,
             pseudorange_p2_m: f(5)?,

@@ -30,7 +30,7 @@ fn setup(n: usize) -> (ObsEpoch, ObsEpoch, NavState, NavState) {
             .iter()
             .enumerate()
             .map(|(i, s)| SatObs {
-                sv: SvId(i as u16 + 1),
+                sv: SvId::gps(i as u8 + 1).expect("PRN 1 to 8"),
                 phase_cycles: -geometric_range(
                     s,
                     &Vector3::zeros(),

@@ -20,7 +20,7 @@
 //! [`crate::tdcp`]); a time difference has variance `sigma(t1)^2 + sigma(t2)^2`.
 //!
 //! Screening, every exclusion recorded ([`Exclusion`]): satellites not tracked at both epochs, not in
-//! [`TdcpConfig::selected`], with a lock reset ([`lock_continuous`](crate::tdcp::lock_continuous)) or below the elevation mask are left
+//! [`TdcpConfig::selected`], of another system ([`TdcpConfig::systems`]), with a lock reset ([`lock_continuous`](crate::lock_continuous)) or below the elevation mask are left
 //! out before the solve; after it, the satellite with the largest normalised residual
 //! `|v_j| / (sigma_j sqrt(1 - h_jj))` (`h_jj` the leverage) is excluded while that exceeds
 //! [`DisplacementOptions::outlier_sigmas`] and `|v_j|` exceeds [`DisplacementOptions::outlier_floor_m`],
@@ -65,7 +65,7 @@
 //!     time: t,
 //!     sats: sats.iter().enumerate().map(|(i, s)| {
 //!         let rho = geometric_range(s, &Vector3::zeros(), r, SatStateEpoch::TransmitTimeReceiveFrame).range_m;
-//!         SatObs { sv: SvId(i as u16 + 1), phase_cycles: -(rho + clock_m) / lambda_m + 1e4, phase_sigma_cycles: 0.01,
+//!         SatObs { sv: SvId::gps(i as u8 + 1).expect("PRN 1 to 6"), phase_cycles: -(rho + clock_m) / lambda_m + 1e4, phase_sigma_cycles: 0.01,
 //!                  wavelength_m: lambda_m, cn0_dbhz: 45.0, lock_time_s: lock_s,
 //!                  sat_pos_e_m: *s, sat_vel_e_mps: Vector3::zeros(), sat_clock_s: 0.0 }
 //!     }).collect(),
@@ -84,9 +84,8 @@ use nalgebra::{DVector, Matrix3, Matrix4, Vector3, Vector4};
 
 use crate::SPEED_OF_LIGHT_MPS as C;
 use crate::error::{Error, finite, finite3, positive};
-use crate::tdcp::{
-    Exclusion, ExclusionReason, ObsEpoch, SatObs, SvId, TdcpConfig, check_epoch, geometric_range, screened_pairs,
-};
+use crate::sat::{Exclusion, ExclusionReason, SvId, geometric_range};
+use crate::tdcp::{ObsEpoch, SatObs, TdcpConfig, check_epoch, screened_pairs};
 
 /// Settings of the displacement solve beyond the shared [`TdcpConfig`] (phase sign, satellite-state
 /// convention, elevation mask, sigma floor, lock tolerance, satellite selection).

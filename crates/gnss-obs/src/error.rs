@@ -1,6 +1,6 @@
 //! The crate's error type.
 
-use crate::tdcp::{Exclusion, SvId};
+use crate::sat::{Exclusion, SvId};
 
 /// Everything that can go wrong building a measurement. Nothing is applied when an error is returned.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -34,7 +34,7 @@ pub enum Error {
     },
     /// A tracked satellite is below the geometric horizon of the receiver: the satellite position, the
     /// receiver position or the satellite identity is wrong.
-    #[error("satellite {sv:?} is below the horizon (elevation {elevation_rad} rad)")]
+    #[error("satellite {sv} is below the horizon (elevation {elevation_rad} rad)")]
     BelowHorizon {
         /// The satellite.
         sv: SvId,
@@ -42,7 +42,7 @@ pub enum Error {
         elevation_rad: f64,
     },
     /// The same satellite appears twice in one epoch.
-    #[error("satellite {sv:?} appears twice in one epoch")]
+    #[error("satellite {sv} appears twice in one epoch")]
     DuplicateSatellite {
         /// The satellite.
         sv: SvId,
@@ -54,6 +54,15 @@ pub enum Error {
         usable: usize,
         /// The satellites excluded, with the reasons.
         excluded: Vec<Exclusion>,
+    },
+    /// A satellite identifier that is not one: an unknown system letter, a satellite number outside 1 to 99,
+    /// or text that is not `G05`-like.
+    #[error("invalid satellite identifier {id:?}: {reason}")]
+    InvalidSatellite {
+        /// The identifier as given (text, or system letter and number).
+        id: String,
+        /// What is wrong with it.
+        reason: &'static str,
     },
     /// The navigation state's time does not match the observation epoch.
     #[error("navigation state at {nav_sow_s} s of week, observations at {obs_sow_s} s of week")]

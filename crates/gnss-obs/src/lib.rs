@@ -29,7 +29,9 @@
 //! - [`GnssPosition`], [`GnssVelocity`] (with the lever-arm rotation term).
 //! - [`WheelSpeed`] (odometer along-track speed), [`Nhc`], [`Zupt`], [`Zaru`].
 //! - [`tdcp`]: time-differenced carrier-phase double differences, cycle-slip screening and satellite
-//!   selection.
+//!   selection; [`displacement`]: the receiver displacement from the same observations.
+//! - Satellites: [`SvId`] (system and number, `G05`), [`GnssSystem`], [`Exclusion`], and the shared
+//!   geometry [`geometric_range`], [`elevation_rad`], [`lock_continuous`].
 //!
 //! ## Example
 //! A GNSS fix 1 m north of where the INS thinks its antenna is:
@@ -58,6 +60,7 @@ pub mod displacement;
 mod error;
 mod gnss;
 mod model;
+mod sat;
 pub mod tdcp;
 mod vehicle;
 
@@ -69,9 +72,11 @@ pub use displacement::{
 pub use error::Error;
 pub use gnss::{FixPosition, GnssPosition, GnssVelocity};
 pub use model::{MeasurementModel, ModelContext};
+pub use sat::{
+    Exclusion, ExclusionReason, GnssSystem, Range, SatStateEpoch, SvId, elevation_rad, geometric_range, lock_continuous,
+};
 pub use tdcp::{
-    DoubleDifferences, Exclusion, ExclusionReason, ObsEpoch, PhaseSign, SatObs, SatStateEpoch, SvId, TdcpConfig,
-    double_differences, select_satellites,
+    DoubleDifferences, ObsEpoch, PhaseSign, SatObs, SystemMixing, TdcpConfig, double_differences, select_satellites,
 };
 pub use vehicle::{Nhc, OdometerScaleBlock, WheelSpeed, Zaru, Zupt};
 

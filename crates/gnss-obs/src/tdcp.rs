@@ -61,7 +61,7 @@
 //!     time: nav.time,
 //!     sats: sats.iter().enumerate().map(|(i, s)| {
 //!         let rho = geometric_range(s, &Vector3::zeros(), &nav.pos_e_m, SatStateEpoch::TransmitTimeReceiveFrame).range_m;
-//!         SatObs { sv: SvId(i as u16 + 1), phase_cycles: -(rho + clock_m) / lambda_m, phase_sigma_cycles: 0.01,
+//!         SatObs { sv: SvId::gps(i as u8 + 1).expect("PRN 1 to 3"), phase_cycles: -(rho + clock_m) / lambda_m, phase_sigma_cycles: 0.01,
 //!                  wavelength_m: lambda_m, cn0_dbhz: 45.0 + i as f64, lock_time_s: 100.0 + nav.time.sow_s() - 152143.0,
 //!                  sat_pos_e_m: *s, sat_vel_e_mps: Vector3::zeros(), sat_clock_s: 0.0 }
 //!     }).collect(),
@@ -70,7 +70,7 @@
 //! let (e1, e2) = (epoch(&nav1, 0.0), epoch(&nav2, 30.0));
 //! let cfg = TdcpConfig::new(PhaseSign::OppositeToRange, SatStateEpoch::TransmitTimeReceiveFrame);
 //! let dd = double_differences(&e1, &e2, &nav1, &nav2, &Vector3::zeros(), &cfg)?;
-//! assert_eq!(dd.reference, SvId(3)); // highest C/N0
+//! assert_eq!(dd.reference, SvId::gps(3)?); // highest C/N0
 //! assert_eq!(dd.measurement.innovation.len(), 2);
 //! assert!(dd.measurement.innovation.amax() < 1e-6);
 //! // an INS that missed the motion (still at the t1 position) is 1 m off along the geometry
@@ -80,17 +80,18 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-use ins_core::{GpsTime, NavState, earth, skew};
+use ins_core::{GpsTime, NavState, skew};
 use ins_kf::{BlockId, Measurement};
-use nalgebra::{DMatrix, DVector, Matrix3, RowVector3, Vector3};
+use nalgebra::{DMatrix, DVector, RowVector3, Vector3};
 
 use crate::SPEED_OF_LIGHT_MPS as C;
 use crate::blocks::LeverArmBlock;
 use crate::error::{Error, check_nav, finite, finite3, positive};
-
-/// A satellite identifier (PRN for GPS).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct SvId(pub u16);
+// The satellite types and geometry live in `sat`; these names keep `gnss_obs::tdcp::SvId` and the other
+// paths users already have working.
+pub use crate::sat::{
+    Exclusion, ExclusionReason, GnssSystem, Range, SatStateEpoch, SvId, elevation_rad, geometric_range, lock_continuous,
+};
 
 /// Sign convention of a receiver's carrier-phase output.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -108,20 +109,6 @@ impl PhaseSign {
             PhaseSign::OppositeToRange => -1.0,
         }
     }
-}
-
-/// At which epoch, and in which ECEF frame, satellite positions are given.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SatStateEpoch {
-    /// At signal transmit time, in the ECEF frame of transmit time (NovAtel SATXYZ, ephemeris evaluated at
-    /// the transmit time): the Earth rotation over the light time is applied here.
-    TransmitTimeTransmitFrame,
-    /// At signal transmit time, already rotated into the ECEF frame of receive time (Sagnac applied by the
-    /// producer; the Kingston 2008 `gps_raw_obs` export, found from its pseudorange residuals).
-    TransmitTimeReceiveFrame,
-    /// At the receive time, ECEF of receive time: moved back by `v tau` (the neglected `a tau^2 / 2` is
-    /// about 1.5 mm and cancels in the time difference to well below 0.1 mm), then rotated.
-    ReceiveTime,
 }
 
 /// One satellite's observation at one epoch.
@@ -157,43 +144,23 @@ pub struct ObsEpoch {
     pub sats: Vec<SatObs>,
 }
 
-/// Why a satellite was left out.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[non_exhaustive]
-pub enum ExclusionReason {
-    /// Not observed at both epochs.
-    NotInBothEpochs,
-    /// Not among the satellites chosen by [`TdcpConfig::selected`].
-    NotSelected,
-    /// The lock time did not grow by the interval: the tracking loop lost lock (cycle slip).
-    LockReset {
-        /// Lock time at t1, s.
-        lock1_s: f64,
-        /// Lock time at t2, s.
-        lock2_s: f64,
-    },
-    /// Below the elevation mask at either epoch.
-    BelowMask {
-        /// The lower of the two elevations, rad.
-        elevation_rad: f64,
-    },
-    /// The single time difference is too far from the INS prediction (after removing the median, which
-    /// holds the receiver clock change): a cycle slip, or multipath.
-    Residual {
-        /// Residual (predicted minus measured, median removed), m.
-        residual_m: f64,
-        /// The threshold, m.
-        threshold_m: f64,
-    },
-}
-
-/// A satellite left out and why.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Exclusion {
-    /// The satellite.
-    pub sv: SvId,
-    /// Why.
-    pub reason: ExclusionReason,
+/// Whether satellites of different systems are differenced together.
+///
+/// Each satellite's carrier range is converted to metres with its own wavelength before anything is
+/// differenced, and its ambiguity cancels in its own time difference; the receiver clock offset differs
+/// between systems by an inter-system bias (system time offsets and per-signal receiver delays; for GLONASS
+/// also inter-frequency biases), which is constant over seconds and cancels in the time difference too. So
+/// mixed double differences are valid in metres, *if* the receiver does not steer or jump its clock per
+/// system. That is a receiver property this crate cannot check, hence the default.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum SystemMixing {
+    /// Use one system only: the one with the most satellites that passed the screening (ties: the first in
+    /// [`GnssSystem`] order, GPS first). Every satellite of another system is excluded with
+    /// [`ExclusionReason::OtherSystem`].
+    #[default]
+    SingleSystem,
+    /// Difference satellites of all systems against one reference, in metres (see above).
+    AllSystems,
 }
 
 /// Settings of the double-difference model.
@@ -222,6 +189,8 @@ pub struct TdcpConfig {
     pub lever_arm_block: LeverArmBlock,
     /// If set, only these satellites are used (a partial-coverage scenario, see [`select_satellites`]).
     pub selected: Option<Vec<SvId>>,
+    /// Whether satellites of different systems are differenced together (default: one system).
+    pub systems: SystemMixing,
 }
 
 impl TdcpConfig {
@@ -237,6 +206,7 @@ impl TdcpConfig {
             clone_id: 0,
             lever_arm_block: LeverArmBlock::Fixed,
             selected: None,
+            systems: SystemMixing::SingleSystem,
         }
     }
 
@@ -267,84 +237,6 @@ pub struct DoubleDifferences {
     pub predicted_m: DVector<f64>,
     /// Satellites left out, with reasons.
     pub excluded: Vec<Exclusion>,
-}
-
-/// A range from a satellite to a receiver, with the derivative used in the Jacobians.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Range {
-    /// Geometric range, m.
-    pub range_m: f64,
-    /// Light time, s.
-    pub light_time_s: f64,
-    /// The satellite at transmit time in the receive-time ECEF frame, m.
-    pub sat_e_m: Vector3<f64>,
-    /// Unit line of sight receiver to satellite, ECEF.
-    pub los_e: Vector3<f64>,
-    /// `d range / d receiver position` (1 x 3, includes the light-time dependence).
-    pub d_range_d_rx: RowVector3<f64>,
-}
-
-/// `R3(theta)`: the ECEF coordinates of a fixed inertial point after the Earth has turned by `theta`.
-fn r3(theta: f64) -> Matrix3<f64> {
-    let (s, c) = theta.sin_cos();
-    Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0)
-}
-
-fn r3_dot(theta: f64) -> Matrix3<f64> {
-    let (s, c) = theta.sin_cos();
-    Matrix3::new(-s, c, 0.0, -c, -s, 0.0, 0.0, 0.0, 0.0)
-}
-
-/// The geometric range from a satellite (state as `epoch` says) to a receiver at receive time, with the
-/// Earth rotation during the light time.
-pub fn geometric_range(
-    sat_pos_e_m: &Vector3<f64>,
-    sat_vel_e_mps: &Vector3<f64>,
-    rx_e_m: &Vector3<f64>,
-    epoch: SatStateEpoch,
-) -> Range {
-    let w = earth::OMEGA_IE_RADPS;
-    // s(tau) and ds/dtau
-    let sat = |tau: f64| -> (Vector3<f64>, Vector3<f64>) {
-        match epoch {
-            SatStateEpoch::TransmitTimeReceiveFrame => (*sat_pos_e_m, Vector3::zeros()),
-            SatStateEpoch::TransmitTimeTransmitFrame => (r3(w * tau) * sat_pos_e_m, r3_dot(w * tau) * sat_pos_e_m * w),
-            SatStateEpoch::ReceiveTime => {
-                let p = sat_pos_e_m - sat_vel_e_mps * tau;
-                (r3(w * tau) * p, r3_dot(w * tau) * p * w - r3(w * tau) * sat_vel_e_mps)
-            }
-        }
-    };
-    let mut tau = (sat_pos_e_m - rx_e_m).norm() / C;
-    let (mut s, mut sd) = sat(tau);
-    for _ in 0..10 {
-        let t_new = (s - rx_e_m).norm() / C;
-        let done = (t_new - tau).abs() < 1e-14;
-        tau = t_new;
-        (s, sd) = sat(tau);
-        if done {
-            break;
-        }
-    }
-    let d = s - rx_e_m;
-    let rho = d.norm();
-    let u = d / rho;
-    let k = 1.0 / (1.0 - u.dot(&sd) / C);
-    Range { range_m: rho, light_time_s: tau, sat_e_m: s, los_e: u, d_range_d_rx: -u.transpose() * k }
-}
-
-/// Elevation of a point seen from a receiver (above the ellipsoid normal), rad.
-pub fn elevation_rad(rx_e_m: &Vector3<f64>, target_e_m: &Vector3<f64>) -> f64 {
-    let g = earth::ecef_to_geodetic(rx_e_m);
-    let up = -earth::c_ne(g.lat_rad, g.lon_rad).column(2).into_owned();
-    let u = (target_e_m - rx_e_m).normalize();
-    u.dot(&up).clamp(-1.0, 1.0).asin()
-}
-
-/// Whether the lock time grew by the interval (no loss of lock between the epochs). A receiver that caps its
-/// lock time makes a satellite at the cap look reset: such satellites are excluded, never wrongly accepted.
-pub fn lock_continuous(lock1_s: f64, lock2_s: f64, dt_s: f64, tolerance_s: f64) -> bool {
-    lock2_s + tolerance_s >= lock1_s + dt_s
 }
 
 /// Satellite selection for partial-coverage scenarios: the `k` satellites of highest mean C/N0 that are
@@ -419,7 +311,8 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 /// One satellite seen at both epochs that passed the screening the double differences and the displacement
-/// share: in both epochs, selected, same wavelength, lock continuous, a real satellite range, above the mask.
+/// share: in both epochs, selected, same wavelength, lock continuous, a real satellite range, above the mask,
+/// of the system used ([`SystemMixing`]).
 pub(crate) struct Pair<'a> {
     pub(crate) o1: &'a SatObs,
     pub(crate) o2: &'a SatObs,
@@ -505,6 +398,19 @@ pub(crate) fn screened_pairs<'a>(
             d_phi_m: sign * lam * (o2.phase_cycles - o1.phase_cycles),
             var_m2: sig(o1, el1).powi(2) + sig(o2, el2).powi(2),
         });
+    }
+    if cfg.systems == SystemMixing::SingleSystem {
+        let count = |sys: GnssSystem| out.iter().filter(|p| p.o2.sv.system() == sys).count();
+        // `max_by_key` keeps the last maximum; iterating in reverse makes ties go to the first system
+        if let Some(used) = GnssSystem::ALL.into_iter().rev().max_by_key(|&sys| count(sys)) {
+            out.retain(|p| {
+                let system = p.o2.sv.system();
+                if system != used {
+                    excluded.push(Exclusion { sv: p.o2.sv, reason: ExclusionReason::OtherSystem { system, used } });
+                }
+                system == used
+            });
+        }
     }
     Ok(out)
 }

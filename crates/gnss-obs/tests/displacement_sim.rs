@@ -52,7 +52,7 @@ fn constellation() -> Vec<Sat> {
         for k in 0..4 {
             let id = p * 4 + k + 1;
             v.push(Sat {
-                sv: SvId(id as u16),
+                sv: SvId::gps(id as u8).expect("PRN 1 to 32"),
                 raan: p as f64 * std::f64::consts::TAU / 8.0,
                 u0: k as f64 * std::f64::consts::TAU / 4.0 + p as f64 * 0.4,
                 clock_a0_s: 1e-5 * ((id * 7) % 11) as f64 - 5e-5,
@@ -394,7 +394,7 @@ proptest::proptest! {
                 .sats
                 .iter()
                 .map(|o| SatObs {
-                    phase_cycles: o.phase_cycles + f64::from(n[usize::from(o.sv.0) % 16]) - clock_m / LAMBDA_L1_M,
+                    phase_cycles: o.phase_cycles + f64::from(n[usize::from(o.sv.prn()) % 16]) - clock_m / LAMBDA_L1_M,
                     ..*o
                 })
                 .collect(),

@@ -81,7 +81,7 @@ fn load_obs(dir: &Path) -> BTreeMap<i64, ObsEpoch> {
     for r in &rows {
         let sow = c(r, "gps_sow_s");
         let o = SatObs {
-            sv: SvId(c(r, "sv_no") as u16),
+            sv: SvId::gps(c(r, "sv_no") as u8).expect("Kingston sv_no is a GPS PRN"),
             phase_cycles: c(r, "phase_L1"),
             phase_sigma_cycles: c(r, "phase_L1_std"),
             wavelength_m: LAMBDA_L1_M,

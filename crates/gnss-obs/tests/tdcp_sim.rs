@@ -56,7 +56,7 @@ fn constellation() -> Vec<Sat> {
         for k in 0..4 {
             let id = p * 4 + k + 1;
             v.push(Sat {
-                sv: SvId(id as u16),
+                sv: SvId::gps(id as u8).expect("PRN 1 to 32"),
                 raan: p as f64 * std::f64::consts::TAU / 8.0,
                 u0: k as f64 * std::f64::consts::TAU / 4.0 + p as f64 * 0.4,
                 clock_a0_s: 1e-5 * ((id * 7) % 11) as f64 - 5e-5,
@@ -133,7 +133,7 @@ fn epoch(t: f64, mode: SatStateEpoch, sign: PhaseSign) -> ObsEpoch {
         sats.push(SatObs {
             sv: s.sv,
             phase_cycles: phase,
-            phase_sigma_cycles: 0.01 * (1 + s.sv.0 % 3) as f64,
+            phase_sigma_cycles: 0.01 * (1 + s.sv.prn() % 3) as f64,
             wavelength_m: LAMBDA_L1_M,
             cn0_dbhz: s.cn0,
             lock_time_s: 500.0 + t,
@@ -397,8 +397,8 @@ fn any_f64() -> impl Strategy<Value = f64> {
 }
 
 fn any_obs() -> impl Strategy<Value = SatObs> {
-    (0u16..4, prop::collection::vec(any_f64(), 12)).prop_map(|(sv, v)| SatObs {
-        sv: SvId(sv),
+    (1u8..5, prop::collection::vec(any_f64(), 12)).prop_map(|(sv, v)| SatObs {
+        sv: SvId::gps(sv).expect("PRN 1 to 4"),
         phase_cycles: v[0],
         phase_sigma_cycles: v[1],
         wavelength_m: v[2],
@@ -433,4 +433,107 @@ proptest! {
             prop_assert!(dd.measurement.noise_cov.iter().all(|x| x.is_finite()));
         }
     }
+}
+
+/// BeiDou B1I wavelength, m (1561.098 MHz), different from GPS L1's 0.1903 m.
+const LAMBDA_B1I_M: f64 = C / 1561.098e6;
+
+/// `e` with the satellites of the given PRNs turned into BeiDou satellites on B1I: their phase in B1I
+/// cycles, plus an inter-system receiver clock bias of `isb_m` (constant, as a real one is over seconds).
+fn with_beidou(e: &ObsEpoch, prns: &[u8], sign: PhaseSign, isb_m: f64) -> ObsEpoch {
+    let s = match sign {
+        PhaseSign::SameAsRange => 1.0,
+        PhaseSign::OppositeToRange => -1.0,
+    };
+    let sats = e
+        .sats
+        .iter()
+        .map(|o| {
+            if !prns.contains(&o.sv.prn()) {
+                return *o;
+            }
+            SatObs {
+                sv: SvId::new(gnss_obs::GnssSystem::BeiDou, o.sv.prn()).unwrap(),
+                phase_cycles: (o.phase_cycles * LAMBDA_L1_M + s * isb_m) / LAMBDA_B1I_M,
+                wavelength_m: LAMBDA_B1I_M,
+                ..*o
+            }
+        })
+        .collect();
+    ObsEpoch { time: e.time, sats }
+}
+
+#[test]
+fn systems_are_not_mixed_unless_asked_and_mixing_is_exact_in_metres() {
+    use gnss_obs::{GnssSystem, SystemMixing};
+    let mode = SatStateEpoch::TransmitTimeReceiveFrame;
+    let sign = PhaseSign::OppositeToRange;
+    let (f1, f2) = (epoch(0.0, mode, sign), epoch(1.0, mode, sign));
+    let prns: Vec<u8> = f2.sats.iter().map(|o| o.sv.prn()).collect();
+    assert!(prns.len() >= 6, "{} satellites", prns.len());
+    let few = &prns[..2];
+    let (e1, e2) = (with_beidou(&f1, few, sign, 30.0), with_beidou(&f2, few, sign, 30.0));
+    let (n1, n2) = (nav_at(0.0), nav_at(1.0));
+
+    // Default: one system, the one with the most satellites (GPS); the BeiDou ones are excluded, named.
+    let dd = double_differences(&e1, &e2, &n1, &n2, &LEVER, &cfg(mode, sign)).unwrap();
+    assert_eq!(dd.rows.len(), prns.len() - 3);
+    assert!(std::iter::once(dd.reference).chain(dd.rows.iter().copied()).all(|s| s.system() == GnssSystem::Gps));
+    let other: Vec<_> = dd
+        .excluded
+        .iter()
+        .filter(|x| x.reason == ExclusionReason::OtherSystem { system: GnssSystem::BeiDou, used: GnssSystem::Gps })
+        .collect();
+    assert_eq!(other.len(), 2, "{:?}", dd.excluded);
+    // 1 mm: the error-free model bound of `error_free_predictions_match_to_a_millimetre`
+    assert!(dd.measurement.innovation.amax() < 1e-3);
+
+    // Most satellites BeiDou: BeiDou is used and GPS excluded.
+    let many = &prns[..prns.len() - 2];
+    let (b1, b2) = (with_beidou(&f1, many, sign, 30.0), with_beidou(&f2, many, sign, 30.0));
+    let dd = double_differences(&b1, &b2, &n1, &n2, &LEVER, &cfg(mode, sign)).unwrap();
+    assert!(dd.rows.iter().all(|s| s.system() == GnssSystem::BeiDou));
+    assert_eq!(dd.excluded.len(), 2);
+
+    // Asked for: all satellites, each with its own wavelength; the inter-system bias cancels in time, so
+    // the double differences stay exact to the same 1 mm.
+    let all = TdcpConfig { systems: SystemMixing::AllSystems, ..cfg(mode, sign) };
+    let dd = double_differences(&e1, &e2, &n1, &n2, &LEVER, &all).unwrap();
+    assert_eq!(dd.rows.len(), prns.len() - 1);
+    assert!(dd.excluded.is_empty(), "{:?}", dd.excluded);
+    assert!(dd.measurement.innovation.amax() < 1e-3, "{}", dd.measurement.innovation.amax());
+
+    // The displacement shares the screening: GPS only by default.
+    let ra = |n: &NavState| n.pos_e_m + n.att_be * LEVER;
+    let d = gnss_obs::displacement(&e1, &e2, &ra(&n1), &ra(&n2), &cfg(mode, sign)).unwrap();
+    assert!(d.used.iter().all(|s| s.system() == GnssSystem::Gps));
+    assert_eq!(d.used.len(), prns.len() - 2);
+}
+
+proptest! {
+    #[test]
+    fn satellite_ids_round_trip_and_parsing_never_panics(sys in 0usize..7, prn in 1u8..=99, text in ".{0,5}") {
+        let sv = SvId::new(gnss_obs::GnssSystem::ALL[sys], prn).unwrap();
+        let s = sv.to_string();
+        prop_assert_eq!(s.len(), 3);
+        prop_assert_eq!(s.parse::<SvId>().unwrap(), sv);
+        if let Ok(p) = text.parse::<SvId>() {
+            prop_assert!((1..=99).contains(&p.prn()));
+        }
+    }
+}
+
+#[test]
+fn satellite_ids_parse_rinex_forms_and_refuse_others() {
+    let g5 = SvId::gps(5).unwrap();
+    for ok in ["G05", "G5", "G 5"] {
+        assert_eq!(ok.parse::<SvId>().unwrap(), g5, "{ok}");
+    }
+    for bad in ["", "G", "G00", "G100", "X05", "g05", "G-5", "G5a", "05"] {
+        assert!(matches!(bad.parse::<SvId>(), Err(Error::InvalidSatellite { .. })), "{bad}");
+    }
+    assert!(SvId::gps(0).is_err() && SvId::gps(100).is_err());
+    // GPS before GLONASS, then by number
+    let r1 = SvId::new(gnss_obs::GnssSystem::Glonass, 1).unwrap();
+    assert!(g5 < r1 && SvId::gps(4).unwrap() < g5);
 }

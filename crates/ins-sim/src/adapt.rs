@@ -1,7 +1,7 @@
 //! The simulated data in the types the rest of the workspace reads: gnss-obs observation epochs, and the
 //! SiIMU01 serial byte stream through the imu-siimu01 encoder.
 
-use gnss_obs::{ObsEpoch, PhaseSign, SatObs, SatStateEpoch, SvId, TdcpConfig};
+use gnss_obs::{ObsEpoch, PhaseSign, SatObs, SatStateEpoch, TdcpConfig};
 use imu_siimu01::{Encoder, FRAME_LEN, Mounting, Status};
 use ins_core::{GpsTime, ImuSample};
 
@@ -18,7 +18,7 @@ impl CarrierEpoch {
                 .obs
                 .iter()
                 .map(|o| SatObs {
-                    sv: SvId(o.prn as u16),
+                    sv: o.sv,
                     phase_cycles: o.phase_cycles,
                     phase_sigma_cycles: o.phase_sigma_cycles,
                     wavelength_m: o.wavelength_m,

@@ -20,6 +20,7 @@
 
 use std::f64::consts::{PI, TAU};
 
+use gnss_obs::SvId;
 use ins_core::GpsTime;
 use ins_core::earth::{self, GM_M3PS2, OMEGA_IE_RADPS};
 use ins_core::truth::Trajectory;
@@ -41,8 +42,8 @@ pub const L1_WAVELENGTH_M: f64 = C_MPS / L1_HZ;
 /// as its ECEF longitude at the reference time, so no weekly-epoch sidereal term is needed).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KeplerElements {
-    /// PRN.
-    pub prn: u8,
+    /// The satellite (system and number).
+    pub sv: SvId,
     /// Semi-major axis, m.
     pub semi_major_axis_m: f64,
     /// Eccentricity.
@@ -125,7 +126,6 @@ impl Constellation {
     pub fn gps_nominal(reference: GpsTime, seed: u64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut sats = Vec::with_capacity(27);
-        let mut prn = 1u8;
         let mut slots: Vec<(f64, f64)> = Vec::new();
         for (raan, lats) in PLANES {
             for l in lats {
@@ -142,7 +142,8 @@ impl Constellation {
             let lat = lat * PI / 180.0;
             // Argument of latitude = w + true anomaly; start with true = mean anomaly (e is small).
             sats.push(KeplerElements {
-                prn,
+                // 27 slots: PRN 1 to 27 are valid GPS numbers
+                sv: SvId::gps(k as u8 + 1).expect("PRN 1 to 27"),
                 semi_major_axis_m: 26_559_700.0,
                 eccentricity: e,
                 inclination_rad: 55f64.to_radians(),
@@ -154,14 +155,13 @@ impl Constellation {
                 clock_bias_s: 2e-4 * rng.random_range(-1.0..=1.0),
                 clock_drift_sps: 1e-11 * rng.random_range(-1.0..=1.0),
             });
-            prn += 1;
         }
         Self { satellites: sats }
     }
 
-    /// The satellite with this PRN.
-    pub fn satellite(&self, prn: u8) -> Option<&KeplerElements> {
-        self.satellites.iter().find(|s| s.prn == prn)
+    /// The satellite with this identifier.
+    pub fn satellite(&self, sv: SvId) -> Option<&KeplerElements> {
+        self.satellites.iter().find(|s| s.sv == sv)
     }
 }
 
@@ -204,8 +204,8 @@ pub enum PhaseSign {
 /// One satellite's carrier observation at one epoch.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CarrierObs {
-    /// Satellite PRN.
-    pub prn: u8,
+    /// The satellite (system and number).
+    pub sv: SvId,
     /// Receive time (GPS time).
     pub time: GpsTime,
     /// Accumulated carrier phase, cycles.
@@ -333,7 +333,7 @@ pub fn simulate_carrier(
             let noise = sigma_m * rng.sample::<f64, _>(StandardNormal);
             let phase = (rho + C_MPS * (clock - dts) + noise) / lambda + *amb;
             obs.push(CarrierObs {
-                prn: sat.prn,
+                sv: sat.sv,
                 time: t,
                 phase_cycles: phase,
                 sign: PhaseSign::RangeIncreasing,
@@ -618,18 +618,18 @@ mod tests {
             max_motion = max_motion.max((r2 - r1).norm());
             // Single time differences with the satellite clocks removed, minus the true range change computed
             // from the observation's own satellite data (transmit-time positions, Sagnac).
-            let td: Vec<(u8, f64, f64)> = e2
+            let td: Vec<(SvId, f64, f64)> = e2
                 .obs
                 .iter()
                 .filter_map(|o2| {
-                    let o1 = e1.obs.iter().find(|o| o.prn == o2.prn)?;
+                    let o1 = e1.obs.iter().find(|o| o.sv == o2.sv)?;
                     let range = |o: &CarrierObs, r: &Vector3<f64>| {
                         (sagnac_rotation(o.travel_time_s) * o.sat_pos_e_m - r).norm()
                     };
                     let dphi = (o2.phase_cycles - o1.phase_cycles) * o2.wavelength_m
                         + C_MPS * (o2.sat_clock_s - o1.sat_clock_s);
                     let s2 = o1.phase_sigma_cycles.powi(2) + o2.phase_sigma_cycles.powi(2);
-                    Some((o2.prn, dphi - (range(o2, &r2) - range(o1, &r1)), s2 * o2.wavelength_m.powi(2)))
+                    Some((o2.sv, dphi - (range(o2, &r2) - range(o1, &r1)), s2 * o2.wavelength_m.powi(2)))
                 })
                 .collect();
             let Some(&(_, ref_res, ref_var)) = td.first() else { continue };
@@ -665,7 +665,7 @@ mod tests {
             let (e1, e2) = (&w[0], &w[1]);
             let r1 = ant(e1.time);
             let pairs: Vec<(&CarrierObs, &CarrierObs)> =
-                e2.obs.iter().filter_map(|o2| Some((e1.obs.iter().find(|o| o.prn == o2.prn)?, o2))).collect();
+                e2.obs.iter().filter_map(|o2| Some((e1.obs.iter().find(|o| o.sv == o2.sv)?, o2))).collect();
             if pairs.len() < 5 {
                 continue;
             }
@@ -717,7 +717,7 @@ mod tests {
         let mut slips = 0;
         for w in ep.windows(2) {
             for o2 in &w[1].obs {
-                let Some(o1) = w[0].obs.iter().find(|o| o.prn == o2.prn) else { continue };
+                let Some(o1) = w[0].obs.iter().find(|o| o.sv == o2.sv) else { continue };
                 let range = |o: &CarrierObs| (sagnac_rotation(o.travel_time_s) * o.sat_pos_e_m - rx).norm();
                 let clk = cfg.rx_clock_drift_sps * 1.0;
                 let pred =
