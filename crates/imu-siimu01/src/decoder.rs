@@ -62,24 +62,32 @@ pub enum Sequence {
     First,
     /// The successor of the previous frame.
     Next,
-    /// `lost` frames are missing before this one (counter gap, wrap-around included; gaps longer than
-    /// 32 767 frames are resolved by the time tags when both frames have one).
+    /// `lost` frames are missing before this one (counter gap, wrap-around included). Gaps of 32 768
+    /// frames or more, among them exactly 65 536 (the counter back at the same value) and any multiple of
+    /// the counter's range, are resolved by the time tags when both frames have one; without tags they
+    /// cannot be told from a duplicate or an out-of-order frame.
     Gap {
         /// Frames missing between the previous frame and this one.
         lost: u64,
     },
-    /// Same counter as the previous frame: a repeat. The decoder's sequence state does not change.
+    /// Same counter as the previous frame and, if both have time tags, less than half the counter's range
+    /// of intervals after it (327 s at 100 Hz): a repeat. The decoder's sequence state does not change.
     Duplicate,
-    /// A counter behind the previous frame (a late, reordered frame). The sequence state does not change.
+    /// A counter behind the previous frame: a late, reordered frame, or the first frame after a counter
+    /// restart, which cannot be told apart until the next frame arrives. The sequence state does not change.
     OutOfOrder {
         /// The counter the decoder expected.
         expected: u16,
     },
-    /// The successor of an out-of-order frame: the counter restarted (device reset). The sequence goes on
-    /// from here; lost frames across the restart cannot be known.
+    /// A frame behind the sequence that follows the out-of-order frame just before it (1 to 32 767 counts
+    /// later): two frames in a row agree on a new counter sequence, so the counter restarted (device reset).
+    /// The sequence goes on from here, also when frames are lost right after the restart; frames lost
+    /// across the restart itself cannot be known.
     Restart {
         /// The counter the decoder had expected.
         expected: u16,
+        /// Frames missing between the out-of-order frame before and this one (counter gap).
+        lost: u64,
     },
 }
 
@@ -112,13 +120,14 @@ pub struct Stats {
     pub bytes: u64,
     /// Good frames (CRC passed), duplicates and out-of-order included.
     pub frames: u64,
-    /// Frames missing according to the counter.
+    /// Frames missing according to the counter: the sum of `lost` over [`Sequence::Gap`] and
+    /// [`Sequence::Restart`] (frames lost across a restart itself are not known and not counted).
     pub lost_frames: u64,
-    /// Frames with the previous frame's counter.
+    /// Frames classed [`Sequence::Duplicate`].
     pub duplicates: u64,
-    /// Frames with a counter behind the previous one.
+    /// Frames classed [`Sequence::OutOfOrder`] (each restart adds one: its first frame).
     pub out_of_order: u64,
-    /// Counter restarts.
+    /// Counter restarts ([`Sequence::Restart`]).
     pub restarts: u64,
     /// Candidates rejected for their CRC.
     pub bad_checksum: u64,
@@ -396,16 +405,22 @@ impl Decoder {
             Some(last) => {
                 let d = frame.counter.wrapping_sub(last);
                 let expected = last.wrapping_add(1);
-                if d == 0 {
-                    Sequence::Duplicate
-                } else if let Some(steps) = self.steps_by_time(d, time) {
+                // The time tags first: a counter back at the same value after 65 536 intervals is a wrap,
+                // not a repeat (steps_by_time only answers for more than half the counter's range).
+                let restart_step = self
+                    .out_of_order_counter
+                    .map(|c| frame.counter.wrapping_sub(c))
+                    .filter(|s| (1..0x8000).contains(s));
+                if let Some(steps) = self.steps_by_time(d, time) {
                     if steps == 1 { Sequence::Next } else { Sequence::Gap { lost: steps - 1 } }
+                } else if d == 0 {
+                    Sequence::Duplicate
                 } else if d == 1 {
                     Sequence::Next
                 } else if d < 0x8000 {
                     Sequence::Gap { lost: d as u64 - 1 }
-                } else if self.out_of_order_counter.map(|c| c.wrapping_add(1)) == Some(frame.counter) {
-                    Sequence::Restart { expected }
+                } else if let Some(step) = restart_step {
+                    Sequence::Restart { expected, lost: step as u64 - 1 }
                 } else {
                     Sequence::OutOfOrder { expected }
                 }
@@ -419,7 +434,7 @@ impl Decoder {
                 self.out_of_order_counter = Some(frame.counter);
             }
             _ => {
-                if let Sequence::Gap { lost } = sequence {
+                if let Sequence::Gap { lost } | Sequence::Restart { lost, .. } = sequence {
                     self.stats.lost_frames = self.stats.lost_frames.saturating_add(lost);
                 }
                 if let Sequence::Restart { .. } = sequence {

@@ -341,7 +341,7 @@ fn duplicates_out_of_order_and_restarts_are_reported() {
             Sequence::OutOfOrder { expected: 14 },
             Sequence::Next,
             Sequence::OutOfOrder { expected: 15 },
-            Sequence::Restart { expected: 15 },
+            Sequence::Restart { expected: 15, lost: 0 },
             Sequence::Next,
         ]
     );
@@ -505,4 +505,78 @@ fn a_frame_made_whole_by_borrowing_the_next_sync_byte_takes_it() {
     assert_eq!(got, vec![0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 11]);
     assert!(bad.is_empty());
     assert_eq!(dec.stats().lost_frames, 1);
+}
+
+/// Feed one frame per counter in `frames` with an exact receive-time mark on its first byte at `t0 + steps *
+/// 10 ms` (`steps` counted from the first frame); the sequence classes.
+fn decode_marked(dec: &mut Decoder, frames: &[(u16, i64)]) -> Vec<Sequence> {
+    frames
+        .iter()
+        .map(|&(c, steps)| {
+            let items: Vec<_> = dec.feed_at(&frame(c).to_bytes(), t0().add_nanos(steps * 10_000_000)).collect();
+            assert_eq!(items.len(), 1, "{items:?}");
+            items[0].as_ref().unwrap().sequence
+        })
+        .collect()
+}
+
+#[test]
+fn a_gap_of_a_whole_counter_range_is_a_gap_not_a_duplicate() {
+    // The counter returns to the same value after 65 536 intervals: 65 535 frames are missing. The exact
+    // time marks say so; a real repeat (the same frame again one frame time later) stays a duplicate.
+    let frame_time_steps = 0; // 40 bytes at 115 200 baud is 3.5 ms: rounds to 0 intervals
+    let mut dec = Decoder::default();
+    let seq = decode_marked(&mut dec, &[(7, 0), (7, 65_536), (7, 65_536 + frame_time_steps), (8, 65_537)]);
+    assert_eq!(seq, vec![Sequence::First, Sequence::Gap { lost: 65_535 }, Sequence::Duplicate, Sequence::Next]);
+    let s = dec.stats();
+    assert_eq!((s.lost_frames, s.duplicates, s.out_of_order), (65_535, 1, 0));
+
+    // One more interval: the counter is one ahead, 65 536 missing; two whole ranges: 131 071 missing.
+    let mut dec = Decoder::default();
+    let seq = decode_marked(&mut dec, &[(7, 0), (8, 65_537), (8, 65_537 + 131_072)]);
+    assert_eq!(seq, vec![Sequence::First, Sequence::Gap { lost: 65_536 }, Sequence::Gap { lost: 131_071 }]);
+    assert_eq!(dec.stats().lost_frames, 65_536 + 131_071);
+}
+
+#[test]
+fn a_counter_restart_with_every_other_frame_lost_resynchronises_at_once() {
+    // 20 001 frames, then the device restarts and every other frame is lost on the line: 0, 2, ..., 9998.
+    let mut order: Vec<u16> = (0..=20_000).collect();
+    order.extend((0..5_000).map(|k| 2 * k));
+    let stream: Vec<u8> = order.iter().flat_map(|&c| frame(c).to_bytes()).collect();
+    let mut dec = Decoder::default();
+    let (good, bad) = decode_chunked(&mut dec, &stream, &[FRAME_LEN * 3 + 1]);
+    assert!(bad.is_empty());
+    let after: Vec<Sequence> = good[20_001..].iter().map(|d| d.sequence).collect();
+    // the first frame after the restart cannot be told from a late frame; the second confirms the restart
+    assert_eq!(after[0], Sequence::OutOfOrder { expected: 20_001 });
+    assert!(matches!(after[1], Sequence::Restart { expected: 20_001, .. }), "{:?}", after[1]);
+    assert!(after[2..].iter().all(|s| *s == Sequence::Gap { lost: 1 }));
+    let s = dec.stats();
+    assert_eq!((s.out_of_order, s.restarts, s.lost_frames), (1, 1, 4_999));
+    assert_eq!(good.iter().filter(|d| d.is_repeat_or_late()).count(), 1);
+}
+
+proptest! {
+    #[test]
+    fn gaps_of_any_length_are_counted_exactly_with_time_marks(
+        steps in prop::collection::vec(prop_oneof![1i64..4, 1i64..200_000, Just(65_536i64), Just(131_072i64)], 1..20),
+        first in any::<u16>(),
+    ) {
+        let mut frames = vec![(first, 0i64)];
+        let mut t = 0i64;
+        for s in &steps {
+            t += s;
+            let counter = frames[frames.len() - 1].0.wrapping_add(*s as u16);
+            frames.push((counter, t));
+        }
+        let mut dec = Decoder::default();
+        let seq = decode_marked(&mut dec, &frames);
+        for (k, s) in steps.iter().enumerate() {
+            let expect = if *s == 1 { Sequence::Next } else { Sequence::Gap { lost: *s as u64 - 1 } };
+            prop_assert_eq!(seq[k + 1], expect, "step {} of {}", k, s);
+        }
+        prop_assert_eq!(dec.stats().lost_frames, steps.iter().map(|s| *s as u64 - 1).sum::<u64>());
+        prop_assert_eq!(dec.stats().duplicates + dec.stats().out_of_order, 0);
+    }
 }
