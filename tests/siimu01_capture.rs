@@ -44,9 +44,10 @@ fn a_damaged_capture_decodes_and_navigates_like_the_samples() {
         time_offset_s: -(latency_ns as f64) * 1e-9,
         ..ImuReadOptions::default()
     };
-    let (data, stats) = gins::io::siimu01::read_capture(&bin, &tag, &opts).unwrap();
-    assert_eq!(stats.frames as usize, drive.imu.len() - damaged.len());
-    assert_eq!(stats.lost as usize, damaged.len());
+    let gins::io::Capture { imu: data, stats } = gins::io::siimu01::read_capture(&bin, &tag, &opts).unwrap();
+    assert_eq!(stats.samples as usize, drive.imu.len() - damaged.len());
+    assert_eq!(stats.decoder.frames as usize, drive.imu.len() - damaged.len());
+    assert_eq!(stats.decoder.lost_frames as usize, damaged.len());
     assert_eq!(data.gaps.len(), damaged.len(), "each lost frame is a 20 ms gap");
     // The decoded samples are the simulated ones to the quantisation (2^-33 rad, 2^-28 m/s per frame,
     // carried) and the same times.

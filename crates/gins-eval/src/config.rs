@@ -775,7 +775,7 @@ impl RunConfig {
             ImuFormat::KfGins => io::kfgins::read_imu(&f.path, &o),
             ImuFormat::Siimu01Capture => {
                 let tag = f.time_tag.as_deref().ok_or_else(|| self.bad("no `inputs.imu.time_tag`".into()))?;
-                io::siimu01::read_capture(&f.path, tag, &o).map(|(d, _)| d)
+                io::siimu01::read_capture(&f.path, tag, &o).map(|c| c.imu)
             }
         }
     }

@@ -1,26 +1,48 @@
-//! The KF-GINS text formats (i2Nav-WHU KF-GINS and the open datasets that use it), whitespace separated, no
-//! header (lines starting with `#` or `%` are skipped), times in GPS seconds of week:
+//! The KF-GINS text formats (i2Nav-WHU KF-GINS and the open datasets that use it): white-space separated,
+//! no header, lines starting with `#` or `%` skipped, times in GPS seconds of week (`[0, 604800)`; the week
+//! comes from the caller). Every line must have exactly the field counts below; every number must be a
+//! finite decimal (a decimal comma is a parse error naming the field).
 //!
-//! - IMU ([`read_imu`]): `t dtheta_x dtheta_y dtheta_z dv_x dv_y dv_z` (s, rad, m/s), increments over the
-//!   interval ending at `t`, in the IMU frame (FRD for the KF-GINS datasets); extra columns (an odometer) are
-//!   ignored.
-//! - GNSS ([`read_gnss`]): `t lat lon h std_n std_e std_d` (s, deg, deg, m, m, m, m) (7 columns), or the
-//!   13-column form `t lat lon h vn ve vd std_n std_e std_d std_vn std_ve std_vd`. Heights are ellipsoidal in
-//!   the KF-GINS datasets; a [`HeightDatum`] converts others.
-//! - Truth / solution `.nav` ([`read_nav`]): `week t lat lon h vn ve vd roll pitch yaw` [-, s, deg, deg, m,
-//!   m/s x3, deg x3].
+//! - **IMU** ([`read_imu`]): 7 fields `t dtheta_x dtheta_y dtheta_z dv_x dv_y dv_z` [s, rad x3, m/s x3], or 8
+//!   with an odometer speed `odo` [m/s] last (checked, not used: the odometer has its own input). The
+//!   increments are over the interval ending at `t`, in the IMU frame (FRD in the KF-GINS datasets).
+//!   Increments per axis are limited by [`ins_core::MAX_RATE_RADPS`] and [`ins_core::MAX_SPECIFIC_FORCE_MPS2`]
+//!   times the interval.
+//! - **GNSS** ([`read_gnss`]): 7 fields `t lat lon h std_n std_e std_d` [s, deg, deg, m, m x3], or 13 fields
+//!   `t lat lon h vn ve vd std_n std_e std_d std_vn std_ve std_vd` [s, deg, deg, m, m/s x3 (NED), m x3,
+//!   m/s x3] (the order of KF-GINS's own `GnssFileLoader`: velocity before the position sigmas). Heights
+//!   are ellipsoidal in the KF-GINS datasets; a [`HeightDatum`] converts others. Sigmas must be > 0.
+//! - **Truth / solution `.nav`** ([`read_nav`]): 11 fields `week t lat lon h vn ve vd roll pitch yaw` [-, s,
+//!   deg, deg, m, m/s x3 (NED), deg x3].
+//!
+//! Ranges checked everywhere: latitude `[-90, 90]`, longitude `[-180, 360]`, height `[-1000, 100000]` m,
+//! speeds up to [`super::MAX_SPEED_MPS`], roll `[-180, 180]`, pitch `[-90, 90]`, yaw `[-180, 360]` deg.
+//!
+//! ## IMU intervals
+//! An increment covers the whole interval since the previous time tag: `dt_k = t_k - t_{k-1}` (the first
+//! sample gets the interval after it), so a 9 ms interval in a 6 ms stream is a 9 ms increment, not a
+//! missing sample, and the samples tile the time line (each starts where the one before ended): no
+//! increment is ever stretched or counted twice. The nominal interval ([`ImuData::nominal_dt_s`]) is the
+//! median interval of the whole file. Only an interval longer than both [`MAX_INCREMENT_INTERVAL_S`]
+//! (KF-GINS's own rule: its loader takes longer intervals as lost data) and [`GAP_FACTOR`] nominal intervals
+//! is a gap: samples are missing there, the increment after it is taken to cover one nominal interval, and
+//! the gap is reported unbridged.
 
 use std::path::Path;
 
-use ins_core::{Euler, Geodetic, GpsTime, ImuSample};
+use ins_core::{GpsTime, ImuSample};
 
-use super::kingston::check_lat_lon;
+use super::hygiene::GAP_FACTOR;
 use super::{
-    Error, GnssFix, HeightDatum, ImuData, ImuReadOptions, ImuStreamCheck, Line, ReferencePoint, Sep, check_increasing,
-    median_interval_s, parse_table, read_text,
+    Error, Gap, GnssFix, HeightDatum, ImuData, ImuReadOptions, Line, ReferencePoint, Sep, check_increasing,
+    parse_table, read_text,
 };
 
 const COMMENTS: [char; 2] = ['#', '%'];
+
+/// The longest interval a KF-GINS increment covers, s: KF-GINS's IMU loader uses the tag difference as the
+/// interval below 0.1 s and the nominal interval above it (longer intervals are lost data).
+pub const MAX_INCREMENT_INTERVAL_S: f64 = 0.1;
 
 fn table<T: Send>(path: &Path, f: impl Fn(&Line<'_>) -> Result<T, Error> + Sync) -> Result<Vec<T>, Error> {
     let text = read_text(path)?;
@@ -31,44 +53,54 @@ fn table<T: Send>(path: &Path, f: impl Fn(&Line<'_>) -> Result<T, Error> + Sync)
     Ok(rows)
 }
 
-/// A KF-GINS IMU increment file. The interval of sample `k` is `t_k - t_{k-1}`; the first sample gets the
-/// interval after it. Increments cannot be spread over lost samples, so the sample after a gap keeps one
-/// nominal interval and the gap is reported unbridged. Increments are rotated by `opts.c_sb` (identity for
-/// FRD data) and stamps shifted by `opts.time_offset_s`; the week comes from `opts.gps_week`.
+/// A KF-GINS IMU increment file (7 or 8 fields, see the module doc for the intervals and gaps). Increments
+/// are rotated by `opts.c_sb` (identity for FRD data) and stamps shifted by `opts.time_offset_s`; the week
+/// comes from `opts.gps_week`. A given `opts.nominal_dt_s` must agree with the file's median interval
+/// within [`super::NOMINAL_TOLERANCE`].
 pub fn read_imu(path: &Path, opts: &ImuReadOptions) -> Result<ImuData, Error> {
-    const NAMES: [&str; 7] = ["t", "dtheta_x", "dtheta_y", "dtheta_z", "dv_x", "dv_y", "dv_z"];
+    const NAMES: [&str; 8] = ["t", "dtheta_x", "dtheta_y", "dtheta_z", "dv_x", "dv_y", "dv_z", "odo"];
     super::check_options(path, opts)?;
     let rows = table(path, |l| {
-        l.require(&NAMES)?;
-        let sow = l.f64(0, "t")?;
-        let time = l.week_sow(opts.gps_week, sow, "t")?;
-        Ok((l.no, time, l.vec3(1, ["dtheta_x", "dtheta_y", "dtheta_z"])?, l.vec3(4, ["dv_x", "dv_y", "dv_z"])?))
+        l.count_in(&NAMES, &[7, 8], "7 (`t dtheta_xyz dv_xyz`) or 8 (with `odo`)")?;
+        let time = l.sow_time(0, "t", opts.gps_week)?;
+        let dth = l.vec3(1, ["dtheta_x", "dtheta_y", "dtheta_z"])?;
+        let dv = l.vec3(4, ["dv_x", "dv_y", "dv_z"])?;
+        if l.fields.len() == 8 {
+            l.ranged(7, "odo", -super::MAX_SPEED_MPS, super::MAX_SPEED_MPS, "odometer speed beyond 515 m/s")?;
+        }
+        Ok((l.no, time, dth, dv))
     })?;
     check_increasing(path, "t", rows.iter().map(|r| (r.0, r.1)))?;
     let times: Vec<GpsTime> = rows.iter().map(|r| r.1).collect();
-    let nominal_dt_s = match opts.nominal_dt_s.or_else(|| median_interval_s(&times)) {
-        Some(d) if d.is_finite() && d > 0.0 => d,
-        _ => {
-            return Err(Error::Format {
-                file: path.to_path_buf(),
-                reason: "cannot tell the sample interval: give it (nominal_dt_s) or supply at least two rows".into(),
-            });
-        }
-    };
-    let mut check = ImuStreamCheck::new(path, "t", nominal_dt_s);
+    let nominal_dt_s = super::nominal_interval(path, &times, opts)?;
+    let gap_s = MAX_INCREMENT_INTERVAL_S.max(GAP_FACTOR * nominal_dt_s);
     let mut samples = Vec::with_capacity(rows.len());
     let mut gaps = Vec::new();
     for (k, &(line, time, dth, dv)) in rows.iter().enumerate() {
-        let gap = check.push(line, time)?;
-        let dt_s = match gap {
-            Some(mut g) => {
-                g.bridged = false;
-                gaps.push(g);
-                nominal_dt_s
+        let mut dt_s = if k == 0 { rows.get(1).map_or(nominal_dt_s, |n| n.1 - time) } else { time - rows[k - 1].1 };
+        if dt_s > gap_s {
+            if k > 0 {
+                gaps.push(Gap {
+                    line,
+                    start: rows[k - 1].1,
+                    end: time,
+                    length_s: dt_s,
+                    missing_samples: ((dt_s / nominal_dt_s).round() as usize).saturating_sub(1),
+                    bridged: false,
+                });
             }
-            None if k == 0 => rows.get(1).map_or(nominal_dt_s, |n| n.1 - time),
-            None => time - rows[k - 1].1,
-        };
+            dt_s = nominal_dt_s;
+        }
+        for (i, v) in dth.iter().enumerate() {
+            if v.abs() > ins_core::MAX_RATE_RADPS * dt_s {
+                return Err(line_err(path, line, ["dtheta_x", "dtheta_y", "dtheta_z"][i], *v, "rate beyond 200 rad/s"));
+            }
+        }
+        for (i, v) in dv.iter().enumerate() {
+            if v.abs() > ins_core::MAX_SPECIFIC_FORCE_MPS2 * dt_s {
+                return Err(line_err(path, line, ["dv_x", "dv_y", "dv_z"][i], *v, "specific force beyond 2000 m/s^2"));
+            }
+        }
         let s = ImuSample::new(time.add_seconds(opts.time_offset_s), dt_s, opts.c_sb * dth, opts.c_sb * dv)
             .map_err(|e| Error::Sample { file: path.to_path_buf(), line, source: e })?;
         samples.push(s);
@@ -76,45 +108,35 @@ pub fn read_imu(path: &Path, opts: &ImuReadOptions) -> Result<ImuData, Error> {
     Ok(ImuData { samples, nominal_dt_s, gaps })
 }
 
-/// A KF-GINS GNSS position file (7 or 13 columns, see the module doc), week from `gps_week`.
+fn line_err(path: &Path, line: usize, field: &'static str, v: f64, reason: &'static str) -> Error {
+    Error::Parse { file: path.to_path_buf(), line, field, value: format!("{v}"), reason }
+}
+
+/// A KF-GINS GNSS position file (7 or 13 fields, see the module doc), week from `gps_week`. The 13-field form
+/// fills [`GnssFix::vel_ned_mps`] and [`GnssFix::sigma_vel_ned_mps`].
 pub fn read_gnss(path: &Path, gps_week: u32, datum: HeightDatum) -> Result<Vec<GnssFix>, Error> {
-    const NAMES: [&str; 7] = ["t", "lat", "lon", "h", "std_n", "std_e", "std_d"];
+    const NAMES7: [&str; 7] = ["t", "lat", "lon", "h", "std_n", "std_e", "std_d"];
+    const NAMES13: [&str; 13] =
+        ["t", "lat", "lon", "h", "vn", "ve", "vd", "std_n", "std_e", "std_d", "std_vn", "std_ve", "std_vd"];
     let rows = table(path, |l| {
-        l.require(&NAMES)?;
-        let n = l.fields.len();
-        if n != 7 && n != 13 {
-            return Err(l.parse_error("columns", &n.to_string(), "a KF-GINS GNSS line has 7 or 13 columns"));
-        }
-        let sow = l.f64(0, "t")?;
-        let time = l.week_sow(gps_week, sow, "t")?;
-        let lat = l.f64(1, "lat")?;
-        let lon = l.f64(2, "lon")?;
-        check_lat_lon(l, lat, lon, 1)?;
-        let h = l.f64(3, "h")?;
-        let (vel, sigma, sigma_vel) = if n == 13 {
+        let names: &[&'static str] = if l.fields.len() >= 13 { &NAMES13 } else { &NAMES7 };
+        l.count_in(names, &[7, 13], "7 (`t lat lon h std_ned`) or 13 (`t lat lon h v_ned std_ned std_v_ned`)")?;
+        let time = l.sow_time(0, "t", gps_week)?;
+        let position = l.lat_lon_h(1, ["lat", "lon", "h"], datum)?;
+        let (vel, sigma, sigma_vel) = if l.fields.len() == 13 {
             (
-                Some(l.vec3(4, ["vn", "ve", "vd"])?),
-                l.vec3(7, ["std_n", "std_e", "std_d"])?,
-                Some(l.vec3(10, ["std_vn", "std_ve", "std_vd"])?),
+                Some(l.velocity(4, ["vn", "ve", "vd"])?),
+                l.sigma3(7, ["std_n", "std_e", "std_d"])?,
+                Some(l.sigma3(10, ["std_vn", "std_ve", "std_vd"])?),
             )
         } else {
-            (None, l.vec3(4, ["std_n", "std_e", "std_d"])?, None)
+            (None, l.sigma3(4, ["std_n", "std_e", "std_d"])?, None)
         };
-        for (i, s) in sigma.iter().enumerate() {
-            if *s <= 0.0 {
-                let idx = if n == 13 { 7 + i } else { 4 + i };
-                return Err(l.parse_error(
-                    ["std_n", "std_e", "std_d"][i],
-                    l.fields[idx],
-                    "standard deviation must be > 0",
-                ));
-            }
-        }
         Ok((
             l.no,
             GnssFix {
                 time,
-                position: Geodetic::from_degrees(lat, lon, datum.to_ellipsoidal_m(h)),
+                position,
                 sigma_ned_m: sigma,
                 vel_ned_mps: vel,
                 sigma_vel_ned_mps: sigma_vel,
@@ -127,32 +149,21 @@ pub fn read_gnss(path: &Path, gps_week: u32, datum: HeightDatum) -> Result<Vec<G
     Ok(rows.into_iter().map(|(_, f)| f).collect())
 }
 
-/// A KF-GINS `.nav` file (truth or solution). Some datasets write week 0; `default_week` replaces it.
+/// A KF-GINS `.nav` file (truth or solution, 11 fields). Some datasets write week 0; `default_week` replaces
+/// it.
 pub fn read_nav(path: &Path, default_week: u32) -> Result<Vec<ReferencePoint>, Error> {
     const NAMES: [&str; 11] = ["week", "t", "lat", "lon", "h", "vn", "ve", "vd", "roll", "pitch", "yaw"];
     let rows = table(path, |l| {
-        l.require(&NAMES)?;
+        l.exact(&NAMES)?;
         let week = match l.whole(0, "week", super::MAX_GPS_WEEK)? {
             0 => default_week,
             w => w,
         };
-        let sow = l.f64(1, "t")?;
-        let time = l.week_sow(week, sow, "t")?;
-        let lat = l.f64(2, "lat")?;
-        let lon = l.f64(3, "lon")?;
-        check_lat_lon(l, lat, lon, 2)?;
-        let h = l.f64(4, "h")?;
-        let vel = l.vec3(5, ["vn", "ve", "vd"])?;
-        let att = l.vec3(8, ["roll", "pitch", "yaw"])?;
-        Ok((
-            l.no,
-            ReferencePoint {
-                time,
-                position: Geodetic::from_degrees(lat, lon, h),
-                vel_ned_mps: vel,
-                euler: Euler::from_degrees(att.x, att.y, att.z),
-            },
-        ))
+        let time = l.sow_time(1, "t", week)?;
+        let position = l.lat_lon_h(2, ["lat", "lon", "h"], HeightDatum::Ellipsoid)?;
+        let vel = l.velocity(5, ["vn", "ve", "vd"])?;
+        let euler = l.euler_deg(8, ["roll", "pitch", "yaw"])?;
+        Ok((l.no, ReferencePoint { time, position, vel_ned_mps: vel, euler }))
     })?;
     check_increasing(path, "t", rows.iter().map(|(l, f)| (*l, f.time)))?;
     Ok(rows.into_iter().map(|(_, f)| f).collect())

@@ -1,26 +1,43 @@
-//! Readers for the recordings gins runs on, and the solution CSV.
+//! Readers and writers for the recordings gins runs on, and the solution CSV: strict, one file per format.
 //!
-//! Every reader turns a file into typed data in the workspace conventions:
-//! - times are [`GpsTime`] (exact integer nanoseconds of GPS time);
-//! - IMU data are [`ImuSample`] increments (delta-theta rad, delta-v m/s) in the **body frame (FRD)**, after the
-//!   sensor-to-body rotation the caller gives in [`ImuReadOptions`]; rate-type files (rad/s, deg/s, m/s^2, g) are
-//!   converted to increments here, explicitly, with the interval taken from consecutive time tags;
-//! - positions are [`Geodetic`] (radians, **ellipsoidal** height): files that carry heights above mean sea level
-//!   are converted with the geoid undulation the caller gives in [`HeightDatum`];
-//! - velocities are NED, m/s (files with north-east-up velocities are converted).
+//! ## Conventions (the same in every gins crate)
+//! - **Time**: [`GpsTime`], exact integer nanoseconds of GPS time. Formats with only seconds of week take the
+//!   week from the caller; seconds of week must lie in `[0, 604800)`.
+//! - **IMU data** are [`ImuSample`] increments (delta-theta rad, delta-v m/s) over the interval ending at the
+//!   sample's time, in the **body frame (FRD)**, after the sensor-to-body rotation the caller gives in
+//!   [`ImuReadOptions`] (`C_s^b`, built with [`sensor_to_body`]). Rate-type files (rad/s, deg/s, m/s^2, g) are
+//!   converted to increments here, explicitly, with the interval taken from consecutive time tags.
+//! - **Positions** are [`Geodetic`] (WGS84, radians, **ellipsoidal** height): files with heights above mean
+//!   sea level are converted with the geoid undulation the caller gives in [`HeightDatum`].
+//! - **Velocities** are NED, m/s (north-east-up files are converted); **attitude** is roll, pitch, heading
+//!   (ZYX Euler angles of the body with respect to NED) in [`ins_core::Euler`]; sigmas are 1-sigma.
+//! - SI units inside; degrees only in the files.
 //!
-//! Errors ([`Error`]) name the file, the 1-based line, the field and the offending value. No input can make a
-//! reader panic.
+//! ## Strictness
+//! Every reader checks, on every line: the **exact field count** (formats with optional columns list the
+//! counts they allow; a decimal comma in a CSV shifts the columns and is caught here), the **numeric syntax**
+//! (finite decimal numbers; `nan` only where a format documents it), the **ranges** (latitude, longitude,
+//! height, speeds up to [`MAX_SPEED_MPS`], sigmas `> 0`, angles, rates, satellite data) and **strictly
+//! increasing times**. Errors ([`Error`]) name the file, the 1-based line, the field and the offending value;
+//! no input can make a reader panic. [`check_overlap`] refuses inputs whose time spans do not overlap.
 //!
-//! Parsing reads the whole file into memory once and splits it with `str::split` and `str::parse::<f64>`
-//! (no regex, no per-line allocation), so a 35 000-line IMU file reads in a few milliseconds.
+//! ## Writing
+//! Every writer replaces its file atomically ([`write_atomic`], [`AtomicFile`]): a temporary file in the
+//! same directory, flushed and synced, renamed over the target; a failed write leaves the previous file.
 //!
-//! Formats:
+//! ## Speed
+//! Parsing reads the whole file into memory once and splits it with a byte scan and `str::parse::<f64>`
+//! (no regex, no per-line allocation); texts over 256 KiB are parsed in parallel chunks (rayon). A
+//! 35 000-line IMU file reads in a few milliseconds (`cargo bench -p gins-io`).
+//!
+//! ## Formats
 //! - [`kingston`]: the NavINST Kingston 2008 CSV exports (10 Hz IMU, BESTGPSPOS, BESTGPSVEL, INSPVA, OBD speed,
 //!   raw GPS observations with satellite states);
 //! - [`rtklib`]: RTKLIB `.pos` solutions, RTKLIB `str2str` time-tag files, and the drive_0708 IMU CSVs (the raw
 //!   one with its `.tag` file, and the derived one already in GPST);
-//! - [`kfgins`]: the KF-GINS text formats (IMU increments, GNSS positions with sigmas, truth `.nav`);
+//! - [`kfgins`]: the KF-GINS text formats (IMU increments, GNSS positions with sigmas and optional velocity,
+//!   truth `.nav`);
+//! - [`siimu01`]: SiIMU01 serial captures with their time marks;
 //! - [`solution`]: the per-epoch solution CSV gins writes (and reads back for comparisons);
 //! - [`hygiene`]: checks of an IMU stream (gaps, duplicate and backwards time stamps).
 //!
@@ -40,6 +57,10 @@
 //! std::fs::write(&path, "456300.000 0 0 1e-5 0 0 0.049\n456300.005 0 0 abc 0 0 0.049\n")?;
 //! let msg = kfgins::read_imu(&path, &opts).unwrap_err().to_string();
 //! assert!(msg.contains("imu.txt:2") && msg.contains("`dtheta_z`") && msg.contains("abc"), "{msg}");
+//! // So is a line with a field too many.
+//! std::fs::write(&path, "456300.000 0 0 1e-5 0 0 0.049\n456300.005 0 0 1e-5 0 0 0.049 0 1\n")?;
+//! let msg = kfgins::read_imu(&path, &opts).unwrap_err().to_string();
+//! assert!(msg.contains("imu.txt:2: 9 fields, expected 7"), "{msg}");
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
@@ -47,20 +68,25 @@
 
 use std::path::{Path, PathBuf};
 
-use ins_core::{GpsTime, ImuSample};
+use ins_core::{Euler, Geodetic, GpsTime, ImuSample};
 use nalgebra::{Rotation3, Vector3};
 use rayon::prelude::*;
 
+mod atomic;
 pub mod hygiene;
 pub mod kfgins;
 pub mod kingston;
 pub mod rtklib;
 pub mod siimu01;
 pub mod solution;
+mod span;
 
+pub use atomic::{AtomicFile, write_atomic};
 pub use gins_nav::{GnssFix, OdometerSpeed, ReferencePoint, VelocityFix};
 pub use hygiene::{Gap, ImuStreamCheck, TimeOrder};
+pub use siimu01::{Capture, CaptureStats};
 pub use solution::{FilterStatus, SolutionRow};
+pub use span::{TimeSpan, check_overlap};
 
 /// Everything that can go wrong while reading or writing gins files.
 #[derive(Debug, thiserror::Error)]
@@ -101,6 +127,21 @@ pub enum Error {
         found: usize,
         /// How many the format needs.
         expected: usize,
+    },
+    /// A line with a field count the format does not allow (more fields than the format has, usually: a
+    /// decimal comma or a stray separator shifts the columns).
+    #[error("{}:{line}: {found} fields, expected {expected}: `{text}`", file.display())]
+    FieldCount {
+        /// The file.
+        file: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// How many fields the line has.
+        found: usize,
+        /// The counts the format allows, in words.
+        expected: String,
+        /// The line (its first 120 characters).
+        text: String,
     },
     /// A header line that is not the one the format starts with.
     #[error("{}:{line}: unexpected header `{found}`, expected `{expected}`", file.display())]
@@ -153,6 +194,41 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
+    /// Two inputs whose time spans do not overlap (from [`check_overlap`]).
+    #[error("`{first}` ({first_span}) and `{second}` ({second_span}) do not overlap in time")]
+    NoOverlap {
+        /// The input that ends first.
+        first: String,
+        /// Its span.
+        first_span: TimeSpan,
+        /// The input that starts last.
+        second: String,
+        /// Its span.
+        second_span: TimeSpan,
+    },
+    /// A time mark of a SiIMU01 capture that cannot time the frames (too sparse, beyond the capture, out of
+    /// order for the decoder).
+    #[error("{}: time mark at {}:{line} (byte {offset}): {reason}", capture.display(), marks.display())]
+    Mark {
+        /// The capture.
+        capture: PathBuf,
+        /// The mark file.
+        marks: PathBuf,
+        /// 1-based line of the mark in the mark file.
+        line: usize,
+        /// The mark's byte offset.
+        offset: u64,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A SiIMU01 capture that decodes to no usable sample.
+    #[error("{}: the capture decodes to no usable sample ({stats})", file.display())]
+    EmptyCapture {
+        /// The capture.
+        file: PathBuf,
+        /// What the decoder found.
+        stats: CaptureStats,
+    },
     /// A file with no data rows.
     #[error("{}: no data rows", file.display())]
     Empty {
@@ -192,6 +268,20 @@ pub const MAX_GPS_WEEK: u32 = 10_000;
 
 /// The largest time offset accepted in [`ImuReadOptions`], s (a day: anything larger is a wrong file).
 pub const MAX_TIME_OFFSET_S: f64 = 86_400.0;
+
+/// The largest speed a reader accepts, m/s: 1000 knots, the COCOM limit above which a civil GNSS receiver
+/// gives no solution. Applied to the norm of every velocity and to every speed.
+pub const MAX_SPEED_MPS: f64 = 514.4;
+
+/// The largest 1-sigma a reader accepts for a position, m (a receiver writes huge sigmas for no solution;
+/// beyond this the fix carries no information and the number is more likely garbage).
+pub const MAX_SIGMA_M: f64 = 1.0e5;
+
+/// The range of heights a reader accepts, m (below the lowest land, above any aircraft gins is meant for).
+pub const HEIGHT_RANGE_M: (f64, f64) = (-1_000.0, 100_000.0);
+
+/// How far a caller's nominal IMU interval may be from the file's median interval (relative): 5 %.
+pub const NOMINAL_TOLERANCE: f64 = 0.05;
 
 /// Check the caller's options: finite offset within a day, positive finite nominal interval, week in range.
 pub(crate) fn check_options(file: &Path, opts: &ImuReadOptions) -> Result<(), Error> {
@@ -244,7 +334,10 @@ pub struct ImuReadOptions {
     pub c_sb: Rotation3<f64>,
     /// Added to every IMU time stamp, s (a logging delay is corrected with a negative offset).
     pub time_offset_s: f64,
-    /// The nominal sample interval, s. `None`: the median of the first intervals of the file.
+    /// The nominal sample interval, s, as a claim to check: the readers take the nominal interval from the
+    /// data (the median interval of the file) and refuse a file whose median is more than
+    /// [`NOMINAL_TOLERANCE`] away from this. `None`: no claim. (SiIMU01 captures: the frame interval,
+    /// default 0.01 s.)
     pub nominal_dt_s: Option<f64>,
     /// GPS week for formats whose time column is only seconds of week (Kingston, KF-GINS); others ignore it.
     pub gps_week: u32,
@@ -272,10 +365,17 @@ pub fn sensor_to_body(roll_rad: f64, pitch_rad: f64, yaw_rad: f64) -> Rotation3<
 pub struct ImuData {
     /// The samples, in time order, strictly increasing end times.
     pub samples: Vec<ImuSample>,
-    /// The nominal sample interval used for the gap test, s.
+    /// The nominal sample interval, s: the median interval of the file (SiIMU01: the frame interval).
     pub nominal_dt_s: f64,
-    /// Intervals longer than 1.5 nominal intervals (see [`hygiene`]).
+    /// Where samples are missing (see [`hygiene`] and each format's doc for what counts as a gap).
     pub gaps: Vec<Gap>,
+}
+
+impl ImuData {
+    /// The time covered, from the start of the first sample's interval to the end of the last.
+    pub fn span(&self) -> Option<TimeSpan> {
+        TimeSpan::of_imu(&self.samples)
+    }
 }
 
 /// Read a whole file as text.
@@ -296,6 +396,16 @@ pub(crate) struct Line<'a> {
     /// 1-based.
     pub no: usize,
     pub fields: &'a [&'a str],
+    /// The whole line, for messages.
+    pub text: &'a str,
+}
+
+/// The first 120 characters of a line, for a message.
+pub(crate) fn excerpt(line: &str) -> String {
+    match line.char_indices().nth(120) {
+        Some((i, _)) => format!("{}...", &line[..i]),
+        None => line.to_string(),
+    }
 }
 
 /// Iterate the non-empty lines of `text` with their 1-based numbers, `\r` stripped.
@@ -360,6 +470,125 @@ impl<'a> Line<'a> {
             });
         }
         Ok(())
+    }
+
+    /// Error unless the line has exactly `names.len()` fields: fewer names the first missing field, more
+    /// gives the count and shows the line (a decimal comma in a comma-separated file lands here).
+    pub fn exact(&self, names: &[&'static str]) -> Result<(), Error> {
+        self.require(names)?;
+        if self.fields.len() != names.len() {
+            return Err(self.count_error(names.len().to_string()));
+        }
+        Ok(())
+    }
+
+    /// Error unless the field count is one of `allowed` (ascending); `names` are the fields of the longest
+    /// form, for naming a missing one; `expected` says the allowed forms in words.
+    pub fn count_in(&self, names: &[&'static str], allowed: &[usize], expected: &str) -> Result<(), Error> {
+        let n = self.fields.len();
+        if allowed.contains(&n) {
+            return Ok(());
+        }
+        let shortest = allowed.first().copied().unwrap_or(names.len()).min(names.len());
+        if n < shortest {
+            self.require(&names[..shortest])?;
+        }
+        Err(self.count_error(expected.to_string()))
+    }
+
+    fn count_error(&self, expected: String) -> Error {
+        Error::FieldCount {
+            file: self.file.to_path_buf(),
+            line: self.no,
+            found: self.fields.len(),
+            expected,
+            text: excerpt(self.text),
+        }
+    }
+
+    /// A finite number in `[lo, hi]`.
+    pub fn ranged(&self, i: usize, field: &'static str, lo: f64, hi: f64, reason: &'static str) -> Result<f64, Error> {
+        let v = self.f64(i, field)?;
+        if !(lo..=hi).contains(&v) {
+            return Err(self.parse_error(field, self.fields[i], reason));
+        }
+        Ok(v)
+    }
+
+    /// A 1-sigma: finite, `> 0` and at most `max`.
+    pub fn sigma(&self, i: usize, field: &'static str, max: f64) -> Result<f64, Error> {
+        let v = self.f64(i, field)?;
+        if v <= 0.0 {
+            return Err(self.parse_error(field, self.fields[i], "a standard deviation must be > 0"));
+        }
+        if v > max {
+            return Err(self.parse_error(field, self.fields[i], "standard deviation implausibly large"));
+        }
+        Ok(v)
+    }
+
+    /// Three position sigmas (m) starting at field `i`.
+    pub fn sigma3(&self, i: usize, names: [&'static str; 3]) -> Result<Vector3<f64>, Error> {
+        Ok(Vector3::new(
+            self.sigma(i, names[0], MAX_SIGMA_M)?,
+            self.sigma(i + 1, names[1], MAX_SIGMA_M)?,
+            self.sigma(i + 2, names[2], MAX_SIGMA_M)?,
+        ))
+    }
+
+    /// Three velocity components (m/s) starting at field `i`, the norm at most [`MAX_SPEED_MPS`].
+    pub fn velocity(&self, i: usize, names: [&'static str; 3]) -> Result<Vector3<f64>, Error> {
+        let v = self.vec3(i, names)?;
+        if v.norm() > MAX_SPEED_MPS {
+            let k = v.iamax();
+            return Err(self.parse_error(names[k], self.fields[i + k], "speed beyond 514.4 m/s (the COCOM limit)"));
+        }
+        Ok(v)
+    }
+
+    /// Latitude, longitude (deg) and height (m, converted to ellipsoidal with `datum`) from fields `i..i+3`:
+    /// latitude in `[-90, 90]`, longitude in `[-180, 360]`, height in [`HEIGHT_RANGE_M`].
+    pub fn lat_lon_h(&self, i: usize, names: [&'static str; 3], datum: HeightDatum) -> Result<Geodetic, Error> {
+        let lat = self.ranged(i, names[0], -90.0, 90.0, "latitude outside [-90, 90] deg")?;
+        let lon = self.ranged(i + 1, names[1], -180.0, 360.0, "longitude outside [-180, 360] deg")?;
+        let (lo, hi) = HEIGHT_RANGE_M;
+        let h = self.ranged(i + 2, names[2], lo, hi, "height outside [-1000, 100000] m")?;
+        Ok(Geodetic::from_degrees(lat, lon, datum.to_ellipsoidal_m(h)))
+    }
+
+    /// Roll `[-180, 180]`, pitch `[-90, 90]`, heading `[-180, 360]` (deg) from fields `i..i+3`.
+    pub fn euler_deg(&self, i: usize, names: [&'static str; 3]) -> Result<Euler, Error> {
+        let r = self.ranged(i, names[0], -180.0, 180.0, "roll outside [-180, 180] deg")?;
+        let p = self.ranged(i + 1, names[1], -90.0, 90.0, "pitch outside [-90, 90] deg")?;
+        let y = self.ranged(i + 2, names[2], -180.0, 360.0, "heading outside [-180, 360] deg")?;
+        Ok(Euler::from_degrees(r, p, y))
+    }
+
+    /// Three numbers from field `i`, multiplied by `scale`, each at most `max` in magnitude after scaling.
+    pub fn bounded3(
+        &self,
+        i: usize,
+        names: [&'static str; 3],
+        scale: f64,
+        max: f64,
+        reason: &'static str,
+    ) -> Result<Vector3<f64>, Error> {
+        let v = self.vec3(i, names)? * scale;
+        for k in 0..3 {
+            if v[k].abs() > max {
+                return Err(self.parse_error(names[k], self.fields[i + k], reason));
+            }
+        }
+        Ok(v)
+    }
+
+    /// A time from field `i` in seconds of week and the given week.
+    pub fn sow_time(&self, i: usize, field: &'static str, week: u32) -> Result<GpsTime, Error> {
+        let sow = self.f64(i, field)?;
+        if !(0.0..604_800.0).contains(&sow) {
+            return Err(self.parse_error(field, self.fields[i], "seconds of week outside [0, 604800)"));
+        }
+        self.week_sow(week, sow, field)
     }
 
     fn raw(&self, i: usize, field: &'static str) -> Result<&'a str, Error> {
@@ -427,8 +656,8 @@ impl<'a> Line<'a> {
         if week > MAX_GPS_WEEK {
             return Err(self.parse_error("gps_week", &week.to_string(), "GPS week beyond 10000 (year 2171)"));
         }
-        if !(0.0..=604_800.0).contains(&sow_s) {
-            return Err(self.parse_error(field, &format!("{sow_s}"), "seconds of week outside [0, 604800]"));
+        if !(0.0..604_800.0).contains(&sow_s) {
+            return Err(self.parse_error(field, &format!("{sow_s}"), "seconds of week outside [0, 604800)"));
         }
         GpsTime::from_week_sow(week, sow_s).map_err(|e| Error::Sample {
             file: self.file.to_path_buf(),
@@ -438,11 +667,12 @@ impl<'a> Line<'a> {
     }
 }
 
-/// Check the first line of a CSV against the expected header (field names compared trimmed, exactly).
+/// Check the first line of a CSV against the expected header (the same names in the same order, trimmed,
+/// and no more).
 pub(crate) fn check_header(file: &Path, text: &str, expected: &[&str]) -> Result<(), Error> {
     let (no, first) = lines(text).next().ok_or_else(|| Error::Empty { file: file.to_path_buf() })?;
     let got: Vec<&str> = first.split(',').map(str::trim).collect();
-    if got.len() < expected.len() || got.iter().zip(expected).any(|(a, b)| a != b) {
+    if got.len() != expected.len() || got.iter().zip(expected).any(|(a, b)| a != b) {
         return Err(Error::Header {
             file: file.to_path_buf(),
             line: no,
@@ -532,7 +762,7 @@ fn parse_chunk<T>(
             continue;
         }
         split_into(l, sep, &mut buf);
-        let line = Line { file, no, fields: &buf };
+        let line = Line { file, no, fields: &buf, text: l };
         out.push(f(&line)?);
     }
     Ok(out)
@@ -573,22 +803,47 @@ pub(crate) struct RateRow {
     pub f_mps2: Vector3<f64>,
 }
 
-/// Median of the first (up to 1000) intervals of a time series, s.
+/// Median of all the (positive) intervals of a time series, s (`None` with fewer than two times). Linear
+/// time (a selection, not a sort): a 55 000-sample file costs well under a millisecond.
 pub(crate) fn median_interval_s(times: &[GpsTime]) -> Option<f64> {
-    let mut d: Vec<f64> = times.windows(2).take(1000).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();
+    let mut d: Vec<i64> = times.windows(2).map(|w| w[1].as_nanos() - w[0].as_nanos()).filter(|d| *d > 0).collect();
     if d.is_empty() {
         return None;
     }
-    d.sort_by(f64::total_cmp);
-    Some(d[d.len() / 2])
+    let mid = d.len() / 2;
+    let (_, m, _) = d.select_nth_unstable(mid);
+    Some(*m as f64 * 1e-9)
+}
+
+/// The nominal interval of an IMU file: its median interval, checked against the caller's claim
+/// (`opts.nominal_dt_s`, within [`NOMINAL_TOLERANCE`]). A single-row file takes the claim.
+pub(crate) fn nominal_interval(file: &Path, times: &[GpsTime], opts: &ImuReadOptions) -> Result<f64, Error> {
+    let bad = |reason: String| Error::Format { file: file.to_path_buf(), reason };
+    match (median_interval_s(times), opts.nominal_dt_s) {
+        (Some(m), Some(claim)) if (m / claim - 1.0).abs() > NOMINAL_TOLERANCE => Err(bad(format!(
+            "the median sample interval is {:.6} s ({:.3} Hz) but the configured nominal interval is {claim:.6} s \
+             ({:.3} Hz)",
+            m,
+            1.0 / m,
+            1.0 / claim
+        ))),
+        (Some(m), _) => Ok(m),
+        (None, Some(claim)) => Ok(claim),
+        (None, None) => {
+            Err(bad("cannot tell the sample interval: give it (nominal_dt_s) or supply at least two rows".into()))
+        }
+    }
 }
 
 /// Rate-type IMU rows (time, angular rate and specific force in the sensor frame, SI) turned into body-frame
 /// increments: sample `k` holds the rates constant over `(t_{k-1}, t_k]`, so `dtheta = C_s^b w dt`,
-/// `dv = C_s^b f dt`. The first row has no earlier stamp; it gets the interval of the row after it (or the
-/// nominal interval). Over a gap (see [`hygiene`]) no longer than [`ins_core::MAX_SAMPLE_INTERVAL_S`] the rates
-/// are held across it (a bridged gap); after a longer gap the sample gets the nominal interval and the stream
-/// is discontinuous there (an unbridged gap, for the navigator to handle).
+/// `dv = C_s^b f dt` with `dt = t_k - t_{k-1}` (the samples tile the time line). The first row has no earlier
+/// stamp; it gets the interval of the row after it (or the nominal interval). The nominal interval is the
+/// file's median interval ([`nominal_interval`]). Over a gap (an interval over [`hygiene::GAP_FACTOR`]
+/// nominal intervals) no longer than [`ins_core::MAX_SAMPLE_INTERVAL_S`] the rates are held across it (a
+/// bridged gap); after a longer gap the sample gets the nominal interval and the stream is discontinuous
+/// there (an unbridged gap, for the navigator to handle). Rates beyond [`ins_core::MAX_RATE_RADPS`] and
+/// specific forces beyond [`ins_core::MAX_SPECIFIC_FORCE_MPS2`] on any axis are errors naming the field.
 pub(crate) fn rates_to_samples(
     file: &Path,
     field: &'static str,
@@ -601,15 +856,7 @@ pub(crate) fn rates_to_samples(
     }
     check_increasing(file, field, rows.iter().map(|r| (r.line, r.time)))?;
     let times: Vec<GpsTime> = rows.iter().map(|r| r.time).collect();
-    let nominal_dt_s = match opts.nominal_dt_s.or_else(|| median_interval_s(&times)) {
-        Some(d) if d.is_finite() && d > 0.0 => d,
-        _ => {
-            return Err(Error::Format {
-                file: file.to_path_buf(),
-                reason: "cannot tell the sample interval: give it (nominal_dt_s) or supply at least two rows".into(),
-            });
-        }
-    };
+    let nominal_dt_s = nominal_interval(file, &times, opts)?;
     let mut check = ImuStreamCheck::new(file, field, nominal_dt_s);
     let mut samples = Vec::with_capacity(rows.len());
     for (k, r) in rows.iter().enumerate() {

@@ -1,21 +1,33 @@
-//! RTKLIB files and the drive_0708 IMU recordings (`rtklibexplorer-gnss-imu/drive_0708`, see its SOURCE.md).
+//! RTKLIB files and the drive_0708 IMU recordings (rtklibexplorer's GNSS_IMU sample drive).
 //!
-//! - [`read_pos`]: an RTKLIB `.pos` solution (lat/lon/height form, GPST, `yyyy/mm/dd hh:mm:ss.sss` or
-//!   `week tow` time), with the optional velocity columns (north-east-**up** in the file, stored NED).
-//! - [`read_time_tag`]: an RTKLIB `str2str` time-tag file (`*.tag`).
-//! - [`read_drive0708_imu_gpst`]: `imu_1934_raw_gpst.csv`, the raw IMU already mapped onto GPST.
-//! - [`read_drive0708_imu_raw`]: `imu_1934.csv` with its `imu_1934.csv.tag`: the same samples, with the IMU's
-//!   millisecond counter mapped onto GPST here.
+//! - [`read_pos`]: an RTKLIB `.pos` solution in latitude/longitude/height form with GPST times, white-space
+//!   separated, `%` header lines. Exactly **15** fields: time (2 fields: `yyyy/mm/dd hh:mm:ss.sss` or
+//!   `week tow`), `latitude longitude` (deg), `height` (m), `Q` (1-6), `ns`, `sdn sde sdu` (m, > 0),
+//!   `sdne sdeu sdun` (m: signed square roots of the covariances, `|sdne| <= sqrt(sdn sde)` to the file's
+//!   0.1 mm resolution), `age` (s, >= 0), `ratio` (>= 0); or exactly **24** with RTKLIB's velocity output
+//!   after them: `vn ve vu` (m/s, north-east-**up**, stored NED), `sdvn sdve sdvu` (m/s, > 0), `sdvne sdveu
+//!   sdvun` (signed, as above). Degree-minute-second latitudes, ECEF or ENU positions and UTC/JST times are
+//!   other layouts and refused.
+//! - [`read_time_tag`]: an RTKLIB `str2str` time-tag file (`*.tag`, binary, layout at the function).
+//! - [`read_drive0708_imu_gpst`]: `imu_1934_raw_gpst.csv`, the raw IMU already mapped onto GPST: a header
+//!   and exactly **10** comma-separated fields `gpst_posix_s, gps_week, gps_tow_s, acc_x_g, acc_y_g,
+//!   acc_z_g, gyro_x_dps, gyro_y_dps, gyro_z_dps, imu_ms_since_powerup`.
+//! - [`read_drive0708_imu_raw`]: `imu_1934.csv`, no header, exactly **7** comma-separated fields `acc_x,
+//!   acc_y, acc_z (g), gyro_x, gyro_y, gyro_z (deg/s), imu_ms` (first and last lines cut by the capture and
+//!   dropped), with its `imu_1934.csv.tag`: the same samples, the IMU's millisecond counter mapped onto GPST
+//!   here.
 //!
-//! The drive_0708 IMU gives acceleration in g ([`STANDARD_GRAVITY_MPS2`]) and rates in deg/s; they are converted
-//! to SI and then to body-frame increments over the intervals between consecutive time tags.
+//! The drive_0708 IMU gives acceleration in g ([`STANDARD_GRAVITY_MPS2`]) and rates in deg/s in its sensor
+//! axes; they are converted to SI (limited to [`ins_core::MAX_SPECIFIC_FORCE_MPS2`] and
+//! [`ins_core::MAX_RATE_RADPS`] per axis) and then to body-frame increments over the intervals between
+//! consecutive time tags. Ranges elsewhere: latitude `[-90, 90]`, longitude `[-180, 360]`, height
+//! `[-1000, 100000]` m, speeds up to [`crate::MAX_SPEED_MPS`].
 
 use std::path::Path;
 
-use ins_core::{Geodetic, GpsTime};
+use ins_core::GpsTime;
 use nalgebra::Vector3;
 
-use super::kingston::check_lat_lon;
 use super::{
     Error, GnssFix, HeightDatum, ImuData, ImuReadOptions, Line, RateRow, Sep, check_header, check_increasing, lines,
     parse_table, rates_to_samples, read_text, seconds_to_ns,
@@ -75,9 +87,8 @@ fn calendar_time(l: &Line<'_>, date: &str, time: &str) -> Result<GpsTime, Error>
 ///
 /// Header lines (`%`) are skipped; a column header naming UTC/JST times or ECEF/ENU coordinates is rejected
 /// (this reader does not convert them). Heights are converted with `datum` (drive_0708's file has heights
-/// above MSL). Columns: time (2 fields `date time` or `week tow`), lat, lon (deg), height (m), Q, ns, sdn, sde,
-/// sdu, sdne, sdeu, sdun (m), age, ratio, and optionally vn, ve, vu (m/s, north-east-up), sdvn, sdve, sdvu.
-/// `sigma_ned_m` is `[sdn, sde, sdu]` (the vertical sigma is the same up or down).
+/// above MSL). Fields: 15 or 24, see the module doc. `sigma_ned_m` is `[sdn, sde, sdu]` (the vertical sigma
+/// is the same up or down); the velocity and its sigmas fill `vel_ned_mps` and `sigma_vel_ned_mps`.
 pub fn read_pos(path: &Path, datum: HeightDatum) -> Result<Vec<GnssFix>, Error> {
     let text = read_text(path)?;
     for (no, l) in lines(&text) {
@@ -104,7 +115,7 @@ pub fn read_pos(path: &Path, datum: HeightDatum) -> Result<Vec<GnssFix>, Error> 
             }
         }
     }
-    const NAMES: [&str; 15] = [
+    const NAMES: [&str; 24] = [
         "date",
         "time",
         "latitude",
@@ -120,26 +131,38 @@ pub fn read_pos(path: &Path, datum: HeightDatum) -> Result<Vec<GnssFix>, Error> 
         "sdun",
         "age",
         "ratio",
+        "vn",
+        "ve",
+        "vu",
+        "sdvn",
+        "sdve",
+        "sdvu",
+        "sdvne",
+        "sdveu",
+        "sdvun",
     ];
     let rows = parse_table(path, &text, Sep::Whitespace, 0, &['%'], |l| {
-        l.require(&NAMES)?;
+        l.count_in(&NAMES, &[15, 24], "15 (position) or 24 (position and velocity)")?;
         let time = if l.fields[0].contains('/') {
             calendar_time(l, l.fields[0], l.fields[1])?
         } else {
             let week = l.whole(0, "week", super::MAX_GPS_WEEK)?;
-            let tow = l.f64(1, "tow")?;
-            l.week_sow(week, tow, "tow")?
+            l.sow_time(1, "tow", week)?
         };
-        let lat = l.f64(2, "latitude")?;
-        let lon = l.f64(3, "longitude")?;
-        check_lat_lon(l, lat, lon, 2)?;
-        let h = l.f64(4, "height")?;
+        let position = l.lat_lon_h(2, ["latitude", "longitude", "height"], datum)?;
         let q = l.whole(5, "Q", 6)?;
+        if q == 0 {
+            return Err(l.parse_error("Q", l.fields[5], "quality 0 is no solution"));
+        }
         let ns = l.whole(6, "ns", 255)?;
-        let sigma = l.vec3(7, ["sdn", "sde", "sdu"])?;
-        let (vel, sigma_vel) = if l.fields.len() >= 21 {
-            let neu = l.vec3(15, ["vn", "ve", "vu"])?;
-            let s = l.vec3(18, ["sdvn", "sdve", "sdvu"])?;
+        let sigma = l.sigma3(7, ["sdn", "sde", "sdu"])?;
+        covariances(l, 10, sigma, ["sdne", "sdeu", "sdun"])?;
+        l.ranged(13, "age", 0.0, 1.0e6, "negative age")?;
+        l.ranged(14, "ratio", 0.0, 1.0e6, "negative ratio")?;
+        let (vel, sigma_vel) = if l.fields.len() == 24 {
+            let neu = l.velocity(15, ["vn", "ve", "vu"])?;
+            let s = l.sigma3(18, ["sdvn", "sdve", "sdvu"])?;
+            covariances(l, 21, s, ["sdvne", "sdveu", "sdvun"])?;
             (Some(Vector3::new(neu.x, neu.y, -neu.z)), Some(s))
         } else {
             (None, None)
@@ -148,7 +171,7 @@ pub fn read_pos(path: &Path, datum: HeightDatum) -> Result<Vec<GnssFix>, Error> 
             l.no,
             GnssFix {
                 time,
-                position: Geodetic::from_degrees(lat, lon, datum.to_ellipsoidal_m(h)),
+                position,
                 sigma_ned_m: sigma,
                 vel_ned_mps: vel,
                 sigma_vel_ned_mps: sigma_vel,
@@ -162,6 +185,21 @@ pub fn read_pos(path: &Path, datum: HeightDatum) -> Result<Vec<GnssFix>, Error> 
     }
     check_increasing(path, "time", rows.iter().map(|(l, f)| (*l, f.time)))?;
     Ok(rows.into_iter().map(|(_, f)| f).collect())
+}
+
+/// RTKLIB's signed square roots of the covariances (`sdne = sign(c_ne) sqrt(|c_ne|)`, then `eu`, `un`) at
+/// fields `i..i+3`: each must be finite and satisfy Cauchy-Schwarz, `|c_ab| <= sd_a sd_b`, to the file's
+/// 1e-4 resolution.
+fn covariances(l: &Line<'_>, i: usize, sd: Vector3<f64>, names: [&'static str; 3]) -> Result<(), Error> {
+    let pairs = [(0, 1), (1, 2), (2, 0)];
+    for (k, (a, b)) in pairs.into_iter().enumerate() {
+        let v = l.f64(i + k, names[k])?;
+        let bound = (sd[a] * sd[b]).sqrt() + 1e-4;
+        if v.abs() > bound {
+            return Err(l.parse_error(names[k], l.fields[i + k], "covariance larger than the two sigmas allow"));
+        }
+    }
+    Ok(())
 }
 
 /// An RTKLIB `str2str` time-tag file: when the logged stream started, and the milliseconds since then at which
@@ -243,9 +281,21 @@ const GPST_COLS: [&str; 10] = [
 ];
 
 fn rate_row(l: &Line<'_>, first: usize, time: GpsTime) -> Result<RateRow, Error> {
-    let a = l.vec3(first, [GPST_COLS[3], GPST_COLS[4], GPST_COLS[5]])?;
-    let w = l.vec3(first + 3, [GPST_COLS[6], GPST_COLS[7], GPST_COLS[8]])?;
-    Ok(RateRow { line: l.no, time, f_mps2: a * STANDARD_GRAVITY_MPS2, omega_radps: w * core::f64::consts::PI / 180.0 })
+    let f_mps2 = l.bounded3(
+        first,
+        [GPST_COLS[3], GPST_COLS[4], GPST_COLS[5]],
+        STANDARD_GRAVITY_MPS2,
+        ins_core::MAX_SPECIFIC_FORCE_MPS2,
+        "specific force beyond 2000 m/s^2",
+    )?;
+    let omega_radps = l.bounded3(
+        first + 3,
+        [GPST_COLS[6], GPST_COLS[7], GPST_COLS[8]],
+        core::f64::consts::PI / 180.0,
+        ins_core::MAX_RATE_RADPS,
+        "rate beyond 200 rad/s",
+    )?;
+    Ok(RateRow { line: l.no, time, f_mps2, omega_radps })
 }
 
 /// `imu_1934_raw_gpst.csv`: acceleration (g) and rate (deg/s) with GPST week and time of week, converted to SI
@@ -256,10 +306,16 @@ pub fn read_drive0708_imu_gpst(path: &Path, opts: &ImuReadOptions) -> Result<Imu
     let text = read_text(path)?;
     check_header(path, &text, &GPST_COLS)?;
     let rows = parse_table(path, &text, Sep::Comma, 1, &[], |l| {
-        l.require(&GPST_COLS)?;
+        l.exact(&GPST_COLS)?;
+        let posix = l.f64(0, "gpst_posix_s")?;
         let week = l.whole(1, "gps_week", super::MAX_GPS_WEEK)?;
-        let tow = l.f64(2, "gps_tow_s")?;
-        let time = l.week_sow(week, tow, "gps_tow_s")?;
+        let time = l.sow_time(2, "gps_tow_s", week)?;
+        // The POSIX-style count (GPST scale) and week + TOW are the same instant; a mismatch is a damaged row.
+        let from_posix = (posix - GPS_EPOCH_POSIX_S as f64) - time.as_nanos() as f64 * 1e-9;
+        if from_posix.abs() > 1e-3 {
+            return Err(l.parse_error("gpst_posix_s", l.fields[0], "does not match gps_week and gps_tow_s"));
+        }
+        l.whole(9, "imu_ms_since_powerup", u32::MAX)?;
         rate_row(l, 3, time)
     })?;
     rates_to_samples(path, "gps_tow_s", &rows, opts)
@@ -277,7 +333,7 @@ pub fn read_drive0708_imu_raw(csv: &Path, tag: &Path, opts: &ImuReadOptions) -> 
     // Drop the last non-empty line (cut mid-line by the capture); `parse_table` drops the first as a header.
     let body_end = text.trim_end().rfind('\n').unwrap_or(0);
     let parsed = parse_table(csv, &text[..body_end], Sep::Comma, 1, &[], |l| {
-        l.require(&NAMES)?;
+        l.exact(&NAMES)?;
         let ms = l.whole(6, "imu_ms", u32::MAX)?;
         // The time is filled in below, once the counter span is known.
         Ok((rate_row(l, 0, GpsTime::EPOCH)?, ms))
@@ -329,7 +385,7 @@ mod tests {
     #[test]
     fn calendar_matches_week_and_tow() {
         // 2025/07/08 19:34:18.499 GPST is week 2374, TOW 243258.499 (drive_0708 SOURCE.md).
-        let l = Line { file: Path::new("x"), no: 1, fields: &[] };
+        let l = Line { file: Path::new("x"), no: 1, fields: &[], text: "" };
         let t = calendar_time(&l, "2025/07/08", "19:34:18.499").unwrap();
         assert_eq!(t, GpsTime::from_week_sow(2374, 243258.499).unwrap());
         assert_eq!(days_from_civil(1970, 1, 1), 0);

@@ -40,7 +40,7 @@ use std::str::FromStr;
 use ins_core::{Euler, Geodetic, GpsTime, NS_PER_WEEK, NavState};
 use nalgebra::Vector3;
 
-use super::{Error, Line, Sep, check_header, check_increasing, parse_table, read_text, seconds_to_ns};
+use super::{AtomicFile, Error, Line, Sep, check_header, check_increasing, parse_table, read_text, seconds_to_ns};
 
 /// The columns of the solution CSV, in order.
 pub const HEADER: [&str; 27] = [
@@ -261,25 +261,27 @@ impl<W: Write> SolutionWriter<W> {
     }
 }
 
-impl SolutionWriter<std::io::BufWriter<std::fs::File>> {
-    /// Create (or truncate) the file at `path`, creating its directory if needed, and write the header.
+impl SolutionWriter<AtomicFile> {
+    /// Start replacing the file at `path` (its directory is created if needed) and write the header. The rows
+    /// go to a temporary file beside it; [`SolutionWriter::commit`] puts the solution in place. A writer
+    /// dropped without a commit (a failed run) leaves the previous file at `path` as it was.
     pub fn create(path: &Path) -> Result<Self, Error> {
-        let io_err = |source| Error::Io { path: path.to_path_buf(), source };
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(io_err)?;
-        }
-        let f = std::fs::File::create(path).map_err(io_err)?;
-        Self::with_name(std::io::BufWriter::with_capacity(1 << 16, f), path.to_path_buf())
+        Self::with_name(AtomicFile::create(path)?, path.to_path_buf())
+    }
+
+    /// Flush, sync and rename the solution over its target ([`AtomicFile::commit`]).
+    pub fn commit(self) -> Result<(), Error> {
+        self.finish()?.commit()
     }
 }
 
-/// Write a whole solution to `path`.
+/// Write a whole solution to `path`, atomically: the previous file stays until the new one is complete.
 pub fn write_solution(path: &Path, rows: &[SolutionRow]) -> Result<(), Error> {
     let mut w = SolutionWriter::create(path)?;
     for r in rows {
         w.write(r)?;
     }
-    w.finish().map(|_| ())
+    w.commit()
 }
 
 /// Read a solution CSV written by [`SolutionWriter`] (at least one row).
@@ -296,22 +298,31 @@ fn maybe3(l: &Line<'_>, i: usize, scale: f64) -> Result<Vector3<f64>, Error> {
     Ok(Vector3::new(maybe(l, i)? * scale, maybe(l, i + 1)? * scale, maybe(l, i + 2)? * scale))
 }
 
+/// Three sigmas that may be `nan` (not estimated) and are otherwise `>= 0`: the writer rounds, so a sigma
+/// below half the last written digit reads back as zero.
+fn sigma3(l: &Line<'_>, i: usize, scale: f64) -> Result<Vector3<f64>, Error> {
+    let v = maybe3(l, i, scale)?;
+    for k in 0..3 {
+        if v[k] < 0.0 {
+            return Err(l.parse_error(HEADER[i + k], l.fields[i + k], "negative standard deviation"));
+        }
+    }
+    Ok(v)
+}
+
 /// Parse the text of a solution CSV (`file` names it in errors).
 pub fn parse_solution(file: &Path, text: &str) -> Result<Vec<SolutionRow>, Error> {
     check_header(file, text, &HEADER)?;
     let rows = parse_table(file, text, Sep::Comma, 1, &[], |l| {
-        l.require(&HEADER)?;
+        l.exact(&HEADER)?;
         let week = l.whole(0, "gps_week", super::MAX_GPS_WEEK)?;
         let sow_ns = seconds_to_ns(l.fields[1])
             .filter(|ns| *ns < NS_PER_WEEK)
             .ok_or_else(|| l.parse_error("gps_sow_s", l.fields[1], "not seconds of week in [0, 604800)"))?;
         let time = GpsTime::from_nanos(week as i64 * NS_PER_WEEK + sow_ns);
-        let lat = l.f64(2, "lat_deg")?;
-        let lon = l.f64(3, "lon_deg")?;
-        super::kingston::check_lat_lon(l, lat, lon, 2)?;
-        let h = l.f64(4, "h_m")?;
-        let vel = l.vec3(5, ["vn_mps", "ve_mps", "vd_mps"])?;
-        let att = l.vec3(8, ["roll_deg", "pitch_deg", "heading_deg"])?;
+        let position = l.lat_lon_h(2, ["lat_deg", "lon_deg", "h_m"], super::HeightDatum::Ellipsoid)?;
+        let vel = l.velocity(5, ["vn_mps", "ve_mps", "vd_mps"])?;
+        let euler = l.euler_deg(8, ["roll_deg", "pitch_deg", "heading_deg"])?;
         let status = l.fields[20]
             .parse::<FilterStatus>()
             .map_err(|_| l.parse_error("status", l.fields[20], "not one of aligning, 9-state, full"))?;
@@ -319,12 +330,12 @@ pub fn parse_solution(file: &Path, text: &str) -> Result<Vec<SolutionRow>, Error
             l.no,
             SolutionRow {
                 time,
-                position: Geodetic::from_degrees(lat, lon, h),
+                position,
                 vel_ned_mps: vel,
-                euler: Euler::from_degrees(att.x, att.y, att.z),
-                sigma_pos_ned_m: maybe3(l, 11, 1.0)?,
-                sigma_vel_ned_mps: maybe3(l, 14, 1.0)?,
-                sigma_euler_rad: maybe3(l, 17, 1.0f64.to_radians())?,
+                euler,
+                sigma_pos_ned_m: sigma3(l, 11, 1.0)?,
+                sigma_vel_ned_mps: sigma3(l, 14, 1.0)?,
+                sigma_euler_rad: sigma3(l, 17, 1.0f64.to_radians())?,
                 status,
                 gyro_bias_radps: maybe3(l, 21, RADPS_PER_DEG_PER_H)?,
                 accel_bias_mps2: maybe3(l, 24, 1.0)?,
