@@ -11,7 +11,7 @@
 //! |---|---|---|---|
 //! | [`read_imu`] | `imu_10hz.csv` | 7 | `gps_sow_s, fx_mps2, fy_mps2, fz_mps2, wx_rads, wy_rads, wz_rads`: specific force m/s^2, rate rad/s, **sensor axes right-forward-up** |
 //! | [`read_bestgpspos`] | `bestgpspos_1hz.csv` | 7 | `gps_sow_s, lat_deg, lon_deg, height_m, lat_std_m, lon_std_m, height_std_m`: GPS-only fix, **height above MSL**, 1-sigma north, east, up (m, > 0) |
-//! | [`read_bestgpsvel`] | `bestgpsvel_1hz.csv` | 6 | `gps_sow_s, hor_speed_mps, track_deg, vn_mps, ve_mps, vu_mps`: velocity north, east, **up** (speed >= 0, track in [0, 360]) |
+//! | [`read_bestgpsvel`] | `bestgpsvel_1hz.csv` | 6 | `gps_sow_s, hor_speed_mps, track_deg, vn_mps, ve_mps, vu_mps`: velocity north, east, **up** (speed >= 0; track checked, not used) |
 //! | [`read_inspva`] | `inspva_ref_1hz.csv` | 10 | `gps_sow_s, lat_deg, lon_deg, height_m, vn_mps, ve_mps, vu_mps, roll_deg, pitch_deg, azimuth_deg`: SPAN reference, **ellipsoidal** height, NEU velocity |
 //! | [`read_obd_speed`] | `obd_speed_1hz.csv` | 2 | `gps_sow_s, speed_mps`: OBD-II vehicle speed (>= 0) |
 //! | [`read_raw_obs`] | `gps_raw_obs_1hz.csv` | 29 | one row per satellite per epoch (columns at [`read_raw_obs`]), grouped here into [`ObsEpoch`] |
@@ -161,13 +161,14 @@ pub fn read_bestgpspos(path: &Path, gps_week: u32, datum: HeightDatum) -> Result
 }
 
 /// `bestgpsvel_1hz.csv`: the GPS-only velocity; north, east, up in the file, stored north, east, down. The
-/// horizontal speed and track are checked (speed in `[0, 514.4]` m/s, track in `[0, 360]` deg) but not used:
-/// the components carry the same information.
+/// horizontal speed and track are checked but not used (the components carry the same information): speed
+/// in `[0, 514.4]` m/s, track in `[-360, 720]` deg, wider than a heading because the export interpolates the
+/// track as a plain number across the 0/360 wrap (the recording's last row has 403.1 deg).
 pub fn read_bestgpsvel(path: &Path, gps_week: u32) -> Result<Vec<VelocityFix>, Error> {
     let rows = table(path, &VEL_COLS, |l| {
         let time = sow_time(l, gps_week)?;
         l.ranged(1, "hor_speed_mps", 0.0, super::MAX_SPEED_MPS, "horizontal speed outside [0, 514.4] m/s")?;
-        l.ranged(2, "track_deg", 0.0, 360.0, "track outside [0, 360] deg")?;
+        l.ranged(2, "track_deg", -360.0, 720.0, "track outside [-360, 720] deg")?;
         let neu = l.velocity(3, ["vn_mps", "ve_mps", "vu_mps"])?;
         Ok((l.no, VelocityFix { time, vel_ned_mps: Vector3::new(neu.x, neu.y, -neu.z) }))
     })?;

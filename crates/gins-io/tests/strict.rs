@@ -410,7 +410,7 @@ fn format_specific_ranges() {
         ("kingston imu", 3, "fz_mps2", "-3000"),
         ("kingston inspva", 8, "pitch_deg", "95"),
         ("kingston inspva", 9, "azimuth_deg", "400"),
-        ("kingston bestgpsvel", 2, "track_deg", "361"),
+        ("kingston bestgpsvel", 2, "track_deg", "721"),
         ("kingston raw obs", 2, "sv_no", "33.000000"),
         ("kingston raw obs", 3, "rho_C1", "-5.0"),
         ("kingston raw obs", 13, "c_2_n_L1", "-3"),
