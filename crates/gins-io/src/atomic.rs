@@ -19,7 +19,7 @@
 //! // A writer that fails half way: the error (naming the file) comes back, the first version is still there.
 //! let r = gins_io::write_atomic(&path, |w| {
 //!     w.write_all(b"second, partial")?;
-//!     Err(std::io::Error::other("disk full"))
+//!     Err::<(), _>(std::io::Error::other("disk full"))
 //! });
 //! assert!(r.unwrap_err().to_string().contains("summary.md: disk full"));
 //! assert_eq!(std::fs::read_to_string(&path)?, "first\n");

@@ -226,8 +226,8 @@ pub enum Error {
     EmptyCapture {
         /// The capture.
         file: PathBuf,
-        /// What the decoder found.
-        stats: CaptureStats,
+        /// What the decoder found (boxed: it is large, and errors travel by value).
+        stats: Box<CaptureStats>,
     },
     /// A file with no data rows.
     #[error("{}: no data rows", file.display())]

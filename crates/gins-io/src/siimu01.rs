@@ -235,7 +235,7 @@ pub fn read_capture(bytes_path: &Path, marks_path: &Path, opts: &ImuReadOptions)
     }
     stats.decoder = *dec.stats();
     if samples.is_empty() {
-        return Err(Error::EmptyCapture { file: bytes_path.to_path_buf(), stats });
+        return Err(Error::EmptyCapture { file: bytes_path.to_path_buf(), stats: Box::new(stats) });
     }
     let gaps = hygiene::check_samples(&samples, interval_s, &bytes_path.display().to_string())?;
     Ok(Capture { imu: ImuData { samples, nominal_dt_s: interval_s, gaps }, stats })

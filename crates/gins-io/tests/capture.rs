@@ -130,12 +130,12 @@ fn a_capture_that_decodes_to_nothing_is_an_error() {
     // Every frame BIT-failed.
     let frames: Vec<(u16, Status)> = (0..20u16).map(|c| (c, Status(Status::ACCEL_BIT_FAIL))).collect();
     let e = read(&stream(&frames, |_| true)).unwrap_err();
-    assert!(matches!(e, Error::EmptyCapture { stats, .. } if stats.invalid == 20), "{e}");
+    assert!(matches!(&e, Error::EmptyCapture { stats, .. } if stats.invalid == 20), "{e}");
     assert!(e.to_string().contains("20 invalid"), "{e}");
     // Garbage only (one mark so the mark file is valid).
     let s = Stream { bytes: vec![0x55; 4000], marks: "0 2374 243300.0\n".into() };
     let e = read(&s).unwrap_err();
-    assert!(matches!(e, Error::EmptyCapture { stats, .. } if stats.decoder.skipped_bytes == 4000), "{e}");
+    assert!(matches!(&e, Error::EmptyCapture { stats, .. } if stats.decoder.skipped_bytes == 4000), "{e}");
 }
 
 #[test]
