@@ -633,4 +633,19 @@ impl StateLayout {
     pub fn contains(&self, id: BlockId) -> bool {
         self.slot(id).is_some()
     }
+
+    /// Feed an error-state vector back through every block's [`StateBlock::apply_correction`], in layout
+    /// order: the closed-loop correction of [`crate::ErrorStateFilter::apply_correction`] (which calls this),
+    /// available for any `dx` so tests can move an estimate by a chosen error (`x_hat + d` is obtained by
+    /// correcting with `-d`). `dx.len()` must be [`StateLayout::dim`]. Does not refresh the compensation
+    /// (`target.imu.refresh()`) nor renormalise the attitude; the caller does, once.
+    pub fn apply_correction(&self, dx: &[f64], target: &mut CorrectionTarget<'_>) -> Result<(), Error> {
+        if dx.len() != self.dim {
+            return Err(Error::Dimension { quantity: "correction length", expected: self.dim, found: dx.len() });
+        }
+        for s in &self.slots {
+            s.block.apply_correction(&dx[s.offset..s.offset + s.block.dim()], target)?;
+        }
+        Ok(())
+    }
 }

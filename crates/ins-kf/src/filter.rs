@@ -858,10 +858,7 @@ impl ErrorStateFilter {
         let (mut n2, mut i2, mut a2) = (*nav, *imu, aux.clone());
         {
             let mut t = CorrectionTarget { nav: &mut n2, imu: &mut i2, aux: &mut a2 };
-            for s in self.layout.slots() {
-                let d = s.block.dim();
-                s.block.apply_correction(&self.dx.as_slice()[s.offset..s.offset + d], &mut t)?;
-            }
+            self.layout.apply_correction(self.dx.as_slice(), &mut t)?;
         }
         i2.refresh()?;
         n2.att_be.renormalize();
