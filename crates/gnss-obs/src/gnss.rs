@@ -96,9 +96,21 @@ impl GnssPosition {
         self
     }
 
+    /// Replace the lever-arm estimate (body, IMU to antenna, m).
+    pub fn with_lever_arm_b_m(mut self, lever_arm_b_m: Vector3<f64>) -> Result<Self, Error> {
+        finite3("lever arm", &lever_arm_b_m)?;
+        self.lever_arm_b_m = lever_arm_b_m;
+        Ok(self)
+    }
+
     /// The measured antenna position, ECEF, m.
     pub fn measured_e_m(&self) -> Vector3<f64> {
         self.pos_e_m
+    }
+
+    /// The lever-arm value the model holds (body, IMU to antenna, m).
+    pub fn lever_arm_b_m(&self) -> Vector3<f64> {
+        self.lever_arm_b_m
     }
 
     /// The antenna position predicted from a navigation state: `r + C_b^e l`, ECEF, m.
@@ -217,6 +229,13 @@ impl GnssVelocity {
         Ok(self)
     }
 
+    /// Replace the lever-arm estimate (body, IMU to antenna, m).
+    pub fn with_lever_arm_b_m(mut self, lever_arm_b_m: Vector3<f64>) -> Result<Self, Error> {
+        finite3("lever arm", &lever_arm_b_m)?;
+        self.lever_arm_b_m = lever_arm_b_m;
+        Ok(self)
+    }
+
     /// Emit gyro-error columns (the rotation term depends on the rate).
     pub fn with_gyro_blocks(mut self, blocks: GyroBlocks) -> Self {
         self.gyro_blocks = blocks;
@@ -226,6 +245,11 @@ impl GnssVelocity {
     /// The measured antenna velocity, ECEF, m/s.
     pub fn measured_e_mps(&self) -> Vector3<f64> {
         self.vel_e_mps
+    }
+
+    /// The lever-arm value the model holds (body, IMU to antenna, m).
+    pub fn lever_arm_b_m(&self) -> Vector3<f64> {
+        self.lever_arm_b_m
     }
 
     /// The antenna velocity predicted from a navigation state, ECEF, m/s.

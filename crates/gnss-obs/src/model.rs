@@ -9,8 +9,9 @@
 //! Everything the model reads that an error state can perturb comes from the context, never from a copy made
 //! when the model was built: the navigation state, the compensated rate and specific force
 //! (recomputed from the raw sensor output through [`ModelContext::compensation`]), and the parameter
-//! estimates in [`ModelContext::aux`]. That is what lets a checker perturb the error state through the real
-//! closed-loop correction and compare the change of the innovation with the Jacobian
+//! estimates in [`ModelContext::aux`] (the antenna lever arm when it is a state:
+//! [`ModelContext::antenna_lever_arm_b_m`]). That is what lets a checker perturb the error state through the
+//! real closed-loop correction and compare the change of the innovation with the Jacobian
 //! (`dz(x_hat + dx) - dz(x_hat) = H dx` to first order).
 
 use ins_core::{ImuCompensation, NavState};
@@ -66,6 +67,12 @@ impl ModelContext<'_> {
     pub fn lever_arm_block(&self) -> LeverArmBlock {
         if self.has(BlockId::LeverArm) { LeverArmBlock::Estimated } else { LeverArmBlock::Fixed }
     }
+
+    /// The antenna lever-arm estimate to use (body, m): the filter's, [`AuxParams::lever_arm_b_m`], when the
+    /// lever arm is a state (the closed loop corrects it there), else the model's own fixed value.
+    pub fn antenna_lever_arm_b_m(&self, fixed_b_m: Vector3<f64>) -> Vector3<f64> {
+        if self.has(BlockId::LeverArm) { self.aux.lever_arm_b_m } else { fixed_b_m }
+    }
 }
 
 /// A measurement model: anything that can give a linearised [`Measurement`] at an epoch.
@@ -89,7 +96,10 @@ impl MeasurementModel for crate::GnssPosition {
         "gnss-pos"
     }
     fn measurement(&self, ctx: &ModelContext<'_>) -> Result<Measurement, Error> {
-        self.clone().with_lever_arm_block(ctx.lever_arm_block()).measurement(ctx.nav)
+        self.clone()
+            .with_lever_arm_b_m(ctx.antenna_lever_arm_b_m(self.lever_arm_b_m()))?
+            .with_lever_arm_block(ctx.lever_arm_block())
+            .measurement(ctx.nav)
     }
 }
 
@@ -100,6 +110,7 @@ impl MeasurementModel for crate::GnssVelocity {
     fn measurement(&self, ctx: &ModelContext<'_>) -> Result<Measurement, Error> {
         self.clone()
             .with_rate_radps(ctx.omega_ib_b_radps())?
+            .with_lever_arm_b_m(ctx.antenna_lever_arm_b_m(self.lever_arm_b_m()))?
             .with_lever_arm_block(ctx.lever_arm_block())
             .with_gyro_blocks(ctx.gyro_blocks())
             .measurement(ctx.nav)
