@@ -139,17 +139,19 @@
 //!
 //! | propagation | worst sigma deviation vs every step | RMS position error | after the outage | mean NEES (15) |
 //! |---|---|---|---|---|
-//! | every IMU step (sub-step 0) | reference | 5.2026 m | 14.560 m | 14.93 |
-//! | every 0.1 s | 1.8e-7 | 5.2026 m | 14.560 m | 14.93 |
-//! | every 1 s (default) | 1.7e-5 | 5.2026 m | 14.560 m | 14.92 |
+//! | every IMU step (sub-step 0) | reference | 6.7732 m | 18.869 m | 16.08 |
+//! | every 0.1 s | 1.8e-7 | 6.7732 m | 18.869 m | 16.08 |
+//! | every 1 s (default) | 1.7e-5 | 6.7732 m | 18.869 m | 16.07 |
 //!
 //! So 1 s (the filter rate) is the default: the trapezoidal `Q_d` is exact in its `Q_c T` and
 //! `(F Q_c + Q_c F^T) T^2 / 2` terms and overstates the `F Q_c F^T T^3` term (`1/2` for `1/3`, e.g. the
 //! velocity-random-walk part of the position variance), which at these noise levels changes the predicted
 //! sigmas by 2e-5 relative.
 //!
-//! **Consistency** (`tests/nees.rs`, 50 runs, 60 epochs, closed loop): average NEES 15.27 inside its 95 %
-//! bounds [13.52, 16.56] at 60 of 60 epochs; NIS of the fixes 2.96 in [2.36, 3.72] (55 of 60 epochs).
+//! **Consistency** (`tests/nees.rs`, 50 runs, 60 epochs, closed loop): average NEES 15.28 inside its 95 %
+//! bounds [13.52, 16.56] at 60 of 60 epochs; NIS of the fixes 2.99 in [2.36, 3.72] (59 of 60 epochs). Both
+//! tables come from ins-testkit's consistency harness (initial errors drawn from the priors, IMU noise and
+//! fixes simulated, the true error read back through the blocks' corrections).
 //!
 //! **Speed** (`benches/cycle.rs`, `cargo bench -p ins-kf --bench cycle -- --measurement-time 3`; the machine
 //! is a shared 2-core box at load 4-6, so the `cpu-*` groups measure thread CPU time from
