@@ -33,7 +33,13 @@ pub struct Sensor {
     every: usize,
     window_s: (f64, f64),
     make: Box<MakeModel>,
+    truth: Option<Box<SimulateTruth>>,
 }
+
+/// Simulates a measured value from the truth (the point's navigation state, compensation, raw rates and
+/// parameters are the true ones) with its own noise: an independent physics model to judge the
+/// measurement model's `h` and `R` against.
+pub type SimulateTruth = dyn Fn(&CheckPoint, &mut ChaCha8Rng) -> DVector<f64> + Send + Sync;
 
 impl fmt::Debug for Sensor {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -42,6 +48,7 @@ impl fmt::Debug for Sensor {
             .field("rows", &self.rows)
             .field("every", &self.every)
             .field("window_s", &self.window_s)
+            .field("simulated_by_truth", &self.truth.is_some())
             .finish()
     }
 }
@@ -53,7 +60,17 @@ impl Sensor {
         rows: usize,
         make: impl Fn(&DVector<f64>) -> Result<Box<dyn MeasurementModel>, gnss_obs::Error> + Send + Sync + 'static,
     ) -> Self {
-        Self { label, rows, every: 1, window_s: (f64::NEG_INFINITY, f64::INFINITY), make: Box::new(make) }
+        Self { label, rows, every: 1, window_s: (f64::NEG_INFINITY, f64::INFINITY), make: Box::new(make), truth: None }
+    }
+
+    /// Simulate the measured values with this function of the truth instead of the model's own `h` and `R`
+    /// (then a wrong `h` or `R`, not only a wrong `H`, makes the filter inconsistent).
+    pub fn simulated_by(
+        mut self,
+        simulate: impl Fn(&CheckPoint, &mut ChaCha8Rng) -> DVector<f64> + Send + Sync + 'static,
+    ) -> Self {
+        self.truth = Some(Box::new(simulate));
+        self
     }
 
     /// Fire at every `n`-th epoch only.
@@ -413,7 +430,7 @@ impl ConsistencyHarness {
         };
         let mut kf = ErrorStateFilter::new(self.layout.clone(), self.filter)?;
         let n = self.layout.dim();
-        let steps: Vec<f64> = crate::strategies::prior_sigmas(&self.layout).iter().map(|s| s * 1e-3).collect();
+        let steps = crate::point::probe_steps(&self.layout);
         // dx0 ~ N(0, P0).
         let l0 =
             kf.covariance().clone().cholesky().ok_or(Error::NotPositiveDefinite { quantity: "prior covariance" })?.l();
@@ -463,21 +480,26 @@ impl ConsistencyHarness {
                 if !fires {
                     continue;
                 }
-                let m0 = (sensor.make)(&DVector::zeros(sensor.rows))?;
-                let at_truth = m0.measurement(&truth.context())?;
-                if at_truth.innovation.len() != sensor.rows {
+                let z = match &sensor.truth {
+                    Some(simulate) => simulate(&truth, &mut rng),
+                    None => {
+                        let m0 = (sensor.make)(&DVector::zeros(sensor.rows))?;
+                        let at_truth = m0.measurement(&truth.context())?;
+                        let lr = at_truth
+                            .noise_cov
+                            .clone()
+                            .cholesky()
+                            .ok_or(Error::NotPositiveDefinite { quantity: "measurement noise covariance" })?
+                            .l();
+                        at_truth.innovation + lr * normal_vector(&mut rng, sensor.rows)
+                    }
+                };
+                if z.len() != sensor.rows {
                     return Err(Error::Contract {
                         model: sensor.label,
-                        what: format!("{} rows, the sensor says {}", at_truth.innovation.len(), sensor.rows),
+                        what: format!("{} rows simulated, the sensor says {}", z.len(), sensor.rows),
                     });
                 }
-                let lr = at_truth
-                    .noise_cov
-                    .clone()
-                    .cholesky()
-                    .ok_or(Error::NotPositiveDefinite { quantity: "measurement noise covariance" })?
-                    .l();
-                let z = &at_truth.innovation + &lr * normal_vector(&mut rng, sensor.rows);
                 let model = (sensor.make)(&z)?;
                 let m = model.measurement(&est.context())?;
                 let report = kf.update(&m, Gate::None)?;
@@ -595,6 +617,7 @@ impl ConsistencyHarness {
     }
 }
 
-fn normal_vector(rng: &mut ChaCha8Rng, n: usize) -> DVector<f64> {
+/// `n` independent standard normal draws (for [`Sensor::simulated_by`] functions).
+pub fn normal_vector(rng: &mut ChaCha8Rng, n: usize) -> DVector<f64> {
     DVector::from_fn(n, |_, _| rng.sample::<f64, _>(StandardNormal))
 }

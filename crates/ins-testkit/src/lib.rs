@@ -74,9 +74,12 @@ mod point;
 pub mod strategies;
 
 pub use consistency::{
-    AverageTest, ConsistencyHarness, ConsistencyReport, MakeModel, RunTrace, Scenario, Sensor, white_noise_imu,
+    AverageTest, ConsistencyHarness, ConsistencyReport, MakeModel, RunTrace, Scenario, Sensor, SimulateTruth,
+    normal_vector, white_noise_imu,
 };
 pub use dynamics::{DynamicsReport, check_block};
 pub use error::Error;
 pub use jacobian::{CBRT_EPS, ColumnCheck, JacobianChecker, JacobianReport, Tolerance, default_step};
-pub use point::{CheckPoint, estimate_error};
+pub use point::{CheckPoint, estimate_error, probe_steps};
+/// The generator the harness hands to [`Sensor::simulated_by`] functions.
+pub use rand_chacha::ChaCha8Rng;

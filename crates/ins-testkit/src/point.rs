@@ -74,13 +74,15 @@ impl CheckPoint {
     }
 }
 
-/// Every number a correction can change, flattened: position, velocity, attitude (as the rotation vector of
+/// Every number a correction can change, flattened: position and velocity (relative to the reference),
+/// attitude (as the rotation vector of
 /// `C_hat C_ref^T`, so the reference attitude gives zero), gyro and accelerometer biases and matrices,
 /// odometer scale, lever arm, time offset, the user blocks' values (keys in `keys` order).
 fn flatten(p: &CheckPoint, reference: &NavState, keys: &[&'static str]) -> Vec<f64> {
     let mut v = Vec::with_capacity(48);
-    v.extend(p.nav.pos_e_m.iter());
-    v.extend(p.nav.vel_e_mps.iter());
+    // Relative to the reference: differences of ECEF coordinates (6.4e6 m) would round at 1e-9 m.
+    v.extend((p.nav.pos_e_m - reference.pos_e_m).iter());
+    v.extend((p.nav.vel_e_mps - reference.vel_e_mps).iter());
     v.extend((p.nav.att_be * reference.att_be.inverse()).scaled_axis().iter());
     let c = &p.compensation;
     v.extend(c.gyro_bias_radps.iter());
@@ -126,7 +128,7 @@ fn align_user(a: &mut CheckPoint, b: &mut CheckPoint) {
 /// squares solution of `B e = flat(estimate) - flat(truth)`. Numbers no block corrects (an IMU scale factor
 /// the layout does not estimate) have zero rows in `B` and do not disturb `e`.
 ///
-/// `steps` are the probing steps per state (any size for additive blocks; keep attitude steps small).
+/// `steps` are the probing steps per state ([`probe_steps`]).
 /// Errors: a state whose correction changes nothing ([`Error::NotIdentifiable`], e.g. a position clone) or
 /// a correction the blocks refuse.
 pub fn estimate_error(estimate: &CheckPoint, truth: &CheckPoint, steps: &[f64]) -> Result<DVector<f64>, Error> {
@@ -179,6 +181,19 @@ pub fn estimate_error(estimate: &CheckPoint, truth: &CheckPoint, steps: &[f64]) 
         return Err(Error::NotIdentifiable { block, index });
     }
     svd.solve(&diff, 0.0).map_err(|_| Error::NotPositiveDefinite { quantity: "correction probe matrix" })
+}
+
+/// Probing steps for [`estimate_error`]: one prior sigma for every state (the corrections of additive
+/// blocks are exact at any step, and a step much smaller than the ECEF coordinates' rounding, 1e-9 m,
+/// would not be), a thousandth of a sigma for the attitude (its correction composes rotations, so the
+/// central difference has an `h^2` truncation error).
+pub fn probe_steps(layout: &StateLayout) -> Vec<f64> {
+    let mut out = Vec::with_capacity(layout.dim());
+    for s in layout.slots() {
+        let k = if s.block.id() == ins_kf::BlockId::Attitude { 1e-3 } else { 1.0 };
+        out.extend(s.block.prior_sigma().iter().map(|v| v * k));
+    }
+    out
 }
 
 /// Block and index of state `j`.
