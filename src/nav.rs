@@ -307,6 +307,10 @@ impl NavConfig {
             gyro_bias: self.imu.gyro_bias,
             accel_bias: self.imu.accel_bias,
             gyro_z_column: self.imu.gyro_z_column,
+            // The navigator's configuration cannot select the 21-state set yet: these priors are unused
+            // until it can (then they get their own datasheet keys).
+            gyro_scale: self.imu.gyro_z_column,
+            accel_scale: self.imu.gyro_z_column,
         }
     }
 

@@ -54,3 +54,51 @@ pub(crate) fn ned_sigmas_to_ecef(lat_rad: f64, lon_rad: f64, sigma_ned: &Vector3
     let c = earth::c_ne(lat_rad, lon_rad);
     c * Matrix3::from_diagonal(&sigma_ned.component_mul(sigma_ned)) * c.transpose()
 }
+
+/// The Jacobian blocks of one measurement as a model evaluated in a [`crate::ModelContext`] builds them:
+/// columns only for blocks in the layout, contributions to the same block summed, in first-added order.
+pub(crate) struct Columns<'a> {
+    layout: &'a ins_kf::StateLayout,
+    rows: usize,
+    out: Vec<(ins_kf::BlockId, DMatrix<f64>)>,
+}
+
+impl<'a> Columns<'a> {
+    pub(crate) fn new(layout: &'a ins_kf::StateLayout, rows: usize) -> Self {
+        Self { layout, rows, out: Vec::with_capacity(6) }
+    }
+
+    /// Add `m` (rows x the block's dimension) to the block's columns, if the block is in the layout.
+    pub(crate) fn add(&mut self, id: ins_kf::BlockId, m: DMatrix<f64>) {
+        if !self.layout.contains(id) {
+            return;
+        }
+        debug_assert_eq!(m.nrows(), self.rows);
+        match self.out.iter_mut().find(|(b, _)| *b == id) {
+            Some((_, acc)) => *acc += m,
+            None => self.out.push((id, m)),
+        }
+    }
+
+    /// Columns of every layout block coupled to this sensor, from `dh/d(input)` (rows x 3) and the
+    /// compensated input (rate or specific force) through the block's own
+    /// [`ins_kf::StateBlock::sensor_jacobian`]: biases, the z column, scale factors, matrix elements and
+    /// user blocks alike, so a model never lists the sensor blocks it supports.
+    pub(crate) fn sensors(&mut self, coupling: ins_kf::Coupling, dh_dinput: &DMatrix<f64>, input: &Vector3<f64>) {
+        let mut scratch = Vec::new();
+        for slot in self.layout.slots() {
+            let b = &slot.block;
+            if b.coupling() != coupling {
+                continue;
+            }
+            scratch.resize(b.dim(), Vector3::zeros());
+            b.sensor_jacobian(input, &mut scratch);
+            let s = DMatrix::from_fn(3, b.dim(), |i, j| scratch[j][i]);
+            self.add(b.id(), dh_dinput * s);
+        }
+    }
+
+    pub(crate) fn finish(self) -> Vec<(ins_kf::BlockId, DMatrix<f64>)> {
+        self.out
+    }
+}

@@ -15,13 +15,63 @@
 //! velocity:  H_v = I,  H_psi = -[(C (w x l)) x] + [w_ie x][(C l) x],  H_l = C [w x] - [w_ie x] C,
 //!            H_bg = -C [l x]   (w_hat = w + db_g),   H_zcol = -C [l x] w_z
 //! ```
+//!
+//! ## In a [`ModelContext`]: the time offset
+//! The GNSS time tag of an event is its IMU time plus `dt` ([`ins_kf::AuxParams::time_offset_s`]), so a fix
+//! tagged `t`, applied with the INS at `t`, describes the antenna at IMU time `t - dt`. To first order in
+//! `dt` the predictions are
+//!
+//! ```text
+//! position:  h = r_a - dt v_a            H_dt = -v_a
+//! velocity:  h = v_a - dt a,             H_dt = -a,    a = C f + g(r) - 2 w_ie x v
+//! ```
+//!
+//! with `f` the compensated specific force. `a` is the IMU's ECEF acceleration; the antenna's differs by the
+//! lever-arm terms `C (w x (w x l) + w' x l)`, about 0.1 m/s^2 in a 0.3 rad/s turn with a 1.2 m lever arm,
+//! which times a residual offset of 5 ms is 0.5 mm/s, far below the velocity noise, and which needs the
+//! angular acceleration no context holds: left out. Every other block's columns are those of the
+//! zero-offset model minus `dt` times those of the rate term (`H_v`, `H_psi`, `H_l`, gyro columns for the
+//! position rows; `G = dg/dr`, `-2 [w_ie x]`, `[(C f) x]` and accelerometer columns `-dt C` for the velocity
+//! rows), so the Jacobian is exact for the prediction at any `dt_hat`. The lever arm is
+//! [`ins_kf::AuxParams::lever_arm_b_m`] when the [`BlockId::LeverArm`] block is in the layout and the
+//! constructor's otherwise.
 
 use ins_core::{Geodetic, NavState, earth, skew};
 use ins_kf::{BlockId, Measurement};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
-use crate::blocks::{GyroBlocks, LeverArmBlock, dyn_mat, ned_sigmas_to_ecef};
+use crate::ModelContext;
+use crate::blocks::{Columns, GyroBlocks, LeverArmBlock, dyn_mat, ned_sigmas_to_ecef};
 use crate::error::{Error, check_nav, finite, finite_measurement, finite3, positive};
+
+/// The antenna velocity `v_a = v + C (w x l) - w_ie x (C l)` and its Jacobians w.r.t. attitude, lever arm and
+/// rate (velocity: identity).
+struct AntennaVelocity {
+    v_a: Vector3<f64>,
+    d_att: Matrix3<f64>,
+    d_lever: Matrix3<f64>,
+    d_rate: Matrix3<f64>,
+}
+
+fn antenna_velocity(nav: &NavState, l: &Vector3<f64>, w: &Vector3<f64>) -> AntennaVelocity {
+    let c = nav.att_be.to_rotation_matrix().into_inner();
+    let wie = earth::omega_ie_e();
+    let cl = c * l;
+    AntennaVelocity {
+        v_a: nav.vel_e_mps + c * w.cross(l) - wie.cross(&cl),
+        d_att: -skew(&(c * w.cross(l))) + skew(&wie) * skew(&cl),
+        d_lever: c * skew(w) - skew(&wie) * c,
+        d_rate: -c * skew(l),
+    }
+}
+
+/// The lever arm and time offset a GNSS model uses in a context.
+fn context_lever_and_offset(ctx: &ModelContext<'_>, own: &Vector3<f64>) -> Result<(Vector3<f64>, f64), Error> {
+    let l = if ctx.has(BlockId::LeverArm) { ctx.aux.lever_arm_b_m } else { *own };
+    finite3("lever arm estimate", &l)?;
+    let dt = finite("time offset estimate [s]", ctx.aux.time_offset_s)?;
+    Ok((l, dt))
+}
 
 /// Where a GNSS position fix is given.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -124,6 +174,43 @@ impl GnssPosition {
             out.push((BlockId::LeverArm, dyn_mat(&c)));
         }
         out
+    }
+
+    /// The antenna position predicted in a context, with the time offset: `r + C l - dt v_a`, ECEF, m
+    /// (see the module doc for `l` and `dt`).
+    pub fn predict_in(&self, ctx: &ModelContext<'_>) -> Result<Vector3<f64>, Error> {
+        let (l, dt) = context_lever_and_offset(ctx, &self.lever_arm_b_m)?;
+        let w = ctx.omega_ib_b_radps();
+        let nav = ctx.nav;
+        Ok(nav.pos_e_m + nav.att_be * l - antenna_velocity(nav, &l, &w).v_a * dt)
+    }
+
+    /// The linearised measurement in a context (the [`crate::MeasurementModel`] path): columns for the
+    /// layout's blocks, time offset and lever arm from [`ModelContext::aux`].
+    pub(crate) fn measurement_in(&self, ctx: &ModelContext<'_>) -> Result<Measurement, Error> {
+        let nav = ctx.nav;
+        check_nav(nav)?;
+        let (l, dt) = context_lever_and_offset(ctx, &self.lever_arm_b_m)?;
+        let w = ctx.omega_ib_b_radps();
+        finite3("angular rate", &w)?;
+        let c = nav.att_be.to_rotation_matrix().into_inner();
+        let av = antenna_velocity(nav, &l, &w);
+        let dz = nav.pos_e_m + c * l - av.v_a * dt - self.pos_e_m;
+        let mut cols = Columns::new(ctx.layout, 3);
+        cols.add(BlockId::Position, dyn_mat(&Matrix3::identity()));
+        cols.add(BlockId::Attitude, dyn_mat(&(-skew(&(c * l)) - av.d_att * dt)));
+        if dt != 0.0 {
+            cols.add(BlockId::Velocity, dyn_mat(&(-Matrix3::identity() * dt)));
+            cols.sensors(ins_kf::Coupling::Gyro, &dyn_mat(&(-av.d_rate * dt)), &w);
+        }
+        cols.add(BlockId::LeverArm, dyn_mat(&(c - av.d_lever * dt)));
+        cols.add(BlockId::TimeOffset, dyn_mat(&(-av.v_a)));
+        finite_measurement(Measurement {
+            label: "gnss-pos",
+            innovation: DVector::from_column_slice(dz.as_slice()),
+            jacobian: cols.finish(),
+            noise_cov: dyn_mat(&self.noise_cov()),
+        })
     }
 
     /// The linearised measurement (innovation = predicted minus measured).
@@ -256,6 +343,47 @@ impl GnssVelocity {
         }
         self.gyro_blocks.push(&mut out, dyn_mat(&(-c * skew(&l))), w.z);
         out
+    }
+
+    /// The antenna velocity predicted in a context, with the time offset: `v_a - dt a`, ECEF, m/s (see the
+    /// module doc).
+    pub fn predict_in(&self, ctx: &ModelContext<'_>) -> Result<Vector3<f64>, Error> {
+        let (l, dt) = context_lever_and_offset(ctx, &self.lever_arm_b_m)?;
+        let w = ctx.omega_ib_b_radps();
+        Ok(antenna_velocity(ctx.nav, &l, &w).v_a - ctx.acceleration_e_mps2() * dt)
+    }
+
+    /// The linearised measurement in a context (the [`crate::MeasurementModel`] path).
+    pub(crate) fn measurement_in(&self, ctx: &ModelContext<'_>) -> Result<Measurement, Error> {
+        let nav = ctx.nav;
+        check_nav(nav)?;
+        let (l, dt) = context_lever_and_offset(ctx, &self.lever_arm_b_m)?;
+        let w = ctx.omega_ib_b_radps();
+        let f = ctx.f_ib_b_mps2();
+        finite3("angular rate", &w)?;
+        finite3("specific force", &f)?;
+        let c = nav.att_be.to_rotation_matrix().into_inner();
+        let av = antenna_velocity(nav, &l, &w);
+        let a = ctx.acceleration_e_mps2();
+        let dz = av.v_a - a * dt - self.vel_e_mps;
+        let wie = skew(&earth::omega_ie_e());
+        let mut cols = Columns::new(ctx.layout, 3);
+        // d a / dv = -2 [w_ie x], d a / dpsi = -[(C f) x], d a / dr = G, d a / df = C.
+        cols.add(BlockId::Velocity, dyn_mat(&(Matrix3::identity() + wie * (2.0 * dt))));
+        cols.add(BlockId::Attitude, dyn_mat(&(av.d_att + skew(&(c * f)) * dt)));
+        cols.add(BlockId::LeverArm, dyn_mat(&av.d_lever));
+        cols.sensors(ins_kf::Coupling::Gyro, &dyn_mat(&av.d_rate), &w);
+        if dt != 0.0 {
+            cols.add(BlockId::Position, dyn_mat(&(-ins_kf::gravity_gradient(&nav.pos_e_m) * dt)));
+            cols.sensors(ins_kf::Coupling::Accel, &dyn_mat(&(-c * dt)), &f);
+        }
+        cols.add(BlockId::TimeOffset, dyn_mat(&(-a)));
+        finite_measurement(Measurement {
+            label: "gnss-vel",
+            innovation: DVector::from_column_slice(dz.as_slice()),
+            jacobian: cols.finish(),
+            noise_cov: dyn_mat(&self.noise_cov(nav)),
+        })
     }
 
     /// The linearised measurement (innovation = predicted minus measured).

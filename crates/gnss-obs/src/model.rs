@@ -66,6 +66,15 @@ impl ModelContext<'_> {
     pub fn lever_arm_block(&self) -> LeverArmBlock {
         if self.has(BlockId::LeverArm) { LeverArmBlock::Estimated } else { LeverArmBlock::Fixed }
     }
+
+    /// The ECEF acceleration of the IMU, m/s^2: the navigation equation `a = C_b^e f + g(r) - 2 w_ie x v`
+    /// (Groves 2nd ed. eq. 5.36) with the compensated specific force, so it moves with the attitude,
+    /// position, velocity and accelerometer estimates like everything else the models read.
+    pub fn acceleration_e_mps2(&self) -> Vector3<f64> {
+        let nav = self.nav;
+        nav.att_be * self.f_ib_b_mps2() + ins_core::earth::gravity_ecef(&nav.pos_e_m)
+            - 2.0 * ins_core::earth::omega_ie_e().cross(&nav.vel_e_mps)
+    }
 }
 
 /// A measurement model: anything that can give a linearised [`Measurement`] at an epoch.
@@ -89,7 +98,7 @@ impl MeasurementModel for crate::GnssPosition {
         "gnss-pos"
     }
     fn measurement(&self, ctx: &ModelContext<'_>) -> Result<Measurement, Error> {
-        self.clone().with_lever_arm_block(ctx.lever_arm_block()).measurement(ctx.nav)
+        self.measurement_in(ctx)
     }
 }
 
@@ -98,11 +107,7 @@ impl MeasurementModel for crate::GnssVelocity {
         "gnss-vel"
     }
     fn measurement(&self, ctx: &ModelContext<'_>) -> Result<Measurement, Error> {
-        self.clone()
-            .with_rate_radps(ctx.omega_ib_b_radps())?
-            .with_lever_arm_block(ctx.lever_arm_block())
-            .with_gyro_blocks(ctx.gyro_blocks())
-            .measurement(ctx.nav)
+        self.measurement_in(ctx)
     }
 }
 
@@ -111,16 +116,7 @@ impl MeasurementModel for crate::WheelSpeed {
         "wheel"
     }
     fn measurement(&self, ctx: &ModelContext<'_>) -> Result<Measurement, Error> {
-        let block = if ctx.has(BlockId::OdometerScale) {
-            crate::OdometerScaleBlock::Estimated
-        } else {
-            crate::OdometerScaleBlock::Fixed
-        };
-        self.clone()
-            .with_rate_radps(ctx.omega_ib_b_radps())?
-            .with_odometer_scale(ctx.aux.odometer_scale, block)?
-            .with_gyro_blocks(ctx.gyro_blocks())
-            .measurement(ctx.nav)
+        self.measurement_in(ctx)
     }
 }
 
@@ -129,7 +125,7 @@ impl MeasurementModel for crate::Nhc {
         "nhc"
     }
     fn measurement(&self, ctx: &ModelContext<'_>) -> Result<Measurement, Error> {
-        self.clone().with_rate_radps(ctx.omega_ib_b_radps())?.with_gyro_blocks(ctx.gyro_blocks()).measurement(ctx.nav)
+        self.measurement_in(ctx)
     }
 }
 
@@ -147,7 +143,7 @@ impl MeasurementModel for crate::Zaru {
         "zaru"
     }
     fn measurement(&self, ctx: &ModelContext<'_>) -> Result<Measurement, Error> {
-        self.clone().with_rate_radps(ctx.omega_ib_b_radps())?.with_gyro_blocks(ctx.gyro_blocks()).measurement(ctx.nav)
+        self.measurement_in(ctx)
     }
 }
 
@@ -167,6 +163,8 @@ mod tests {
             gyro_bias: ErrorModel::random_constant(1e-4),
             accel_bias: ErrorModel::random_constant(1e-2),
             gyro_z_column: ErrorModel::random_constant(1e-3),
+            gyro_scale: ErrorModel::random_constant(1e-3),
+            accel_scale: ErrorModel::random_constant(1e-3),
         };
         StateLayout::standard(set, &lc).unwrap()
     }

@@ -9,13 +9,92 @@
 //!
 //! Its Jacobians (with `C_hat_b^e = (I + [psi x]) C_b^e`, `w_hat = w + db_g`):
 //! `dv_p/dv = C^T`, `dv_p/dpsi = C^T [v x] + [l x] C^T [w_ie x]`, `dv_p/db_g = -[l x]`.
+//!
+//! ## In a [`ModelContext`]: the vehicle frame, the wheel lever arm and latency
+//! The constraints hold in the *vehicle* frame `v` (forward along the track, right, down), which the IMU
+//! body frame may be mounted askew to: `C_b^v = (C_v^b)^T` from [`ins_kf::AuxParams::mounting_vb`], with
+//! the error `C_hat_b^v = (I + [mu x]) C_b^v` ([`BlockId::Mounting`]), so `dh/dmu = -[(C_b^v x) x]`.
+//! The wheel speed at time `t` is the vehicle's at `t - tau` ([`ins_kf::AuxParams::wheel_latency_s`]); to
+//! first order the predicted wheel-point velocity is
+//!
+//! ```text
+//! y = C_b^v (v_p^b - tau a^b),   a^b = d(C_e^b v)/dt = f + C_e^b (g(r) - 2 w_ie x v) - w_eb x (C_e^b v)
+//! ```
+//!
+//! (`f` the compensated specific force; the angular-acceleration term `w_eb' x l` is left out: no context
+//! holds it, and it matters only while the turn rate changes). `dh/dtau = -a^v_x`, the along-track
+//! acceleration. The Jacobians of `a^b`: `dr: C^T G`, `dv: -2 C^T [w_ie x] - [w_eb x] C^T`,
+//! `dpsi: C^T [(g - 2 w_ie x v) x] - [(C^T v) x] C^T [w_ie x] - [w_eb x] C^T [v x]`, `dw: [(C^T v) x]`,
+//! `df: I`. The wheel lever arm is [`ins_kf::AuxParams::wheel_lever_arm_b_m`] when the
+//! [`BlockId::WheelLeverArm`] block is in the layout (`dv_p/dl = [w_eb x]`), the constructor's otherwise;
+//! the NHC point is the constructor's.
 
 use ins_core::{NavState, earth, skew};
 use ins_kf::{BlockId, Measurement};
 use nalgebra::{DMatrix, DVector, Matrix3, RowVector3, Vector3};
 
-use crate::blocks::{GyroBlocks, dyn_mat};
+use crate::ModelContext;
+use crate::blocks::{Columns, GyroBlocks, dyn_mat};
 use crate::error::{Error, check_nav, finite, finite_measurement, finite3, positive};
+
+/// The vehicle-frame velocity of a body-fixed point, delayed by `tau`, and its Jacobians (3 rows each).
+struct VehiclePoint {
+    /// `y = C_b^v (v_p^b - tau a^b)`, m/s.
+    y: Vector3<f64>,
+    /// `a^v = C_b^v a^b`, m/s^2.
+    a_v: Vector3<f64>,
+    d_pos: Matrix3<f64>,
+    d_vel: Matrix3<f64>,
+    d_att: Matrix3<f64>,
+    d_rate: Matrix3<f64>,
+    d_force: Matrix3<f64>,
+    d_lever: Matrix3<f64>,
+    d_mount: Matrix3<f64>,
+}
+
+fn vehicle_point(ctx: &ModelContext<'_>, lever_b_m: &Vector3<f64>, tau_s: f64) -> Result<VehiclePoint, Error> {
+    let nav = ctx.nav;
+    check_nav(nav)?;
+    let w = ctx.omega_ib_b_radps();
+    let f = ctx.f_ib_b_mps2();
+    finite3("angular rate", &w)?;
+    finite3("specific force", &f)?;
+    finite3("lever arm", lever_b_m)?;
+    finite("latency [s]", tau_s)?;
+    for x in ctx.aux.mounting_vb.coords.iter() {
+        finite("mounting quaternion", *x)?;
+    }
+    let r = ctx.aux.mounting_vb.to_rotation_matrix().into_inner().transpose();
+    let p = point_velocity(nav, lever_b_m, &w);
+    let c = nav.att_be.to_rotation_matrix().into_inner();
+    let ct = c.transpose();
+    let wie = earth::omega_ie_e();
+    let w_eb = w - ct * wie;
+    let q = ct * nav.vel_e_mps;
+    let g_cor = earth::gravity_ecef(&nav.pos_e_m) - 2.0 * wie.cross(&nav.vel_e_mps);
+    let a_b = f + ct * g_cor - w_eb.cross(&q);
+    let y = r * (p.v_b - a_b * tau_s);
+    let mut vp = VehiclePoint {
+        y,
+        a_v: r * a_b,
+        d_pos: Matrix3::zeros(),
+        d_vel: r * p.d_vel,
+        d_att: r * p.d_att,
+        d_rate: r * p.d_rate,
+        d_force: Matrix3::zeros(),
+        d_lever: r * skew(&w_eb),
+        d_mount: -skew(&y),
+    };
+    if tau_s != 0.0 {
+        let sw = skew(&wie);
+        vp.d_pos = -(r * ct * ins_kf::gravity_gradient(&nav.pos_e_m)) * tau_s;
+        vp.d_vel -= r * (-2.0 * ct * sw - skew(&w_eb) * ct) * tau_s;
+        vp.d_att -= r * (ct * skew(&g_cor) - skew(&q) * ct * sw - skew(&w_eb) * ct * skew(&nav.vel_e_mps)) * tau_s;
+        vp.d_rate -= r * skew(&q) * tau_s;
+        vp.d_force = -r * tau_s;
+    }
+    Ok(vp)
+}
 
 /// The body-frame velocity of a body-fixed point and its Jacobians w.r.t. velocity, attitude and rate.
 pub(crate) struct PointVelocity {
@@ -132,6 +211,48 @@ impl WheelSpeed {
         out
     }
 
+    /// The predicted odometer speed in a context, m/s: `(1 + s_hat) y_x` with the vehicle frame, lever arm,
+    /// latency and scale from the context (see the module doc).
+    pub fn predict_in(&self, ctx: &ModelContext<'_>) -> Result<f64, Error> {
+        let (l, k) = self.context_lever_and_scale(ctx)?;
+        Ok(k * vehicle_point(ctx, &l, ctx.aux.wheel_latency_s)?.y.x)
+    }
+
+    fn context_lever_and_scale(&self, ctx: &ModelContext<'_>) -> Result<(Vector3<f64>, f64), Error> {
+        let l = if ctx.has(BlockId::WheelLeverArm) { ctx.aux.wheel_lever_arm_b_m } else { self.lever_arm_b_m };
+        let s = finite("odometer scale", ctx.aux.odometer_scale)?;
+        if s <= -1.0 {
+            return Err(Error::OutOfRange { quantity: "odometer scale", value: s, reason: "must be > -1" });
+        }
+        Ok((l, 1.0 + s))
+    }
+
+    /// The linearised measurement in a context (the [`crate::MeasurementModel`] path).
+    pub(crate) fn measurement_in(&self, ctx: &ModelContext<'_>) -> Result<Measurement, Error> {
+        let (l, k) = self.context_lever_and_scale(ctx)?;
+        let tau = ctx.aux.wheel_latency_s;
+        let p = vehicle_point(ctx, &l, tau)?;
+        let row = |m: &Matrix3<f64>| -> DMatrix<f64> { dyn_mat(&(RowVector3::new(k, 0.0, 0.0) * m)) };
+        let mut cols = Columns::new(ctx.layout, 1);
+        cols.add(BlockId::Velocity, row(&p.d_vel));
+        cols.add(BlockId::Attitude, row(&p.d_att));
+        cols.sensors(ins_kf::Coupling::Gyro, &row(&p.d_rate), &ctx.omega_ib_b_radps());
+        if tau != 0.0 {
+            cols.add(BlockId::Position, row(&p.d_pos));
+            cols.sensors(ins_kf::Coupling::Accel, &row(&p.d_force), &ctx.f_ib_b_mps2());
+        }
+        cols.add(BlockId::Mounting, row(&p.d_mount));
+        cols.add(BlockId::OdometerScale, DMatrix::from_element(1, 1, p.y.x));
+        cols.add(BlockId::WheelLeverArm, row(&p.d_lever));
+        cols.add(BlockId::WheelLatency, DMatrix::from_element(1, 1, -k * p.a_v.x));
+        finite_measurement(Measurement {
+            label: "wheel",
+            innovation: DVector::from_element(1, k * p.y.x - self.speed_mps),
+            jacobian: cols.finish(),
+            noise_cov: DMatrix::from_element(1, 1, self.sigma_mps * self.sigma_mps),
+        })
+    }
+
     /// The linearised measurement.
     pub fn measurement(&self, nav: &NavState) -> Result<Measurement, Error> {
         check_nav(nav)?;
@@ -204,6 +325,31 @@ impl Nhc {
         let mut out = vec![(BlockId::Velocity, rows(&p.d_vel)), (BlockId::Attitude, rows(&p.d_att))];
         self.gyro_blocks.push(&mut out, rows(&p.d_rate), self.omega_ib_b_radps.z);
         out
+    }
+
+    /// The predicted vehicle-frame y and z velocity of the point in a context, m/s.
+    pub fn predict_in(&self, ctx: &ModelContext<'_>) -> Result<nalgebra::Vector2<f64>, Error> {
+        let y = vehicle_point(ctx, &self.lever_arm_b_m, 0.0)?.y;
+        Ok(nalgebra::Vector2::new(y.y, y.z))
+    }
+
+    /// The linearised measurement in a context (the [`crate::MeasurementModel`] path): the constraint holds
+    /// in the vehicle frame of [`ins_kf::AuxParams::mounting_vb`].
+    pub(crate) fn measurement_in(&self, ctx: &ModelContext<'_>) -> Result<Measurement, Error> {
+        let p = vehicle_point(ctx, &self.lever_arm_b_m, 0.0)?;
+        let rows = |m: &Matrix3<f64>| -> DMatrix<f64> { dyn_mat(&m.fixed_view::<2, 3>(1, 0).into_owned()) };
+        let mut cols = Columns::new(ctx.layout, 2);
+        cols.add(BlockId::Velocity, rows(&p.d_vel));
+        cols.add(BlockId::Attitude, rows(&p.d_att));
+        cols.sensors(ins_kf::Coupling::Gyro, &rows(&p.d_rate), &ctx.omega_ib_b_radps());
+        cols.add(BlockId::Mounting, rows(&p.d_mount));
+        let r = nalgebra::Vector2::new(self.sigma_lateral_mps.powi(2), self.sigma_vertical_mps.powi(2));
+        finite_measurement(Measurement {
+            label: "nhc",
+            innovation: DVector::from_column_slice(&[p.y.y, p.y.z]),
+            jacobian: cols.finish(),
+            noise_cov: DMatrix::from_diagonal(&DVector::from_column_slice(r.as_slice())),
+        })
     }
 
     /// The linearised measurement (measured value zero).
@@ -297,6 +443,25 @@ impl Zaru {
         let mut out = vec![(BlockId::Attitude, dyn_mat(&(-ct * skew(&earth::omega_ie_e()))))];
         self.gyro_blocks.push(&mut out, DMatrix::identity(3, 3), self.omega_ib_b_radps.z);
         out
+    }
+
+    /// The linearised measurement in a context (the [`crate::MeasurementModel`] path): the rate is the
+    /// context's compensated rate and every gyro block of the layout gets its columns.
+    pub(crate) fn measurement_in(&self, ctx: &ModelContext<'_>) -> Result<Measurement, Error> {
+        let nav = ctx.nav;
+        check_nav(nav)?;
+        let w = ctx.omega_ib_b_radps();
+        finite3("angular rate", &w)?;
+        let ct = nav.att_be.to_rotation_matrix().into_inner().transpose();
+        let mut cols = Columns::new(ctx.layout, 3);
+        cols.add(BlockId::Attitude, dyn_mat(&(-ct * skew(&earth::omega_ie_e()))));
+        cols.sensors(ins_kf::Coupling::Gyro, &DMatrix::identity(3, 3), &w);
+        finite_measurement(Measurement {
+            label: "zaru",
+            innovation: DVector::from_column_slice((w - ct * earth::omega_ie_e()).as_slice()),
+            jacobian: cols.finish(),
+            noise_cov: DMatrix::identity(3, 3) * self.sigma_radps.powi(2),
+        })
     }
 
     /// The linearised measurement (measured value zero).

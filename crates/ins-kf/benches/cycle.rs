@@ -34,6 +34,8 @@ fn cfg() -> LayoutConfig {
         gyro_bias: ErrorModel::gauss_markov(100.0 * deg / 3600.0, 600.0),
         accel_bias: ErrorModel::gauss_markov(0.02, 300.0),
         gyro_z_column: ErrorModel::random_constant(2e-3),
+        gyro_scale: ErrorModel::random_constant(1e-3),
+        accel_scale: ErrorModel::random_constant(1e-3),
     }
 }
 

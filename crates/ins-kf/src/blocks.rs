@@ -5,7 +5,7 @@ use std::fmt;
 use std::sync::Arc;
 
 use ins_core::{ImuCompensation, NavState};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use crate::{BlockId, Error};
 
@@ -36,15 +36,32 @@ pub enum SensorStructure {
 
 /// The estimated parameters a closed-loop correction may change besides the INS state and the IMU
 /// compensation. Every value here is an *estimate*; its error state is *estimate minus truth*, so a
-/// correction subtracts.
+/// correction subtracts (for the mounting rotation: composes the inverse small rotation).
+///
+/// The default is the nominal installation: no scale error, zero lever arms, no time offset or latency,
+/// vehicle frame = IMU body frame. The measurement models of gnss-obs read every value here (they predict
+/// with it whether or not its block is a filter state), except the two lever arms, which they take from
+/// here only when the [`BlockId::LeverArm`] / [`BlockId::WheelLeverArm`] block is in the layout.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct AuxParams {
     /// Odometer scale-factor error estimate `k_hat` (measured speed = `(1 + k)` true speed).
     pub odometer_scale: f64,
     /// GNSS antenna lever arm estimate, body frame, m.
     pub lever_arm_b_m: Vector3<f64>,
-    /// IMU time offset against GNSS time estimate, s.
+    /// IMU-to-GNSS time offset estimate, s: the GNSS time tag of an event is its IMU time plus
+    /// `time_offset_s`, so a fix tagged `t` describes the antenna at IMU time `t - time_offset_s`.
     pub time_offset_s: f64,
+    /// IMU-to-vehicle mounting estimate `C_v^b`, the rotation taking vehicle-frame components to body
+    /// components: the roll, pitch and yaw of the vehicle frame (forward along the track, right, down,
+    /// where "no lateral or vertical speed" and the odometer's along-track speed hold) against the IMU
+    /// body frame, `C_v^b = Rz(yaw) Ry(pitch) Rx(roll)` (`Euler::to_quaternion` gives it). Identity when
+    /// the IMU is mounted square.
+    pub mounting_vb: UnitQuaternion<f64>,
+    /// Wheel (odometer) lever arm estimate, body frame, from the IMU to the wheel contact point, m.
+    pub wheel_lever_arm_b_m: Vector3<f64>,
+    /// Wheel-speed latency estimate, s: the speed output at time `t` is the vehicle's speed at
+    /// `t - wheel_latency_s`.
+    pub wheel_latency_s: f64,
     /// Values of user blocks, by the block's name (the `&'static str` of [`BlockId::User`]).
     pub user: BTreeMap<&'static str, Vec<f64>>,
 }
@@ -307,6 +324,8 @@ impl StateBlock for BiasBlock {
     }
 }
 
+const DIAGONAL: [[bool; 3]; 3] = [[true, false, false], [false, true, false], [false, false, true]];
+
 /// Selected elements of a sensor's scale/misalignment matrix `M` (dimensionless): `dw = dM_g w` or
 /// `df = dM_a f`. Element `(i, j)` is axis `i`'s sensitivity to motion about (along) axis `j`. The states are
 /// the selected elements in row-major order. The closed loop adds the estimate to the compensation's matrix
@@ -338,6 +357,16 @@ impl MatrixBlock {
             row[2] = true;
         }
         Self::new(BlockId::GyroZColumn, Sensor::Gyro, mask, model)
+    }
+    /// The gyro scale factors: the diagonal of the gyro matrix, `[M_g(0,0), M_g(1,1), M_g(2,2)]`, id
+    /// [`BlockId::GyroScale`].
+    pub fn gyro_scale(model: ErrorModel) -> Result<Self, Error> {
+        Self::new(BlockId::GyroScale, Sensor::Gyro, DIAGONAL, model)
+    }
+    /// The accelerometer scale factors: the diagonal of the accelerometer matrix,
+    /// `[M_a(0,0), M_a(1,1), M_a(2,2)]`, id [`BlockId::AccelScale`].
+    pub fn accel_scale(model: ErrorModel) -> Result<Self, Error> {
+        Self::new(BlockId::AccelScale, Sensor::Accel, DIAGONAL, model)
     }
     /// The selected `(row, column)` elements, in state order.
     pub fn elements(&self) -> &[(usize, usize)] {
@@ -395,11 +424,16 @@ enum ParamKind {
     Odometer,
     LeverArm,
     TimeOffset,
+    Mounting,
+    WheelLeverArm,
+    WheelLatency,
 }
 
 /// A parameter that does not enter the INS error equations but appears in measurement models: the odometer
-/// scale factor (1 state), the GNSS lever arm (3, body, m), the IMU time offset (1, s). Error = estimate minus
-/// truth; the correction subtracts it from [`AuxParams`].
+/// scale factor (1 state), the GNSS lever arm (3, body, m), the IMU-to-GNSS time offset (1, s), the
+/// IMU-to-vehicle mounting angles (3, rad), the wheel lever arm (3, body, m) and the wheel-speed latency
+/// (1, s). Error = estimate minus truth; the correction subtracts it from [`AuxParams`] (the mounting:
+/// `C_b^v <- exp(-[mu x]) C_hat_b^v`, i.e. `C_v^b <- C_hat_v^b exp([mu x])`, exact rotations).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ParamBlock {
     kind: ParamKind,
@@ -417,10 +451,25 @@ impl ParamBlock {
         model.validate()?;
         Ok(Self { kind: ParamKind::LeverArm, model })
     }
-    /// IMU time offset against GNSS, [`BlockId::TimeOffset`] (model in s).
+    /// IMU-to-GNSS time offset, [`BlockId::TimeOffset`] (model in s).
     pub fn time_offset(model: ErrorModel) -> Result<Self, Error> {
         model.validate()?;
         Ok(Self { kind: ParamKind::TimeOffset, model })
+    }
+    /// IMU-to-vehicle mounting angles, [`BlockId::Mounting`] (model in rad, per axis of the vehicle frame).
+    pub fn mounting(model: ErrorModel) -> Result<Self, Error> {
+        model.validate()?;
+        Ok(Self { kind: ParamKind::Mounting, model })
+    }
+    /// Wheel lever arm, [`BlockId::WheelLeverArm`] (model in m, per body axis).
+    pub fn wheel_lever_arm(model: ErrorModel) -> Result<Self, Error> {
+        model.validate()?;
+        Ok(Self { kind: ParamKind::WheelLeverArm, model })
+    }
+    /// Wheel-speed latency, [`BlockId::WheelLatency`] (model in s).
+    pub fn wheel_latency(model: ErrorModel) -> Result<Self, Error> {
+        model.validate()?;
+        Ok(Self { kind: ParamKind::WheelLatency, model })
     }
 }
 
@@ -430,10 +479,16 @@ impl StateBlock for ParamBlock {
             ParamKind::Odometer => BlockId::OdometerScale,
             ParamKind::LeverArm => BlockId::LeverArm,
             ParamKind::TimeOffset => BlockId::TimeOffset,
+            ParamKind::Mounting => BlockId::Mounting,
+            ParamKind::WheelLeverArm => BlockId::WheelLeverArm,
+            ParamKind::WheelLatency => BlockId::WheelLatency,
         }
     }
     fn dim(&self) -> usize {
-        if self.kind == ParamKind::LeverArm { 3 } else { 1 }
+        match self.kind {
+            ParamKind::LeverArm | ParamKind::Mounting | ParamKind::WheelLeverArm => 3,
+            ParamKind::Odometer | ParamKind::TimeOffset | ParamKind::WheelLatency => 1,
+        }
     }
     fn prior_sigma(&self) -> Vec<f64> {
         vec![self.model.sigma; self.dim()]
@@ -449,6 +504,14 @@ impl StateBlock for ParamBlock {
             ParamKind::Odometer => t.aux.odometer_scale -= dx[0],
             ParamKind::TimeOffset => t.aux.time_offset_s -= dx[0],
             ParamKind::LeverArm => t.aux.lever_arm_b_m -= Vector3::new(dx[0], dx[1], dx[2]),
+            ParamKind::WheelLeverArm => t.aux.wheel_lever_arm_b_m -= Vector3::new(dx[0], dx[1], dx[2]),
+            ParamKind::WheelLatency => t.aux.wheel_latency_s -= dx[0],
+            ParamKind::Mounting => {
+                let mu = Vector3::new(dx[0], dx[1], dx[2]);
+                let mut q = t.aux.mounting_vb * ins_core::attitude::rotation_from_vector(&mu);
+                q.renormalize();
+                t.aux.mounting_vb = q;
+            }
         }
         Ok(())
     }
@@ -480,15 +543,18 @@ impl StateBlock for CloneBlock {
 /// The first nine states always: position (0..3), velocity (3..6), attitude (6..9).
 pub const NAV_STATES: usize = 9;
 
-/// The 9 / 15 / 18-state sets of the paper.
+/// The standard state sets: the paper's 9 / 15 / 18 and the 21 of KF-GINS.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StateSet {
     /// Position, velocity, attitude.
     Nav9,
     /// Plus gyro and accelerometer biases.
     Bias15,
-    /// Plus the z column of the gyro matrix.
+    /// Bias15 plus the z column of the gyro matrix (the paper's 18 states).
     ZColumn18,
+    /// Bias15 plus the gyro and accelerometer scale factors, the diagonals of both error matrices
+    /// (KF-GINS's 21 states).
+    Scale21,
 }
 
 /// Configuration of the standard layouts.
@@ -510,6 +576,10 @@ pub struct LayoutConfig {
     pub accel_bias: ErrorModel,
     /// Gyro z-column model (dimensionless).
     pub gyro_z_column: ErrorModel,
+    /// Gyro scale-factor model (dimensionless, each axis), for [`StateSet::Scale21`].
+    pub gyro_scale: ErrorModel,
+    /// Accelerometer scale-factor model (dimensionless, each axis), for [`StateSet::Scale21`].
+    pub accel_scale: ErrorModel,
 }
 
 impl LayoutConfig {
@@ -524,8 +594,13 @@ impl LayoutConfig {
             b.push(Arc::new(BiasBlock::new(Sensor::Gyro, self.gyro_bias)?));
             b.push(Arc::new(BiasBlock::new(Sensor::Accel, self.accel_bias)?));
         }
-        if set == StateSet::ZColumn18 {
-            b.push(Arc::new(MatrixBlock::gyro_z_column(self.gyro_z_column)?));
+        match set {
+            StateSet::Nav9 | StateSet::Bias15 => {}
+            StateSet::ZColumn18 => b.push(Arc::new(MatrixBlock::gyro_z_column(self.gyro_z_column)?)),
+            StateSet::Scale21 => {
+                b.push(Arc::new(MatrixBlock::gyro_scale(self.gyro_scale)?));
+                b.push(Arc::new(MatrixBlock::accel_scale(self.accel_scale)?));
+            }
         }
         Ok(b)
     }
@@ -566,7 +641,7 @@ impl StateLayout {
         Ok(l)
     }
 
-    /// A standard 9/15/18-state layout.
+    /// A standard 9/15/18/21-state layout.
     pub fn standard(set: StateSet, cfg: &LayoutConfig) -> Result<Self, Error> {
         Self::new(cfg.blocks(set)?)
     }

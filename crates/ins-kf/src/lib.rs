@@ -84,6 +84,8 @@
 //!     gyro_bias: ErrorModel::gauss_markov(100.0 * deg / 3600.0, 3600.0),  // 100 deg/h, 1 h
 //!     accel_bias: ErrorModel::random_constant(0.01),        // 1 mg
 //!     gyro_z_column: ErrorModel::random_constant(1e-3),
+//!     gyro_scale: ErrorModel::random_constant(1.5e-3),     // 1500 ppm
+//!     accel_scale: ErrorModel::random_constant(2e-3),      // 2000 ppm
 //! };
 //! let layout = StateLayout::standard(StateSet::Bias15, &cfg)?;
 //! let mut kf = ErrorStateFilter::new(layout, FilterConfig::default())?;
@@ -221,8 +223,23 @@ pub enum BlockId {
     OdometerScale,
     /// GNSS antenna lever arm error, body, m (3).
     LeverArm,
-    /// IMU time offset against GNSS time, s (1).
+    /// IMU-to-GNSS time offset error, s (1): `d(dt) = dt_hat - dt` with the GNSS time tag of an event =
+    /// its IMU time + `dt` ([`AuxParams::time_offset_s`]).
     TimeOffset,
+    /// IMU-to-vehicle mounting error, rad (3): the small rotation `mu`, resolved in the vehicle frame and
+    /// multiplying on the left, `C_hat_b^v = (I + [mu x]) C_b^v` ([`AuxParams::mounting_vb`]).
+    Mounting,
+    /// Wheel (odometer) lever arm error, body, m (3): `dl_w = l_w_hat - l_w`
+    /// ([`AuxParams::wheel_lever_arm_b_m`]).
+    WheelLeverArm,
+    /// Wheel-speed latency error, s (1): `d(tau) = tau_hat - tau` ([`AuxParams::wheel_latency_s`]).
+    WheelLatency,
+    /// The gyro scale factors, the diagonal of the gyro error matrix (dimensionless, 3):
+    /// `[M_g(0,0), M_g(1,1), M_g(2,2)]`.
+    GyroScale,
+    /// The accelerometer scale factors, the diagonal of the accelerometer error matrix (dimensionless, 3):
+    /// `[M_a(0,0), M_a(1,1), M_a(2,2)]`.
+    AccelScale,
     /// A delayed-state clone of the position error at an earlier epoch, m (3); the number tells clones apart.
     PositionClone(u32),
     /// A block defined outside this crate.

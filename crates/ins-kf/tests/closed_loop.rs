@@ -20,6 +20,8 @@ fn layout18() -> StateLayout {
         gyro_bias: ErrorModel::random_constant(100.0 * deg / 3600.0),
         accel_bias: ErrorModel::random_constant(0.05),
         gyro_z_column: ErrorModel::random_constant(5e-3),
+        gyro_scale: ErrorModel::random_constant(1e-3),
+        accel_scale: ErrorModel::random_constant(1e-3),
     };
     StateLayout::standard(StateSet::ZColumn18, &cfg).unwrap()
 }

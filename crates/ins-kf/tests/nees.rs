@@ -34,6 +34,8 @@ fn model() -> Model {
             gyro_bias: ErrorModel::random_constant(10.0 * deg / 3600.0),
             accel_bias: ErrorModel::random_constant(0.05),
             gyro_z_column: ErrorModel::random_constant(1e-3),
+            gyro_scale: ErrorModel::random_constant(1e-3),
+            accel_scale: ErrorModel::random_constant(1e-3),
         },
     }
 }
