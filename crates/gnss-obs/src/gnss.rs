@@ -18,15 +18,20 @@
 //!
 //! ## In a [`ModelContext`]: the time offset
 //! The GNSS time tag of an event is its IMU time plus `dt` ([`ins_kf::AuxParams::time_offset_s`]), so a fix
-//! tagged `t`, applied with the INS at `t`, describes the antenna at IMU time `t - dt`. To first order in
-//! `dt` the predictions are
+//! tagged `t`, applied with the INS at `t`, describes the antenna at IMU time `t - dt`. The predictions
+//! (Taylor series in `dt`: to second order for the position, first for the velocity, since the jerk is
+//! not known)
 //!
 //! ```text
-//! position:  h = r_a - dt v_a            H_dt = -v_a
-//! velocity:  h = v_a - dt a,             H_dt = -a,    a = C f + g(r) - 2 w_ie x v
+//! position:  h = r_a - dt v_a + dt^2 a / 2    H_dt = -v_a + dt a
+//! velocity:  h = v_a - dt a,                  H_dt = -a,    a = C f + g(r) - 2 w_ie x v
 //! ```
 //!
-//! with `f` the compensated specific force. `a` is the IMU's ECEF acceleration; the antenna's differs by the
+//! with `f` the compensated specific force (the second-order term is 3.6 mm at 2 m/s^2 and 60 ms, a third
+//! of an RTK sigma, and would otherwise be a systematic error that follows the acceleration). `f` and the
+//! rate are whatever the context holds at the epoch: a single raw sample of a noisy IMU (the SiIMU01's
+//! 1 m/s/sqrt(h) is 0.17 m/s^2 in 10 ms) makes `H_dt` noisy and pulls the time-offset estimate towards
+//! zero (errors in the regressor); give the context a mean over a window centred on the epoch. `a` is the IMU's ECEF acceleration; the antenna's differs by the
 //! lever-arm terms `C (w x (w x l) + w' x l)`, about 0.1 m/s^2 in a 0.3 rad/s turn with a 1.2 m lever arm,
 //! which times a residual offset of 5 ms is 0.5 mm/s, far below the velocity noise, and which needs the
 //! angular acceleration no context holds: left out. Every other block's columns are those of the
@@ -176,13 +181,15 @@ impl GnssPosition {
         out
     }
 
-    /// The antenna position predicted in a context, with the time offset: `r + C l - dt v_a`, ECEF, m
+    /// The antenna position predicted in a context, with the time offset: `r + C l - dt v_a + dt^2 a / 2`,
+    /// ECEF, m
     /// (see the module doc for `l` and `dt`).
     pub fn predict_in(&self, ctx: &ModelContext<'_>) -> Result<Vector3<f64>, Error> {
         let (l, dt) = context_lever_and_offset(ctx, &self.lever_arm_b_m)?;
         let w = ctx.omega_ib_b_radps();
         let nav = ctx.nav;
-        Ok(nav.pos_e_m + nav.att_be * l - antenna_velocity(nav, &l, &w).v_a * dt)
+        Ok(nav.pos_e_m + nav.att_be * l - antenna_velocity(nav, &l, &w).v_a * dt
+            + ctx.acceleration_e_mps2() * (0.5 * dt * dt))
     }
 
     /// The linearised measurement in a context (the [`crate::MeasurementModel`] path): columns for the
@@ -195,16 +202,24 @@ impl GnssPosition {
         finite3("angular rate", &w)?;
         let c = nav.att_be.to_rotation_matrix().into_inner();
         let av = antenna_velocity(nav, &l, &w);
-        let dz = nav.pos_e_m + c * l - av.v_a * dt - self.pos_e_m;
+        let a = ctx.acceleration_e_mps2();
+        let f = ctx.f_ib_b_mps2();
+        finite3("specific force", &f)?;
+        let h2 = 0.5 * dt * dt;
+        let dz = nav.pos_e_m + c * l - av.v_a * dt + a * h2 - self.pos_e_m;
+        let wie = skew(&earth::omega_ie_e());
         let mut cols = Columns::new(ctx.layout, 3);
+        // The second-order term through a: d a / dr = G, dv = -2 [w_ie x], dpsi = -[(C f) x], df = C.
         cols.add(BlockId::Position, dyn_mat(&Matrix3::identity()));
-        cols.add(BlockId::Attitude, dyn_mat(&(-skew(&(c * l)) - av.d_att * dt)));
+        cols.add(BlockId::Attitude, dyn_mat(&(-skew(&(c * l)) - av.d_att * dt - skew(&(c * f)) * h2)));
         if dt != 0.0 {
-            cols.add(BlockId::Velocity, dyn_mat(&(-Matrix3::identity() * dt)));
+            cols.add(BlockId::Position, dyn_mat(&(ins_kf::gravity_gradient(&nav.pos_e_m) * h2)));
+            cols.add(BlockId::Velocity, dyn_mat(&(-Matrix3::identity() * dt - wie * (2.0 * h2))));
             cols.sensors(ins_kf::Coupling::Gyro, &dyn_mat(&(-av.d_rate * dt)), &w);
+            cols.sensors(ins_kf::Coupling::Accel, &dyn_mat(&(c * h2)), &f);
         }
         cols.add(BlockId::LeverArm, dyn_mat(&(c - av.d_lever * dt)));
-        cols.add(BlockId::TimeOffset, dyn_mat(&(-av.v_a)));
+        cols.add(BlockId::TimeOffset, dyn_mat(&(-av.v_a + a * dt)));
         finite_measurement(Measurement {
             label: "gnss-pos",
             innovation: DVector::from_column_slice(dz.as_slice()),

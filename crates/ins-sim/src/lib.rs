@@ -10,7 +10,9 @@
 //! paper's INS ERROR ANALYSIS, Tables 3 to 6, in closed form beside the printed figures
 //! ([`budget_report`]); [`budget_sim`] checks each row by simulation through `ins_core::Mechanizer`;
 //! [`lincov`] is a linear covariance analysis of the outage error growth on the ins-kf filter, with each
-//! source's share.
+//! source's share. [`selfcal`] runs a closed-loop filter on a drive that contains the installation and sensor
+//! parameters a recording does not come with (time offset, lever arm, mounting, odometer scale and latency,
+//! scale factors) and measures how well it recovers them.
 //!
 //! Examples: `cargo run -p ins-sim --example budget [-- --simulate]`, `--example lincov`, `--example drive`.
 //!
@@ -58,6 +60,7 @@ pub mod drive;
 pub mod gnss;
 pub mod imu;
 pub mod lincov;
+pub mod selfcal;
 pub mod trajectory;
 
 pub use budget::{BudgetSpec, BudgetTable, Source, budget_report};
