@@ -275,7 +275,7 @@ impl ImuPreset {
     /// 1500 ppm gyro scale); the paper gives no correlation time, 300 s is assumed. HG1700 and consumer MEMS:
     /// typical class values (ins-sim's error models use the same), not a data sheet.
     pub fn noise(self) -> ImuNoise {
-        let full = |arw, vrw, gbi, gtau, abi, atau, g0, a0, zc| ImuNoise {
+        let full = |arw, vrw, gbi, gtau, abi, atau, g0, a0, zc, gs, as_| ImuNoise {
             gyro_arw_deg_per_sqrt_h: Some(arw),
             accel_vrw_mps_per_sqrt_h: Some(vrw),
             gyro_bias_instability_deg_per_h: Some(gbi),
@@ -285,11 +285,13 @@ impl ImuPreset {
             initial_gyro_bias_sigma_deg_per_h: Some(g0),
             initial_accel_bias_sigma_mg: Some(a0),
             initial_gyro_z_column_sigma_ppm: Some(zc),
+            initial_gyro_scale_sigma_ppm: Some(gs),
+            initial_accel_scale_sigma_ppm: Some(as_),
         };
         match self {
-            ImuPreset::Siimu01 => full(0.3, 1.0, 5.0, 300.0, 0.5, 300.0, 100.0, 10.0, 1500.0),
-            ImuPreset::Hg1700 => full(0.125, 0.03, 0.35, 300.0, 0.05, 300.0, 1.0, 1.0, 150.0),
-            ImuPreset::ConsumerMems => full(0.5, 0.25, 20.0, 300.0, 0.2, 300.0, 1800.0, 30.0, 5000.0),
+            ImuPreset::Siimu01 => full(0.3, 1.0, 5.0, 300.0, 0.5, 300.0, 100.0, 10.0, 1500.0, 1500.0, 2000.0),
+            ImuPreset::Hg1700 => full(0.125, 0.03, 0.35, 300.0, 0.05, 300.0, 1.0, 1.0, 150.0, 150.0, 300.0),
+            ImuPreset::ConsumerMems => full(0.5, 0.25, 20.0, 300.0, 0.2, 300.0, 1800.0, 30.0, 5000.0, 5000.0, 5000.0),
         }
     }
 }
@@ -318,6 +320,10 @@ pub struct ImuNoise {
     /// Prior 1-sigma of the z column of the gyro error matrix (z scale factor, x/y non-orthogonality to z),
     /// ppm; used by the 18-state set.
     pub initial_gyro_z_column_sigma_ppm: Option<f64>,
+    /// Prior 1-sigma of each gyro scale factor, ppm; used by the 21-state set.
+    pub initial_gyro_scale_sigma_ppm: Option<f64>,
+    /// Prior 1-sigma of each accelerometer scale factor, ppm; used by the 21-state set.
+    pub initial_accel_scale_sigma_ppm: Option<f64>,
 }
 
 /// [`ImuNoise`] in SI, every value present.
@@ -341,6 +347,10 @@ pub struct ImuNoiseSi {
     pub initial_accel_bias_sigma_mps2: f64,
     /// Prior 1-sigma of the gyro z column (dimensionless).
     pub initial_gyro_z_column_sigma: f64,
+    /// Prior 1-sigma of each gyro scale factor (dimensionless).
+    pub initial_gyro_scale_sigma: f64,
+    /// Prior 1-sigma of each accelerometer scale factor (dimensionless).
+    pub initial_accel_scale_sigma: f64,
 }
 
 /// m/s^2 per milli-g.
@@ -348,7 +358,7 @@ pub const MPS2_PER_MG: f64 = 9.80665e-3;
 
 /// The ranges a noise figure may take, in its key's unit: beyond them no IMU class exists, so the value is
 /// a typo or a unit mix-up.
-const NOISE_RANGES: [(&str, f64, f64); 9] = [
+const NOISE_RANGES: [(&str, f64, f64); 11] = [
     ("gyro_arw_deg_per_sqrt_h", 1e-4, 100.0),
     ("accel_vrw_mps_per_sqrt_h", 1e-5, 60.0),
     ("gyro_bias_instability_deg_per_h", 1e-5, 36_000.0),
@@ -358,10 +368,12 @@ const NOISE_RANGES: [(&str, f64, f64); 9] = [
     ("initial_gyro_bias_sigma_deg_per_h", 1e-4, 36_000.0),
     ("initial_accel_bias_sigma_mg", 1e-4, 200.0),
     ("initial_gyro_z_column_sigma_ppm", 0.1, 1e5),
+    ("initial_gyro_scale_sigma_ppm", 0.1, 1e5),
+    ("initial_accel_scale_sigma_ppm", 0.1, 1e5),
 ];
 
 impl ImuNoise {
-    fn values(&self) -> [Option<f64>; 9] {
+    fn values(&self) -> [Option<f64>; 11] {
         [
             self.gyro_arw_deg_per_sqrt_h,
             self.accel_vrw_mps_per_sqrt_h,
@@ -372,6 +384,8 @@ impl ImuNoise {
             self.initial_gyro_bias_sigma_deg_per_h,
             self.initial_accel_bias_sigma_mg,
             self.initial_gyro_z_column_sigma_ppm,
+            self.initial_gyro_scale_sigma_ppm,
+            self.initial_accel_scale_sigma_ppm,
         ]
     }
 
@@ -379,7 +393,7 @@ impl ImuNoise {
     /// (`1/sqrt(h) = 1/60 /sqrt(s)`), mg -> m/s^2, ppm -> 1. Errors name the missing or out-of-range key.
     pub fn to_si(&self, preset: Option<ImuPreset>) -> Result<ImuNoiseSi, String> {
         let base = preset.map(ImuPreset::noise).unwrap_or_default().values();
-        let mut v = [0.0; 9];
+        let mut v = [0.0; 11];
         for (k, ((name, lo, hi), (mine, theirs))) in NOISE_RANGES.iter().zip(self.values().iter().zip(base)).enumerate()
         {
             let x = mine.or(theirs).ok_or_else(|| {
@@ -401,6 +415,8 @@ impl ImuNoise {
             initial_gyro_bias_sigma_radps: v[6] * deg / 3600.0,
             initial_accel_bias_sigma_mps2: v[7] * MPS2_PER_MG,
             initial_gyro_z_column_sigma: v[8] * 1e-6,
+            initial_gyro_scale_sigma: v[9] * 1e-6,
+            initial_accel_scale_sigma: v[10] * 1e-6,
         })
     }
 }
@@ -527,6 +543,8 @@ pub enum StateSet {
     Fifteen,
     /// ... plus the z column of the gyro error matrix.
     Eighteen,
+    /// 15 plus the three gyro and three accelerometer scale factors (as KF-GINS).
+    TwentyOne,
 }
 
 impl StateSet {
@@ -536,6 +554,7 @@ impl StateSet {
             StateSet::Nine => 9,
             StateSet::Fifteen => 15,
             StateSet::Eighteen => 18,
+            StateSet::TwentyOne => 21,
         }
     }
 }
@@ -546,7 +565,8 @@ impl<'de> Deserialize<'de> for StateSet {
             9 => Ok(StateSet::Nine),
             15 => Ok(StateSet::Fifteen),
             18 => Ok(StateSet::Eighteen),
-            n => Err(serde::de::Error::custom(format!("states = {n}: expected 9, 15 or 18"))),
+            21 => Ok(StateSet::TwentyOne),
+            n => Err(serde::de::Error::custom(format!("states = {n}: expected 9, 15, 18 or 21"))),
         }
     }
 }
@@ -555,7 +575,7 @@ impl<'de> Deserialize<'de> for StateSet {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FilterConfig {
-    /// The base state set (9, 15 or 18) once aligned.
+    /// The base state set (9, 15, 18 or 21) once aligned.
     pub states: StateSet,
     /// More blocks.
     #[serde(default)]

@@ -55,12 +55,15 @@ pub fn nav_config(c: &RunConfig) -> Result<NavConfig, Error> {
             2.0 * si.accel_bias_sigma_mps2.powi(2) / si.accel_bias_tau_s,
         ),
         gyro_z_column: ErrorModel::random_constant(si.initial_gyro_z_column_sigma),
+        gyro_scale: ErrorModel::random_constant(si.initial_gyro_scale_sigma),
+        accel_scale: ErrorModel::random_constant(si.initial_accel_scale_sigma),
     };
     let mut n = NavConfig::new(imu);
     n.state_set = match c.filter.states {
         StateSet::Nine => KfStateSet::Nav9,
         StateSet::Fifteen => KfStateSet::Bias15,
         StateSet::Eighteen => KfStateSet::ZColumn18,
+        StateSet::TwentyOne => KfStateSet::Scale21,
     };
     // Extra blocks. Odometer scale: 2 % prior (a tyre's radius changes by about that with pressure and
     // wear) and a slow random walk; lever arm: 0.5 m prior (a lever arm measured with a tape is better);
@@ -70,6 +73,13 @@ pub fn nav_config(c: &RunConfig) -> Result<NavConfig, Error> {
     let matrix = ErrorModel::random_constant(si.initial_gyro_z_column_sigma.max(1e-4));
     n.gyro_matrix_state = c.extra(ExtraState::GyroScaleMisalignment).then_some(matrix);
     n.accel_matrix_state = c.extra(ExtraState::AccelScaleMisalignment).then_some(matrix);
+    if matches!(c.filter.states, StateSet::TwentyOne)
+        && (n.gyro_matrix_state.is_some() || n.accel_matrix_state.is_some())
+    {
+        return Err(bad(
+            "`states = 21` has the scale factors already: no scale-misalignment extra states with it".into()
+        ));
+    }
     n.antenna_lever_b_m = c.gnss.antenna_lever_arm_b_m();
     if let Some(w) = &c.wheel {
         n.wheel_lever_b_m = w.lever_arm_b_m();

@@ -22,6 +22,10 @@ pub struct ImuNoise {
     pub accel_bias: ErrorModel,
     /// Gyro z-column (z scale, x/y into z) model, dimensionless.
     pub gyro_z_column: ErrorModel,
+    /// Gyro scale-factor model per axis (the 21-state set), dimensionless.
+    pub gyro_scale: ErrorModel,
+    /// Accelerometer scale-factor model per axis (the 21-state set), dimensionless.
+    pub accel_scale: ErrorModel,
 }
 
 impl ImuNoise {
@@ -38,6 +42,9 @@ impl ImuNoise {
             gyro_bias: ErrorModel::random_walk(100.0 * DEG / 3600.0, 2.0 * (5.0 * DEG / 3600.0f64).powi(2) / 300.0),
             accel_bias: ErrorModel::random_walk(0.1, 2.0 * (0.5e-3 * 9.80665f64).powi(2) / 300.0),
             gyro_z_column: ErrorModel::random_constant(1.5e-3),
+            // Tables 5 and 6: 1500 ppm gyro and 2000 ppm accelerometer scale factor.
+            gyro_scale: ErrorModel::random_constant(1.5e-3),
+            accel_scale: ErrorModel::random_constant(2.0e-3),
         }
     }
 }

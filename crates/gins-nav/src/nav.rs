@@ -806,6 +806,8 @@ impl Navigator {
             gyro_bias: imu.gyro_bias,
             accel_bias: imu.accel_bias,
             gyro_z_column: imu.gyro_z_column,
+            gyro_scale: imu.gyro_scale,
+            accel_scale: imu.accel_scale,
         }
     }
 

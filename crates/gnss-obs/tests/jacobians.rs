@@ -29,6 +29,8 @@ fn layout() -> StateLayout {
         gyro_bias: ErrorModel::random_constant(1e-4),
         accel_bias: ErrorModel::random_constant(1e-2),
         gyro_z_column: ErrorModel::random_constant(1e-3),
+        gyro_scale: ErrorModel::random_constant(1e-3),
+        accel_scale: ErrorModel::random_constant(1e-3),
     };
     let mut blocks = cfg.blocks(StateSet::ZColumn18).unwrap();
     blocks.push(Arc::new(ParamBlock::lever_arm(ErrorModel::random_constant(0.1)).unwrap()));

@@ -15,6 +15,8 @@ fn filter() -> ErrorStateFilter {
         gyro_bias: ErrorModel::random_constant(1e-4),
         accel_bias: ErrorModel::random_constant(1e-2),
         gyro_z_column: ErrorModel::random_constant(1e-3),
+        gyro_scale: ErrorModel::random_constant(1e-3),
+        accel_scale: ErrorModel::random_constant(1e-3),
     };
     ErrorStateFilter::new(StateLayout::standard(StateSet::Nav9, &cfg).unwrap(), FilterConfig::default()).unwrap()
 }

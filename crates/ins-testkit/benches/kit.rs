@@ -1,1 +1,2 @@
+//! The testing kit's benchmarks (being written on the testkit branch).
 fn main() {}
