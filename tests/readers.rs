@@ -770,7 +770,7 @@ fn config_unknown_keys_are_named() {
     // a wrong enum value or state count names what is allowed
     let cfg = write(&dir, "bad.toml", &MINIMAL.replace("states = 18", "states = 12"));
     let msg = RunConfig::from_file_with_data_dir(&cfg, Some(data.clone())).unwrap_err().to_string();
-    assert!(msg.contains("9, 15 or 18"), "{msg}");
+    assert!(msg.contains("9, 15, 18 or 21"), "{msg}");
     let cfg = write(&dir, "bad.toml", &MINIMAL.replace("nine-first", "nine-last"));
     let msg = RunConfig::from_file_with_data_dir(&cfg, Some(data)).unwrap_err().to_string();
     assert!(msg.contains("nine-last"), "{msg}");

@@ -345,12 +345,12 @@ pub struct ImuNoiseSi {
     pub initial_gyro_bias_sigma_radps: f64,
     /// Prior accelerometer bias 1-sigma, m/s^2.
     pub initial_accel_bias_sigma_mps2: f64,
-    /// Prior 1-sigma of the gyro z column (dimensionless).
-    pub initial_gyro_z_column_sigma: f64,
-    /// Prior 1-sigma of each gyro scale factor (dimensionless).
-    pub initial_gyro_scale_sigma: f64,
-    /// Prior 1-sigma of each accelerometer scale factor (dimensionless).
-    pub initial_accel_scale_sigma: f64,
+    /// Prior 1-sigma of the gyro z column (dimensionless), if given (the 18-state set needs it).
+    pub initial_gyro_z_column_sigma: Option<f64>,
+    /// Prior 1-sigma of each gyro scale factor (dimensionless), if given (the 21-state set needs it).
+    pub initial_gyro_scale_sigma: Option<f64>,
+    /// Prior 1-sigma of each accelerometer scale factor (dimensionless), if given (21 states).
+    pub initial_accel_scale_sigma: Option<f64>,
 }
 
 /// m/s^2 per milli-g.
@@ -391,32 +391,41 @@ impl ImuNoise {
 
     /// The model in SI, with the preset's values where a key is not given: deg -> rad, h -> s
     /// (`1/sqrt(h) = 1/60 /sqrt(s)`), mg -> m/s^2, ppm -> 1. Errors name the missing or out-of-range key.
+    /// The first eight keys are always needed; the z-column and scale-factor priors only by the state sets
+    /// that estimate them (the loader checks).
     pub fn to_si(&self, preset: Option<ImuPreset>) -> Result<ImuNoiseSi, String> {
         let base = preset.map(ImuPreset::noise).unwrap_or_default().values();
-        let mut v = [0.0; 11];
+        let mut v = [None; 11];
         for (k, ((name, lo, hi), (mine, theirs))) in NOISE_RANGES.iter().zip(self.values().iter().zip(base)).enumerate()
         {
-            let x = mine.or(theirs).ok_or_else(|| {
-                format!("`imu.noise.{name}` is missing: give it, or an `imu.preset` (siimu01, hg1700, consumer-mems)")
-            })?;
+            let Some(x) = mine.or(theirs) else {
+                if k < 8 {
+                    return Err(format!(
+                        "`imu.noise.{name}` is missing: give it, or an `imu.preset` (siimu01, hg1700, consumer-mems)"
+                    ));
+                }
+                continue;
+            };
             if !(x.is_finite() && x >= *lo && x <= *hi) {
                 return Err(format!("`imu.noise.{name}` = {x}: outside [{lo}, {hi}], no IMU class has that"));
             }
-            v[k] = x;
+            v[k] = Some(x);
         }
+        let a: Vec<f64> = v[..8].iter().map(|x| x.unwrap_or_default()).collect();
+        let b = [v[8], v[9], v[10]];
         let deg = core::f64::consts::PI / 180.0;
         Ok(ImuNoiseSi {
-            gyro_arw_rad_per_sqrt_s: v[0] * deg / 60.0,
-            accel_vrw_mps_per_sqrt_s: v[1] / 60.0,
-            gyro_bias_sigma_radps: v[2] * deg / 3600.0,
-            gyro_bias_tau_s: v[3],
-            accel_bias_sigma_mps2: v[4] * MPS2_PER_MG,
-            accel_bias_tau_s: v[5],
-            initial_gyro_bias_sigma_radps: v[6] * deg / 3600.0,
-            initial_accel_bias_sigma_mps2: v[7] * MPS2_PER_MG,
-            initial_gyro_z_column_sigma: v[8] * 1e-6,
-            initial_gyro_scale_sigma: v[9] * 1e-6,
-            initial_accel_scale_sigma: v[10] * 1e-6,
+            gyro_arw_rad_per_sqrt_s: a[0] * deg / 60.0,
+            accel_vrw_mps_per_sqrt_s: a[1] / 60.0,
+            gyro_bias_sigma_radps: a[2] * deg / 3600.0,
+            gyro_bias_tau_s: a[3],
+            accel_bias_sigma_mps2: a[4] * MPS2_PER_MG,
+            accel_bias_tau_s: a[5],
+            initial_gyro_bias_sigma_radps: a[6] * deg / 3600.0,
+            initial_accel_bias_sigma_mps2: a[7] * MPS2_PER_MG,
+            initial_gyro_z_column_sigma: b[0].map(|x| x * 1e-6),
+            initial_gyro_scale_sigma: b[1].map(|x| x * 1e-6),
+            initial_accel_scale_sigma: b[2].map(|x| x * 1e-6),
         })
     }
 }

@@ -39,6 +39,29 @@ pub struct LoadedRun {
 pub fn nav_config(c: &RunConfig) -> Result<NavConfig, Error> {
     let bad = |reason: String| Error::Config { file: c.source.clone(), reason };
     let si = c.imu.noise.to_si(c.imu.preset).map_err(bad)?;
+    // The priors only some state sets use: required by those, never silently defaulted for them.
+    let need = |v: Option<f64>, key: &str, why: &str| {
+        v.ok_or_else(|| bad(format!("`imu.noise.{key}` is missing: {why} (or give an `imu.preset`)")))
+    };
+    let uses_matrix = c.extra(ExtraState::GyroScaleMisalignment) || c.extra(ExtraState::AccelScaleMisalignment);
+    // A prior for a block that is never in the layout: any valid value, unused.
+    const UNUSED: f64 = 1e-3;
+    let z_col = match c.filter.states {
+        StateSet::Eighteen => need(
+            si.initial_gyro_z_column_sigma,
+            "initial_gyro_z_column_sigma_ppm",
+            "18 states estimate the gyro z column",
+        )?,
+        _ => si.initial_gyro_z_column_sigma.unwrap_or(UNUSED),
+    };
+    let (g_scale, a_scale) = if matches!(c.filter.states, StateSet::TwentyOne) || uses_matrix {
+        (
+            need(si.initial_gyro_scale_sigma, "initial_gyro_scale_sigma_ppm", "the scale-factor states need it")?,
+            need(si.initial_accel_scale_sigma, "initial_accel_scale_sigma_ppm", "the scale-factor states need it")?,
+        )
+    } else {
+        (UNUSED, UNUSED)
+    };
     let d = std::f64::consts::PI / 180.0;
     // Turn-on bias as the prior of a random walk whose PSD is the Gauss-Markov instability's
     // (2 sigma^2 / tau): a decaying Gauss-Markov state would forget the turn-on uncertainty it cannot
@@ -54,9 +77,9 @@ pub fn nav_config(c: &RunConfig) -> Result<NavConfig, Error> {
             si.initial_accel_bias_sigma_mps2,
             2.0 * si.accel_bias_sigma_mps2.powi(2) / si.accel_bias_tau_s,
         ),
-        gyro_z_column: ErrorModel::random_constant(si.initial_gyro_z_column_sigma),
-        gyro_scale: ErrorModel::random_constant(si.initial_gyro_scale_sigma),
-        accel_scale: ErrorModel::random_constant(si.initial_accel_scale_sigma),
+        gyro_z_column: ErrorModel::random_constant(z_col),
+        gyro_scale: ErrorModel::random_constant(g_scale),
+        accel_scale: ErrorModel::random_constant(a_scale),
     };
     let mut n = NavConfig::new(imu);
     n.state_set = match c.filter.states {
@@ -67,12 +90,11 @@ pub fn nav_config(c: &RunConfig) -> Result<NavConfig, Error> {
     };
     // Extra blocks. Odometer scale: 2 % prior (a tyre's radius changes by about that with pressure and
     // wear) and a slow random walk; lever arm: 0.5 m prior (a lever arm measured with a tape is better);
-    // scale/misalignment matrices: the preset's scale-factor figure, or 1000 ppm.
+    // scale/misalignment matrices: the gyro and accelerometer scale-factor priors.
     n.odometer_scale = c.extra(ExtraState::OdometerScale).then(|| ErrorModel::random_walk(0.02, 1e-8));
     n.lever_arm_state = c.extra(ExtraState::AntennaLeverArm).then(|| ErrorModel::random_constant(0.5));
-    let matrix = ErrorModel::random_constant(si.initial_gyro_z_column_sigma.max(1e-4));
-    n.gyro_matrix_state = c.extra(ExtraState::GyroScaleMisalignment).then_some(matrix);
-    n.accel_matrix_state = c.extra(ExtraState::AccelScaleMisalignment).then_some(matrix);
+    n.gyro_matrix_state = c.extra(ExtraState::GyroScaleMisalignment).then_some(ErrorModel::random_constant(g_scale));
+    n.accel_matrix_state = c.extra(ExtraState::AccelScaleMisalignment).then_some(ErrorModel::random_constant(a_scale));
     if matches!(c.filter.states, StateSet::TwentyOne)
         && (n.gyro_matrix_state.is_some() || n.accel_matrix_state.is_some())
     {
@@ -187,6 +209,23 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
     let wheel = if what.wheel { c.read_wheel_speed()?.unwrap_or_default() } else { Vec::new() };
     let carrier =
         if what.carrier { c.read_raw_obs()?.map(|r| carrier_epochs(&r)).unwrap_or_default() } else { Vec::new() };
+    // IMU, GNSS and reference must share time (a wrong GPS week, or files of different days, would otherwise
+    // navigate nothing and say nothing).
+    let span = |a: Option<GpsTime>, b: Option<GpsTime>| a.zip(b).map(|(a, b)| io::TimeSpan::new(a, b));
+    let mut spans = Vec::new();
+    if let Some(s) = span(imu.samples.first().map(|s| s.t_start()), imu.samples.last().map(|s| s.t_end)) {
+        spans.push((format!("IMU ({})", c.inputs.imu.path.display()), s?));
+    }
+    if let Some(s) = span(fixes.first().map(|f| f.time), fixes.last().map(|f| f.time)) {
+        spans.push((format!("GNSS ({})", c.inputs.gnss.path.display()), s?));
+    }
+    if let (Some(f), Some(s)) =
+        (&c.inputs.reference, span(reference.first().map(|r| r.time), reference.last().map(|r| r.time)))
+    {
+        spans.push((format!("reference ({})", f.path.display()), s?));
+    }
+    let named: Vec<(&str, io::TimeSpan)> = spans.iter().map(|(n, s)| (n.as_str(), *s)).collect();
+    io::check_overlap(&named)?;
     let reference_point = match c.inputs.reference.as_ref().map(|r| r.format) {
         Some(config::ReferenceFormat::RtklibPos) => ReferencePointKind::Antenna,
         _ => ReferencePointKind::Imu,

@@ -427,6 +427,8 @@ pub struct Navigator {
     resume: Option<NavState>,
     /// The innovation (NED, m) of the last fix used.
     last_innovation_ned: Option<Vector3<f64>>,
+    /// The latest GNSS horizontal speed (receiver or between fixes), m/s: a ZUPT needs it slow too.
+    last_gnss_speed_mps: Option<f64>,
     pending: Vec<Observation>,
     last_report: EpochReport,
     counters: NavCounters,
@@ -471,6 +473,7 @@ impl Navigator {
             fix_variance_scale: 1.0,
             resume: None,
             last_innovation_ned: None,
+            last_gnss_speed_mps: None,
             pending: Vec::new(),
             last_report: EpochReport::default(),
             counters: NavCounters::default(),
@@ -862,6 +865,7 @@ impl Navigator {
         self.kf = Some(kf);
         self.dd_start = None;
         self.fault = FaultState::default();
+        self.last_innovation_ned = None;
         self.status = if !self.heading_known {
             // Without a heading the navigator holds position only; it still counts as initialising.
             Status::Initializing
@@ -957,7 +961,7 @@ impl Navigator {
                 if self.fault.since.is_none() {
                     // The onset: a jump if the innovation changed by more than 5 sigma of a fix difference
                     // since the last fix used.
-                    let jump_m = self.last_innovation_ned.map_or(f64::INFINITY, |l| (dz_ned - l).norm());
+                    let jump_m = self.last_innovation_ned.map_or(0.0, |l| (dz_ned - l).norm());
                     self.fault.jump = jump_m > 5.0 * std::f64::consts::SQRT_2 * sigma.norm();
                     self.fault.since = Some(fix.time);
                 }
@@ -1138,7 +1142,9 @@ impl Navigator {
 
     fn zupt_if_at_rest(&mut self) -> Result<Option<Outcome>, NavError> {
         let Some(sigma) = self.cfg.zupt_sigma_mps else { return Ok(None) };
-        if !self.rest.at_rest(&self.cfg) {
+        // The IMU detector alone cannot tell rest from a smooth constant acceleration: the GNSS speed, where
+        // there is one, must say slow too (0.3 m/s: a walking pace, far above a static receiver's noise).
+        if !self.rest.at_rest(&self.cfg) || self.last_gnss_speed_mps.is_some_and(|v| v > 0.3) {
             return Ok(None);
         }
         self.counters.bump(MeasurementKind::Zupt).offered += 1;
@@ -1167,6 +1173,7 @@ impl Navigator {
         }
         let speed = vel_ned_mps.xy().norm();
         let track = vel_ned_mps.y.atan2(vel_ned_mps.x);
+        self.last_gnss_speed_mps = Some(speed);
         if speed >= self.cfg.track_min_speed_mps && self.first_motion.is_none() {
             self.first_motion = Some(time);
         }
