@@ -73,15 +73,23 @@ use nalgebra::{Rotation3, Vector3};
 use rayon::prelude::*;
 
 mod atomic;
+mod calendar;
+mod decimate;
+pub mod geojson;
 pub mod hygiene;
 pub mod kfgins;
 pub mod kingston;
+pub mod kml;
+pub mod nmea;
 pub mod rtklib;
+pub mod rtklib_pos;
 pub mod siimu01;
 pub mod solution;
 mod span;
 
 pub use atomic::{AtomicFile, write_atomic};
+pub use calendar::{GPS_UTC_OFFSET_S, gps_utc_offset_s};
+pub use decimate::{decimate, decimate_by};
 pub use gins_nav::{GnssFix, OdometerSpeed, ReferencePoint, VelocityFix};
 pub use hygiene::{Gap, ImuStreamCheck, TimeOrder};
 pub use siimu01::{Capture, CaptureStats};
