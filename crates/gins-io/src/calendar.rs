@@ -50,10 +50,10 @@ const LEAP_STEPS: [(i64, i64); 18] = [
 pub fn gps_utc_offset_s(time: GpsTime) -> i64 {
     let mut offset = 0;
     for (k, &(y, m)) in LEAP_STEPS.iter().enumerate() {
-        // The step happens at 00:00:00 UTC of the first day of the month, i.e. at that GPS instant plus the
-        // offset already in force (k s).
-        let step_gps_s = (days_from_civil(y, m, 1) - GPS_EPOCH_DAYS) * 86_400 + k as i64;
-        if time.as_nanos().div_euclid(NS) >= step_gps_s + 1 {
+        // The step happens at 00:00:00 UTC of the first day of the month, the GPS instant that is that UTC
+        // time plus the new offset (k + 1 s).
+        let step_gps_s = (days_from_civil(y, m, 1) - GPS_EPOCH_DAYS) * 86_400 + k as i64 + 1;
+        if time.as_nanos().div_euclid(NS) >= step_gps_s {
             offset = k as i64 + 1;
         }
     }

@@ -37,7 +37,7 @@ const MAX_STEP_S: f64 = 604_800.0;
 /// let rows: Vec<SolutionRow> = (0..1000).map(|k| row(k * 5_000_000 + (k % 3) * 10_000)).collect();
 /// let kept = decimate(&rows, 1.0)?;
 /// let t: Vec<i64> = kept.iter().map(|r| r.time.as_nanos()).collect();
-/// assert_eq!(t, [0, 1_000_000_020_000, 2_000_010_000, 3_000_000_000, 4_000_020_000]);
+/// assert_eq!(t, [0, 1_000_020_000, 2_000_010_000, 3_000_000_000, 4_000_020_000]);
 /// # Ok::<(), gins_io::Error>(())
 /// ```
 pub fn decimate(rows: &[SolutionRow], every_s: f64) -> Result<Vec<SolutionRow>, Error> {
@@ -46,7 +46,7 @@ pub fn decimate(rows: &[SolutionRow], every_s: f64) -> Result<Vec<SolutionRow>, 
 
 /// [`decimate`] for any records with a time: references to the first record of each `every_s` interval.
 pub fn decimate_by<T>(items: &[T], every_s: f64, time: impl Fn(&T) -> GpsTime) -> Result<Vec<&T>, Error> {
-    if !(every_s.is_finite() && every_s >= 1e-9 && every_s <= MAX_STEP_S) {
+    if !(1e-9..=MAX_STEP_S).contains(&every_s) {
         return Err(Error::Format {
             file: PathBuf::from("<decimate>"),
             reason: format!("grid step every_s = {every_s} s is not in [1e-9, 604800] s"),

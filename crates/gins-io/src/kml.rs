@@ -140,10 +140,10 @@ pub fn write_kml_to(out: &mut impl Write, file: &Path, rows: &[SolutionRow], opt
     }
     s.push_str("<Style id=\"track\"><LineStyle><color>ffffffff</color><width>2</width></LineStyle></Style>\n");
     if rows.len() >= 2 {
-        let _ = write!(
+        let _ = writeln!(
             s,
             "<Placemark><name>track</name><styleUrl>#track</styleUrl><LineString><tessellate>1</tessellate>\
-             <altitudeMode>{mode}</altitudeMode><coordinates>\n"
+             <altitudeMode>{mode}</altitudeMode><coordinates>"
         );
         for r in rows {
             coords(&mut s, r, opts.altitude);

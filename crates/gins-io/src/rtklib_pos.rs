@@ -63,7 +63,7 @@
 //! let path = dir.join("run.pos");
 //! rtklib_pos::write_pos(&path, &[row], &rtklib_pos::PosOptions::default())?;
 //! let text = std::fs::read_to_string(&path)?;
-//! assert!(text.lines().last().unwrap().starts_with("2016/07/08 15:00:00.250   35.666666667  139.788888889"));
+//! assert!(text.lines().last().unwrap().starts_with("2016/07/15 15:00:00.250   35.666666667  139.788888889"));
 //! let back = rtklib::read_pos(&path, HeightDatum::Ellipsoid)?;
 //! assert_eq!(back[0].quality, Some(2));
 //! assert!((back[0].vel_ned_mps.unwrap().z - 0.2).abs() < 1e-5);
