@@ -214,7 +214,9 @@ fn line(s: &mut String, file: &Path, k: usize, row: &SolutionRow, q: u8, velocit
 }
 
 /// Write the `.pos` text of `rows` to `out` (`file` names it in errors). Rows are written in the order
-/// given; the RTKLIB reader requires strictly increasing times.
+/// given, and their times, rounded to the millisecond the format prints, must strictly increase (RTKLIB
+/// readers refuse a repeated epoch): a solution faster than 1 kHz, or out of order, is an error naming the
+/// row; [`crate::decimate`] it first.
 pub fn write_pos_to(out: &mut impl Write, file: &Path, rows: &[SolutionRow], opts: &PosOptions) -> Result<(), Error> {
     opts.quality.check(file)?;
     let io = |source| Error::Io { path: file.to_path_buf(), source };
@@ -248,8 +250,26 @@ pub fn write_pos_to(out: &mut impl Write, file: &Path, rows: &[SolutionRow], opt
         s.push_str(VEL_COLUMNS);
     }
     s.push('\n');
+    // The format resolves 1 ms: two rows in the same printed millisecond would read back as a duplicate
+    // epoch, so they are refused here, where the caller can still decimate.
+    let mut last_ms: Option<(usize, i64)> = None;
     for (k, r) in rows.iter().enumerate() {
         if let Some(qv) = q.for_status(r.status) {
+            let ms = r.time.as_nanos().saturating_add(500_000).div_euclid(1_000_000);
+            if let Some((j, prev)) = last_ms {
+                if ms <= prev {
+                    return Err(bad_row(
+                        file,
+                        k,
+                        r,
+                        &format!(
+                            "its time prints as the same or an earlier millisecond than row {j}'s (the format \
+                             has 1 ms; decimate the solution)"
+                        ),
+                    ));
+                }
+            }
+            last_ms = Some((k, ms));
             line(&mut s, file, k, r, qv, opts.velocity)?;
         }
         if s.len() > 1 << 16 {

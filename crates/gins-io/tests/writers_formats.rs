@@ -6,7 +6,7 @@ mod common;
 
 use std::collections::BTreeSet;
 
-use common::scratch;
+use common::{data_dir, scratch};
 use gins_io::geojson::{self, Map, PointFeature, Value};
 use gins_io::kml::{self, KmlAltitude, KmlOptions};
 use gins_io::nmea::{self, NmeaOptions};
@@ -154,6 +154,11 @@ fn pos_refuses_what_it_cannot_write_and_keeps_the_previous_file() {
     let e = rtklib_pos::write_pos(&path, &drive(9), &bad).unwrap_err().to_string();
     assert!(e.contains("quality 0") && e.contains("full"), "{e}");
     rows[7] = drive(9)[7];
+    // 0.4 ms after row 7: the same printed millisecond.
+    rows[8].time = rows[7].time.add_nanos(400_000);
+    let e = rtklib_pos::write_pos(&path, &rows, &PosOptions::default()).unwrap_err().to_string();
+    assert!(e.contains("row 8") && e.contains("row 7") && e.contains("millisecond"), "{e}");
+    rows[8] = drive(9)[8];
     rows[8].position.lat_rad = f64::INFINITY;
     let e = rtklib_pos::write_pos(&path, &rows, &PosOptions::default()).unwrap_err().to_string();
     assert!(e.contains("row 8") && e.contains("latitude"), "{e}");
@@ -522,4 +527,59 @@ proptest! {
             prop_assert_eq!(*k, first);
         }
     }
+}
+
+// ------------------------------------------------------------------------------------------------ real data
+
+/// drive_0708's RTKLIB solution (2197 epochs at 4 Hz, RTK fixed and float) as solution rows, decimated to
+/// 1 Hz and written in every format: the `.pos` reads back through the RTKLIB reader to the printed
+/// precision, the KML parses, the GeoJSON has one position per row, every NMEA sentence has its checksum.
+#[test]
+fn drive0708_solution_in_every_format() {
+    let Some(data) = data_dir() else { return };
+    let src = data.join("rtklibexplorer-gnss-imu/drive_0708/gnss_1934_sf.pos");
+    let fixes = rtklib::read_pos(&src, HeightDatum::Msl { undulation_m: -17.0 }).unwrap();
+    let rows: Vec<SolutionRow> = fixes
+        .iter()
+        .map(|f| SolutionRow {
+            time: f.time,
+            position: f.position,
+            vel_ned_mps: f.vel_ned_mps.unwrap(),
+            euler: Euler::from_degrees(0.0, 0.0, 0.0),
+            sigma_pos_ned_m: f.sigma_ned_m,
+            sigma_vel_ned_mps: f.sigma_vel_ned_mps.unwrap(),
+            sigma_euler_rad: Vector3::repeat(f64::NAN),
+            status: if f.quality == Some(1) { FilterStatus::Full } else { FilterStatus::NineState },
+            gyro_bias_radps: Vector3::repeat(f64::NAN),
+            accel_bias_mps2: Vector3::repeat(f64::NAN),
+        })
+        .collect();
+    // 4 Hz epochs at .249/.499/.749/.999 s from 243258.499 to 243807.499 without a gap: one row for each
+    // of the 550 whole seconds touched, the first (243258.499) and then the first after each second (.249).
+    let one_hz = decimate(&rows, 1.0).unwrap();
+    assert_eq!(one_hz.len(), 550);
+    assert!(one_hz[1..].iter().all(|r| r.time.as_nanos().rem_euclid(NS) == 249_000_000));
+    let dir = scratch("drive0708-writers");
+    let pos = dir.join("drive.pos");
+    rtklib_pos::write_pos(&pos, &one_hz, &PosOptions::default()).unwrap();
+    let back = rtklib::read_pos(&pos, HeightDatum::Ellipsoid).unwrap();
+    assert_eq!(back.len(), one_hz.len());
+    for (f, r) in back.iter().zip(&one_hz) {
+        assert_eq!(f.time, r.time); // the file's times are whole milliseconds
+        // Printed precision: 0.5e-9 deg, 0.05 mm (plus f64 conversion).
+        assert!((f.position.lat_rad - r.position.lat_rad).to_degrees().abs() <= 0.5e-9 + 1e-12);
+        assert!((f.position.lon_rad - r.position.lon_rad).to_degrees().abs() <= 0.5e-9 + 1e-12);
+        assert!((f.position.height_m - r.position.height_m).abs() <= 0.5e-4 + 1e-9);
+    }
+    let kml_text = kml::to_kml_string(&one_hz, &KmlOptions::default()).unwrap();
+    let k = parse_kml(&kml_text);
+    assert_eq!((k.line_coordinates.len(), k.point_coordinates.len()), (one_hz.len(), one_hz.len()));
+    let track = geojson::track(&one_hz);
+    assert_eq!(track["features"][0]["geometry"]["coordinates"].as_array().unwrap().len(), one_hz.len());
+    let mut out = Vec::new();
+    nmea::write_nmea_to(&mut out, &dir.join("drive.nmea"), &one_hz, &NmeaOptions::default()).unwrap();
+    let text = String::from_utf8(out).unwrap();
+    let sentences: Vec<&str> = text.split_inclusive("\r\n").collect();
+    assert_eq!(sentences.len(), 2 * one_hz.len());
+    assert!(sentences.iter().all(|s| nmea::has_valid_checksum(s)));
 }
