@@ -64,8 +64,9 @@ impl Default for KmlOptions {
 }
 
 /// `text` with the five XML special characters replaced by their entities (valid in element content and
-/// in attribute values alike). Control characters other than tab, line feed and carriage return, which XML
-/// 1.0 forbids, are replaced by U+FFFD.
+/// in attribute values alike) and carriage returns by `&#13;` (a parser turns a literal one into a line
+/// feed). The characters XML 1.0 forbids (controls other than tab, line feed and carriage return; U+FFFE,
+/// U+FFFF) are replaced by U+FFFD.
 pub fn escape(text: &str) -> String {
     let mut s = String::with_capacity(text.len());
     for c in text.chars() {
@@ -75,8 +76,10 @@ pub fn escape(text: &str) -> String {
             '>' => s.push_str("&gt;"),
             '"' => s.push_str("&quot;"),
             '\'' => s.push_str("&apos;"),
-            '\t' | '\n' | '\r' => s.push(c),
-            c if (c as u32) < 0x20 => s.push('\u{FFFD}'),
+            // A parser normalises a literal carriage return to a line feed; a character reference survives.
+            '\r' => s.push_str("&#13;"),
+            '\t' | '\n' => s.push(c),
+            c if (c as u32) < 0x20 || c == '\u{FFFE}' || c == '\u{FFFF}' => s.push('\u{FFFD}'),
             c => s.push(c),
         }
     }

@@ -12,8 +12,12 @@
 //! - latitude and longitude: degrees and minutes with 7 decimals of a minute (0.19 mm), hemisphere letters;
 //! - `q`, the fix quality: from the filter status through [`GgaQuality`] (see below);
 //! - satellites, HDOP, age and station: not in a solution row, left empty (NMEA's null field);
-//! - `alt`: height above the geoid `h - N` and `sep` the geoid separation `N`
+//! - `alt`: height above the geoid `h - N` and `sep` the geoid separation `N`, m to 1 mm
 //!   ([`NmeaOptions::undulation_m`], default 0: then `alt` is the ellipsoidal height and `sep` says so).
+//!
+//! Every sentence stays within NMEA's 82 characters (`$` to `<LF>`) for any height the readers accept and
+//! any speed up to [`crate::MAX_SPEED_MPS`]. Times print to 10 ms: rows closer than that share a time
+//! field, so write a solution [`crate::decimate`]d to the rate the consumer expects (1-20 Hz, usually).
 //!
 //! `$GPRMC,hhmmss.ss,S,ddmm.mmmmmmm,N,dddmm.mmmmmmm,E,sog,cog,ddmmyy,,,m*hh`
 //! - `S`: `A` (valid) when the GGA quality is not 0, else `V`;
@@ -184,7 +188,8 @@ fn gga_into(out: &mut String, body: &mut String, row: &SolutionRow, opts: &NmeaO
     angle(body, row.position.lon_rad, 3, 'E', 'W');
     let q = opts.quality.for_status(row.status);
     let alt = row.position.height_m - opts.undulation_m;
-    let _ = write!(body, ",{q},,,{alt:.4},M,{:.4},M,,", opts.undulation_m);
+    // Millimetres: with 4 decimals an extreme height would take the sentence past NMEA's 82 characters.
+    let _ = write!(body, ",{q},,,{alt:.3},M,{:.3},M,,", opts.undulation_m);
     finish(out, body);
 }
 

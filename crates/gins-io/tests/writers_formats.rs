@@ -216,6 +216,10 @@ fn parse_kml(text: &str) -> Kml {
             }
             Event::Text(t) => text_buf.push_str(&t.decode().unwrap()),
             Event::GeneralRef(r) => {
+                if let Some(c) = r.resolve_char_ref().unwrap() {
+                    text_buf.push(c);
+                    continue;
+                }
                 let c = match r.decode().unwrap().as_ref() {
                     "amp" => '&',
                     "lt" => '<',
@@ -258,7 +262,7 @@ fn lon_lat_h(c: &str) -> [f64; 3] {
 #[test]
 fn kml_parses_back_with_the_track_the_points_and_an_escaped_name() {
     let rows = drive(12);
-    let name = "run A&B <urban> \"canyon\" 'test' \u{1}";
+    let name = "run A&B <urban> \"canyon\" 'test' \u{1}\r\n";
     let opts = KmlOptions {
         name: name.into(),
         altitude: KmlAltitude::Absolute { undulation_m: -34.1 },
@@ -290,6 +294,24 @@ fn kml_parses_back_with_the_track_the_points_and_an_escaped_name() {
     // GPS week 1485, 152 200 s is Monday 2008-06-23 18:16:40 GPST; 14 leap seconds then.
     assert_eq!(k.when[0], "2008-06-23T18:16:26.000Z");
     assert_eq!(k.when[11], "2008-06-23T18:16:27.100Z");
+}
+
+proptest! {
+    /// Any document name survives the XML: it parses back as given, with the control characters XML 1.0
+    /// cannot hold replaced by U+FFFD.
+    #[test]
+    fn any_kml_name_parses_back(name in "\\PC*|[\\x00-\\x7f]{0,40}") {
+        let opts = KmlOptions { name: name.clone(), ..KmlOptions::default() };
+        let k = parse_kml(&kml::to_kml_string(&drive(2), &opts).unwrap());
+        let expect: String = name
+            .chars()
+            .map(|c| {
+                let forbidden = (c as u32) < 0x20 && !matches!(c, '\t' | '\n' | '\r');
+                if forbidden || c == '\u{FFFE}' || c == '\u{FFFF}' { '\u{FFFD}' } else { c }
+            })
+            .collect();
+        prop_assert_eq!(k.name, expect);
+    }
 }
 
 #[test]
@@ -413,7 +435,7 @@ fn gga_and_rmc_carry_utc_position_speed_and_course() {
     assert!((nmea_angle(&gga[4], &gga[5], 3) - 151.2093).abs() < 1e-9);
     assert_eq!(gga[6], "5");
     assert_eq!((gga[7].as_str(), gga[8].as_str()), ("", ""));
-    assert_eq!((gga[9].as_str(), gga[10].as_str(), gga[11].as_str()), ("35.5000", "M", "22.5000"));
+    assert_eq!((gga[9].as_str(), gga[10].as_str(), gga[11].as_str()), ("35.500", "M", "22.500"));
     assert_eq!(gga.len(), 15);
     let rmc = fields(&nmea::rmc(&row, &opts).unwrap());
     assert_eq!((rmc[0].as_str(), rmc[1].as_str(), rmc[2].as_str()), ("GPRMC", "235942.00", "A"));
@@ -455,12 +477,26 @@ fn nmea_file_has_two_sentences_a_row_and_refuses_bad_options() {
 
 proptest! {
     /// Any position decodes back from GGA to within half a unit of the 7th decimal of a minute
-    /// (0.5e-7 / 60 deg, 0.1 mm), minutes stay below 60 (no rounding carry printed as 60), and every
-    /// sentence carries a valid checksum.
+    /// (0.5e-7 / 60 deg, 0.1 mm), minutes stay below 60 (no rounding carry printed as 60), every sentence
+    /// carries a valid checksum and fits NMEA's 82 characters (heights over the readers' whole range,
+    /// horizontal speeds up to 513 m/s).
     #[test]
-    fn gga_position_round_trips(lat in -90.0..=90.0f64, lon in -180.0..180.0f64, ns in 0i64..(3000 * 604_800 * NS)) {
-        let row = row_at(GpsTime::from_nanos(ns), lat, lon, 10.0, FilterStatus::Full);
-        let gga = fields(&nmea::gga(&row, &NmeaOptions::default()).unwrap());
+    fn gga_position_round_trips(
+        lat in -90.0..=90.0f64,
+        lon in -180.0..180.0f64,
+        ns in 0i64..(3000 * 604_800 * NS),
+        h in -1000.0..100_000.0f64,
+        undulation_m in -200.0..200.0f64,
+        v in prop::array::uniform2(-363.0..363.0f64),
+    ) {
+        let mut row = row_at(GpsTime::from_nanos(ns), lat, lon, h, FilterStatus::Full);
+        row.vel_ned_mps = Vector3::new(v[0], v[1], 0.0);
+        let opts = NmeaOptions { undulation_m, ..NmeaOptions::default() };
+        let gga_text = nmea::gga(&row, &opts).unwrap();
+        let rmc_text = nmea::rmc(&row, &opts).unwrap();
+        // NMEA 0183: at most 82 characters from `$` to `<LF>`.
+        prop_assert!(gga_text.len() <= 82 && rmc_text.len() <= 82, "{gga_text}{rmc_text}");
+        let gga = fields(&gga_text);
         let tol = 0.5e-7 / 60.0 + 1e-12;
         prop_assert!((nmea_angle(&gga[2], &gga[3], 2) - lat).abs() <= tol, "{lat} {:?}", gga);
         prop_assert!((nmea_angle(&gga[4], &gga[5], 3) - lon).abs() <= tol, "{lon} {:?}", gga);
