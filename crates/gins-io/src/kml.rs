@@ -22,6 +22,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::calendar::{GPS_UTC_OFFSET_S, civil};
+use crate::fixed::fixed;
 use crate::rtklib_pos::check_position;
 use crate::{AtomicFile, Error, FilterStatus, SolutionRow};
 
@@ -103,7 +104,11 @@ fn coords(s: &mut String, row: &SolutionRow, alt: KmlAltitude) {
         KmlAltitude::ClampToGround => row.position.height_m,
         KmlAltitude::Absolute { undulation_m } => row.position.height_m - undulation_m,
     };
-    let _ = write!(s, "{:.9},{:.9},{h:.4}", row.position.lon_rad.to_degrees(), row.position.lat_rad.to_degrees());
+    fixed(s, row.position.lon_rad.to_degrees(), 9, 0);
+    s.push(',');
+    fixed(s, row.position.lat_rad.to_degrees(), 9, 0);
+    s.push(',');
+    fixed(s, h, 4, 0);
 }
 
 fn sigma_text(v: f64, scale: f64, prec: usize) -> String {

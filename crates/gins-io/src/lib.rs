@@ -75,6 +75,7 @@ use rayon::prelude::*;
 mod atomic;
 mod calendar;
 mod decimate;
+mod fixed;
 pub mod geojson;
 pub mod hygiene;
 pub mod kfgins;

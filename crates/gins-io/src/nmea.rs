@@ -47,6 +47,7 @@ use std::path::{Path, PathBuf};
 
 pub use crate::calendar::GPS_UTC_OFFSET_S;
 use crate::calendar::civil;
+use crate::fixed::fixed;
 use crate::rtklib_pos::{bad_row, check_position};
 use crate::{AtomicFile, Error, FilterStatus, SolutionRow};
 
@@ -189,7 +190,11 @@ fn gga_into(out: &mut String, body: &mut String, row: &SolutionRow, opts: &NmeaO
     let q = opts.quality.for_status(row.status);
     let alt = row.position.height_m - opts.undulation_m;
     // Millimetres: with 4 decimals an extreme height would take the sentence past NMEA's 82 characters.
-    let _ = write!(body, ",{q},,,{alt:.3},M,{:.3},M,,", opts.undulation_m);
+    let _ = write!(body, ",{q},,,");
+    fixed(body, alt, 3, 0);
+    body.push_str(",M,");
+    fixed(body, opts.undulation_m, 3, 0);
+    body.push_str(",M,,");
     finish(out, body);
 }
 
@@ -214,14 +219,16 @@ fn rmc_into(
     angle(body, row.position.lat_rad, 2, 'N', 'S');
     angle(body, row.position.lon_rad, 3, 'E', 'W');
     let speed = vn.hypot(ve);
-    let _ = write!(body, ",{:.3},", speed / MPS_PER_KNOT);
+    body.push(',');
+    fixed(body, speed / MPS_PER_KNOT, 3, 0);
+    body.push(',');
     if speed > 0.0 {
         let mut cog = ve.atan2(vn).rem_euclid(2.0 * PI).to_degrees();
         // rem_euclid can return exactly 2 pi for a tiny negative angle; 360.00 is not a course.
         if cog >= 359.995 {
             cog = 0.0;
         }
-        let _ = write!(body, "{cog:.2}");
+        fixed(body, cog, 2, 0);
     }
     let mode = b"NADPRFEMS"[q as usize] as char;
     let _ = write!(body, ",{d:02}{mo:02}{:02},,,{mode}", y.rem_euclid(100));

@@ -75,6 +75,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::calendar::civil;
+use crate::fixed::fixed;
 use crate::{AtomicFile, Error, FilterStatus, SolutionRow};
 
 /// The RTKLIB `Q` written for each filter status; `None` leaves rows of that status out. See the module doc.
@@ -183,19 +184,18 @@ fn line(s: &mut String, file: &Path, k: usize, row: &SolutionRow, q: u8, velocit
     let sp = row.sigma_pos_ned_m;
     let (sn, se, su) = (sigma(sp.x, "sdn", 1e-4)?, sigma(sp.y, "sde", 1e-4)?, sigma(sp.z, "sdu", 1e-4)?);
     gpst(s, row);
-    let _ = write!(
-        s,
-        " {:14.9} {:14.9} {:10.4} {q:3} {:3} {sn:8.4} {se:8.4} {su:8.4} {:8.4} {:8.4} {:8.4} {:6.2} {:6.1}",
-        row.position.lat_rad.to_degrees(),
-        row.position.lon_rad.to_degrees(),
-        row.position.height_m,
-        0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0
-    );
+    s.push(' ');
+    fixed(s, row.position.lat_rad.to_degrees(), 9, 14);
+    s.push(' ');
+    fixed(s, row.position.lon_rad.to_degrees(), 9, 14);
+    s.push(' ');
+    fixed(s, row.position.height_m, 4, 10);
+    let _ = write!(s, " {q:3} {:3}", 0);
+    for v in [sn, se, su, 0.0, 0.0, 0.0] {
+        s.push(' ');
+        fixed(s, v, 4, 8);
+    }
+    s.push_str("   0.00    0.0");
     if velocity {
         let v = row.vel_ned_mps;
         if !v.iter().all(|x| x.is_finite()) {
@@ -203,11 +203,10 @@ fn line(s: &mut String, file: &Path, k: usize, row: &SolutionRow, q: u8, velocit
         }
         let sv = row.sigma_vel_ned_mps;
         let (a, b, c) = (sigma(sv.x, "sdvn", 1e-5)?, sigma(sv.y, "sdve", 1e-5)?, sigma(sv.z, "sdvu", 1e-5)?);
-        let _ = write!(
-            s,
-            " {:10.5} {:10.5} {:10.5} {a:9.5} {b:8.5} {c:8.5} {:8.5} {:8.5} {:8.5}",
-            v.x, v.y, -v.z, 0.0, 0.0, 0.0
-        );
+        for (x, w) in [(v.x, 10), (v.y, 10), (-v.z, 10), (a, 9), (b, 8), (c, 8), (0.0, 8), (0.0, 8), (0.0, 8)] {
+            s.push(' ');
+            fixed(s, x, 5, w);
+        }
     }
     s.push('\n');
     Ok(())
