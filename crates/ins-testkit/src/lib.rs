@@ -54,7 +54,7 @@
 //! let points = strategies::check_point(layout, 40.0, Attitudes::Uniform, 1.0);
 //! let mut runner = TestRunner::deterministic();
 //! for _ in 0..8 {
-//!     let point = points.new_tree(&mut runner)?.current();
+//!     let point = points.new_tree(&mut runner).map_err(|e| e.to_string())?.current();
 //!     let report = JacobianChecker::new().check(&model, &point)?;
 //!     assert!(report.passed(), "{report}");
 //! }
