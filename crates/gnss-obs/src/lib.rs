@@ -4,8 +4,10 @@
 //! GNSS position and velocity with the antenna lever arm, time-differenced carrier-phase double differences
 //! with a cloned position block, wheel pickoff speed, non-holonomic constraints, zero velocity and zero
 //! angular rate. Each model has a measurement function `predict(nav)`, analytic Jacobian blocks
-//! `jacobian(nav)` (checked against finite differences of `predict` in the tests) and `measurement(nav)`,
-//! which gives an [`ins_kf::Measurement`].
+//! `jacobian(nav)` and `measurement(nav)`, which gives an [`ins_kf::Measurement`]; through
+//! [`MeasurementModel`] it is evaluated in a [`ModelContext`]. `tests/jacobians.rs` checks every model's
+//! columns against finite differences through the real closed-loop correction with ins-testkit, the same
+//! checker a user runs on their own models.
 //!
 //! ## Conventions (identical in every gins crate)
 //! - **Units**: SI inside; a bare `f64` in a public signature carries its unit in its name. Degrees only at
@@ -30,6 +32,8 @@
 //! - [`WheelSpeed`] (odometer along-track speed), [`Nhc`], [`Zupt`], [`Zaru`].
 //! - [`tdcp`]: time-differenced carrier-phase double differences, cycle-slip screening and satellite
 //!   selection.
+//!
+//! `cargo run -p gnss-obs --example position_update`: a 15-state GNSS position update with a lever arm.
 //!
 //! ## Example
 //! A GNSS fix 1 m north of where the INS thinks its antenna is:

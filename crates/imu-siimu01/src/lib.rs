@@ -82,6 +82,9 @@
 //! - `std` (default): use the standard library.
 //! - `libm`: build without it (`cargo build -p imu-siimu01 --no-default-features --features libm`).
 //!
+//! More: `cargo run -p imu-siimu01 --example decode_stream` decodes a damaged, time-marked stream handed
+//! over in irregular chunks.
+//!
 //! ## Example
 //! Encode three frames, lose one, feed the stream one byte at a time with a receiver time mark on each
 //! frame's first byte, and convert to body-frame samples with a sensor mounted upside down:

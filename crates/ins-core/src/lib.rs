@@ -36,6 +36,9 @@
 //! - `std` (default): use the standard library.
 //! - `libm`: `no_std` maths through `libm` (build with `--no-default-features --features libm`).
 //!
+//! More: `cargo run -p ins-core --example mechanize_rates` mechanizes a minute of a turning car from rate
+//! samples (converted to increments at the edge) and compares it with the exact trajectory.
+//!
 //! ## Example
 //! A car at rest for ten seconds at 100 Hz, with the increments an ideal IMU would give:
 //! ```

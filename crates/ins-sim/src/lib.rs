@@ -12,7 +12,8 @@
 //! [`lincov`] is a linear covariance analysis of the outage error growth on the ins-kf filter, with each
 //! source's share.
 //!
-//! Examples: `cargo run -p ins-sim --example budget [-- --simulate]`, `--example lincov`, `--example drive`.
+//! Examples: `cargo run -p ins-sim --example budget [-- --simulate]`, `--example lincov`, `--example drive`,
+//! `--example my_imu_budget` (the budget for your own IMU's datasheet numbers, each row checked by simulation).
 //!
 //! ## Conventions (identical in every gins crate)
 //! - **Units**: SI inside; a bare `f64` in a public signature carries its unit in its name (`dt_s`,

@@ -93,9 +93,8 @@ fn flatten(p: &CheckPoint, reference: &NavState, keys: &[&'static str]) -> Vec<f
     v.extend(p.aux.lever_arm_b_m.iter());
     v.push(p.aux.time_offset_s);
     for k in keys {
-        match p.aux.user.get(k) {
-            Some(u) => v.extend(u.iter()),
-            None => {}
+        if let Some(u) = p.aux.user.get(k) {
+            v.extend(u.iter());
         }
     }
     v
