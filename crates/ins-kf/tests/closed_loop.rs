@@ -247,3 +247,43 @@ fn refused_correction_changes_nothing() {
     assert_eq!(imu, imu0);
     assert_eq!(aux, AuxParams::default());
 }
+
+/// `StateLayout::apply_correction`, the path the filter's closed loop takes, for any `dx`: each block
+/// subtracts its part; a wrong length is an error that changes nothing.
+#[test]
+fn layout_correction_applies_any_dx_block_by_block() {
+    use ins_kf::{CorrectionTarget, Error as KfError};
+    let cfg = ins_kf::LayoutConfig {
+        position_sigma_m: 1.0,
+        velocity_sigma_mps: 0.1,
+        attitude_sigma_rad: nalgebra::Vector3::repeat(0.01),
+        arw_psd_rad2ps: 1e-8,
+        vrw_psd_m2ps3: 1e-6,
+        gyro_bias: ins_kf::ErrorModel::random_constant(1e-4),
+        accel_bias: ins_kf::ErrorModel::random_constant(1e-2),
+        gyro_z_column: ins_kf::ErrorModel::random_constant(1e-3),
+    };
+    let layout = ins_kf::StateLayout::standard(ins_kf::StateSet::Bias15, &cfg).unwrap();
+    let t0 = ins_core::GpsTime::from_week_sow(2000, 0.0).unwrap();
+    let mut nav = ins_core::NavState::from_geodetic(
+        t0,
+        &ins_core::Geodetic::from_degrees(45.0, 7.0, 300.0),
+        &nalgebra::Vector3::zeros(),
+        &ins_core::Euler::default(),
+    );
+    let before = nav;
+    let mut imu = ins_core::ImuCompensation::default();
+    let mut aux = ins_kf::AuxParams::default();
+    let mut dx = vec![0.0; 15];
+    dx[0] = 1.5; // position x, m
+    dx[9] = 2e-4; // gyro bias x, rad/s
+    let mut t = CorrectionTarget { nav: &mut nav, imu: &mut imu, aux: &mut aux };
+    assert!(matches!(
+        layout.apply_correction(&dx[..14], &mut t),
+        Err(KfError::Dimension { expected: 15, found: 14, .. })
+    ));
+    layout.apply_correction(&dx, &mut t).unwrap();
+    // Errors are estimate minus truth: the position moves back by 1.5 m, the bias estimate absorbs +2e-4.
+    assert!((nav.pos_e_m.x - (before.pos_e_m.x - 1.5)).abs() < 1e-9);
+    assert!((imu.gyro_bias_radps.x - 2e-4).abs() < 1e-18);
+}

@@ -34,8 +34,9 @@ pub const CBRT_EPS: f64 = 6.055_454_452_393_343e-6;
 /// | gyro z column, matrices, odometer scale | `cbrt(eps)` * 1 | 4e-11 | 4e-11 | dimensionless, scale 1 |
 /// | user blocks | `cbrt(eps)` * prior sigma | | | the block's own declared scale |
 ///
-/// The default [`Tolerance`] (1e-5 absolute plus 1e-5 relative) is five times the worst of these. Override
-/// a step with [`JacobianChecker::with_step`] when your model bends faster (a range to a beacon 10 m away).
+/// The default [`Tolerance`] (1e-5 absolute plus 1e-5 relative) is five times the worst of these, for every
+/// state kind; give a block its own with [`JacobianChecker::with_block_tolerance`]. Override a step with
+/// [`JacobianChecker::with_step`] when your model bends faster (a range to a beacon 10 m away).
 pub fn default_step(layout: &StateLayout, id: BlockId, index: usize) -> f64 {
     match id {
         BlockId::Position | BlockId::PositionClone(_) => 0.1,
@@ -95,7 +96,7 @@ pub struct ColumnCheck {
 pub struct JacobianReport {
     /// The model's label.
     pub label: &'static str,
-    /// The tolerance used.
+    /// The tolerance used (blocks may have their own, [`JacobianChecker::with_block_tolerance`]).
     pub tolerance: Tolerance,
     /// One entry per state of the layout, in layout order.
     pub columns: Vec<ColumnCheck>,
@@ -165,6 +166,7 @@ impl fmt::Display for JacobianReport {
 #[derive(Clone, Debug, Default)]
 pub struct JacobianChecker {
     tolerance: Tolerance,
+    block_tolerance: BTreeMap<BlockId, Tolerance>,
     steps: BTreeMap<BlockId, f64>,
 }
 
@@ -178,6 +180,18 @@ impl JacobianChecker {
     pub fn with_tolerance(mut self, tolerance: Tolerance) -> Self {
         self.tolerance = tolerance;
         self
+    }
+
+    /// Use this tolerance for the columns of one block (say a block whose rows are tiny, like ZARU's
+    /// rates of 1e-3 rad/s, wants a smaller absolute part).
+    pub fn with_block_tolerance(mut self, block: BlockId, tolerance: Tolerance) -> Self {
+        self.block_tolerance.insert(block, tolerance);
+        self
+    }
+
+    /// The tolerance for a block's columns.
+    pub fn tolerance(&self, block: BlockId) -> Tolerance {
+        self.block_tolerance.get(&block).copied().unwrap_or(self.tolerance)
     }
 
     /// Use this step (state unit) for every state of a block.
@@ -216,7 +230,7 @@ impl JacobianChecker {
                 d[j] = 0.0;
                 let numeric = (zp - zm) / (2.0 * step);
                 let analytic = h.column(j).into_owned();
-                columns.push(compare(id, k, j, step, analytic, numeric, self.tolerance));
+                columns.push(compare(id, k, j, step, analytic, numeric, self.tolerance(id)));
             }
         }
         Ok(JacobianReport { label, tolerance: self.tolerance, columns })
