@@ -69,14 +69,14 @@ fn duplicate_backwards_and_gapped_imu_samples() {
     assert_eq!(s.nav.counters().imu_gaps_reinitialised, 1);
     assert_eq!(s.nav.status(), Status::Initializing);
     assert!(s.nav.state().is_none());
-    // The next fix restarts it with the attitude from before the gap (aligning, heading known).
+    // The next fix restarts it from before the gap: moving, it holds the position (initialising) until the
+    // GNSS track gives the heading again (the turn during the gap is unknown); roll and pitch are kept.
     let near = rec.fixes.iter().min_by_key(|f| f.time.seconds_since(far.t_end).abs().to_bits()).unwrap();
     let fix = GnssFix { time: far.t_end, ..*near };
+    let _ = heading;
     assert!(s.nav.gnss_position(&fix).unwrap());
-    assert_eq!(s.nav.status(), Status::Aligning);
-    let dh = ins_core::attitude::wrap_pi(s.nav.state().unwrap().euler().heading_rad - heading);
-    // The same attitude, expressed at the fix position instead of the INS position: equal to 1 urad.
-    assert!(dh.abs() < 1e-6, "heading kept: {dh}");
+    assert_eq!(s.nav.status(), Status::Initializing);
+    assert!(s.nav.state().is_some());
 }
 
 #[test]

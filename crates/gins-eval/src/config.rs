@@ -609,7 +609,7 @@ pub struct RobustConfig {
     pub fault_window_s: Option<f64>,
     /// Estimate the scale of the fixes' reported sigmas from the innovations.
     #[serde(default)]
-    pub adapt_fix_sigma: Option<bool>,
+    pub adapt_noise: Option<bool>,
 }
 
 /// Measurement models, each on or off.
@@ -800,7 +800,7 @@ impl RunConfig {
             downweight_from_sigma: None,
             reject_from_sigma: None,
             fault_window_s: None,
-            adapt_fix_sigma: None,
+            adapt_noise: None,
         });
         for (k, o, max) in [
             ("imu.nominal_rate_hz", self.imu.nominal_rate_hz, 10_000.0),

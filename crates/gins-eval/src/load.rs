@@ -111,7 +111,7 @@ pub fn nav_config(c: &RunConfig) -> Result<NavConfig, Error> {
         n.robust.downweight_from = r.downweight_from_sigma.unwrap_or(n.robust.downweight_from);
         n.robust.reject_from = r.reject_from_sigma.unwrap_or(n.robust.reject_from);
         n.robust.fault_window_s = r.fault_window_s.unwrap_or(n.robust.fault_window_s);
-        n.robust.adapt_fix_sigma = r.adapt_fix_sigma.unwrap_or(n.robust.adapt_fix_sigma);
+        n.robust.adapt_noise = r.adapt_noise.unwrap_or(n.robust.adapt_noise);
     }
     n.position_sigma_floor_m = c.gnss.min_position_sigma_m.max(1e-3);
     n.position_sigma_scale = c.gnss.position_sigma_scale;

@@ -110,14 +110,16 @@ pub struct RobustConfig {
     /// rejected, the change between consecutive rejected fixes still constrains the position change (a
     /// constant fix bias cancels in it).
     pub fault_window_s: f64,
-    /// Estimate a scale of the fixes' reported sigmas from the innovations (variance-component estimation
-    /// over a window of fixes, never below 1): receivers' sigmas are rarely calibrated.
-    pub adapt_fix_sigma: bool,
+    /// Adapt to the data: estimate a scale of the fixes' reported sigmas from the innovations
+    /// (variance-component estimation, never below 1: receivers' sigmas are rarely calibrated), and scale the
+    /// covariance up when the last fixes say the filter is overconfident (fading memory: an IMU noise model
+    /// that is too optimistic). Off: the noise model is taken as it is.
+    pub adapt_noise: bool,
 }
 
 impl Default for RobustConfig {
     fn default() -> Self {
-        Self { downweight_from: 2.5, reject_from: 8.0, fault_window_s: 30.0, adapt_fix_sigma: false }
+        Self { downweight_from: 2.5, reject_from: 8.0, fault_window_s: 30.0, adapt_noise: false }
     }
 }
 

@@ -80,6 +80,8 @@ pub struct NavCounters {
     pub heading_reseeds: u64,
     /// Position re-anchored to the fixes after a persistent consistent offset.
     pub reanchors: u64,
+    /// Covariance scaled up because the filter was overconfident (fading memory).
+    pub fadings: u64,
     /// Per measurement kind.
     pub kinds: BTreeMap<MeasurementKind, KindCounters>,
 }
@@ -119,8 +121,13 @@ impl fmt::Display for NavCounters {
         }
         write!(
             f,
-            "IMU samples {}, gaps bridged {}, gaps re-initialised {}, heading re-seeds {}, re-anchors {}",
-            self.imu_samples, self.imu_gaps_bridged, self.imu_gaps_reinitialised, self.heading_reseeds, self.reanchors
+            "IMU samples {}, gaps bridged {}, gaps re-initialised {}, heading re-seeds {}, re-anchors {}, fadings {}",
+            self.imu_samples,
+            self.imu_gaps_bridged,
+            self.imu_gaps_reinitialised,
+            self.heading_reseeds,
+            self.reanchors,
+            self.fadings
         )
     }
 }

@@ -81,6 +81,13 @@ const TRACK_HEADING_SIGMA_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
 /// 3): the target of the fix-sigma scale estimate.
 const MEDIAN_NIS_PER_DOF_3: f64 = 0.7887;
 
+/// Fixes in the fading test's window.
+const FADING_WINDOW: usize = 10;
+
+/// The fading test fires when the median NIS per degree of freedom of the window is this many times a
+/// consistent filter's: 3 is far in the tail for a median of 10 (its 99.9 % point is about 2.2).
+const FADING_RATIO: f64 = 3.0;
+
 /// Errors of the navigator.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -429,6 +436,8 @@ pub struct Navigator {
     last_innovation_ned: Option<Vector3<f64>>,
     /// The latest GNSS horizontal speed (receiver or between fixes), m/s: a ZUPT needs it slow too.
     last_gnss_speed_mps: Option<f64>,
+    /// NIS per degree of freedom of the latest fixes (used and rejected), for the fading test.
+    fix_nis_window: VecDeque<f64>,
     pending: Vec<Observation>,
     last_report: EpochReport,
     counters: NavCounters,
@@ -474,6 +483,7 @@ impl Navigator {
             resume: None,
             last_innovation_ned: None,
             last_gnss_speed_mps: None,
+            fix_nis_window: VecDeque::new(),
             pending: Vec::new(),
             last_report: EpochReport::default(),
             counters: NavCounters::default(),
@@ -866,6 +876,7 @@ impl Navigator {
         self.dd_start = None;
         self.fault = FaultState::default();
         self.last_innovation_ned = None;
+        self.fix_nis_window.clear();
         self.status = if !self.heading_known {
             // Without a heading the navigator holds position only; it still counts as initialising.
             Status::Initializing
@@ -882,8 +893,10 @@ impl Navigator {
         let d = std::f64::consts::PI / 180.0;
         if let Some(prev) = self.resume.take() {
             // After a gap too long to bridge: the attitude and velocity from before it, with sigmas wide enough
-            // for a second of unobserved turning and acceleration.
-            self.heading_known = true;
+            // for a second of unobserved turning and acceleration. Moving, the heading is taken from the track
+            // again at the next GNSS velocity (the turn during the gap is unknown); standing, it is kept.
+            self.heading_known = self.last_gnss_speed_mps.is_none_or(|v| v < self.cfg.track_min_speed_mps)
+                || !matches!(self.cfg.heading, HeadingInit::GnssVelocity { .. });
             let g = prev.geodetic();
             let vel_ned = earth::c_ne(g.lat_rad, g.lon_rad).transpose() * prev.vel_e_mps;
             return StartPoint {
@@ -951,7 +964,19 @@ impl Navigator {
         let within_reach = m.innovation.amax() < MAX_UNGATED_INNOVATION_M;
         let gate =
             if self.status == Status::Initializing && within_reach { Gate::None } else { self.cfg.robust.gate() };
+        if self.cfg.robust.adapt_noise && gate != Gate::None {
+            self.fade_if_overconfident()?;
+        }
         let mut outcome = self.apply_measurement(kind, &m, gate)?;
+        // Rejected fixes count too: a filter so overconfident that it rejects everything is the case fading
+        // is for. (The price: with adaptation on, a long run of faulty fixes also opens the covariance; the
+        // fault handling alone is the default.)
+        if let Outcome::Applied { nis, .. } | Outcome::Rejected { nis } = outcome {
+            self.fix_nis_window.push_back(nis / 3.0);
+            while self.fix_nis_window.len() > FADING_WINDOW {
+                self.fix_nis_window.pop_front();
+            }
+        }
         let r_fix = fix.position.to_ecef();
         match &outcome {
             Outcome::Rejected { .. } => {
@@ -987,7 +1012,7 @@ impl Navigator {
                 self.end_fault()?;
                 let c_en = earth::c_ne(fix.position.lat_rad, fix.position.lon_rad).transpose();
                 self.last_innovation_ned = Some(c_en * Vector3::new(m.innovation[0], m.innovation[1], m.innovation[2]));
-                if self.cfg.robust.adapt_fix_sigma && self.status != Status::Initializing && *weight > 0.0 {
+                if self.cfg.robust.adapt_noise && self.status != Status::Initializing && *weight > 0.0 {
                     // Variance-component estimate of the fixes' sigma scale: a slow multiplicative update
                     // towards the scale that makes the median NIS per degree of freedom that of a consistent
                     // 3-row measurement, never below the reported sigmas.
@@ -1000,6 +1025,29 @@ impl Navigator {
         }
         self.prev_fix = Some((fix.time, r_fix, fix.sigma_ned_m));
         Ok(outcome)
+    }
+
+    /// Fading memory when the filter is overconfident: if the median NIS per degree of freedom of the last
+    /// fixes is more than three times what a consistent filter gives, the covariance is scaled up (by
+    /// at most 2 per epoch) before the next update. An IMU noise model that is too optimistic makes the covariance
+    /// collapse and the gate starve the filter; this lets the fixes back in. A consistent filter (median
+    /// near 0.79) is left alone, so a tuned run is unchanged.
+    fn fade_if_overconfident(&mut self) -> Result<(), NavError> {
+        if self.fix_nis_window.len() < FADING_WINDOW / 2 {
+            return Ok(());
+        }
+        let ratio = median(&self.fix_nis_window) / MEDIAN_NIS_PER_DOF_3;
+        if ratio <= FADING_RATIO {
+            return Ok(());
+        }
+        let Some(kf) = self.kf.as_mut() else { return Ok(()) };
+        let lambda = (ratio / FADING_RATIO).min(2.0);
+        let p = kf.covariance() * lambda;
+        kf.set_covariance(p)?;
+        self.counters.fadings += 1;
+        // The window describes the old covariance: start it again.
+        self.fix_nis_window.clear();
+        Ok(())
     }
 
     /// A rejected fix: the change since the previous rejected fix (antenna, ECEF) measures the position
