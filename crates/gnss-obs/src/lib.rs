@@ -21,6 +21,16 @@
 //!   point), in metres. Models take the *current estimate* of a lever arm, of the odometer scale and of the
 //!   compensated angular rate; whether the matching error blocks get Jacobian columns is chosen with
 //!   [`LeverArmBlock`], [`GyroBlocks`] and [`OdometerScaleBlock`].
+//! - **Self-calibration parameters** (the [`MeasurementModel`] path, evaluated in a [`ModelContext`]): every
+//!   value comes from [`ins_kf::AuxParams`] and gets Jacobian columns when its block is in the layout. Time
+//!   offset `dt` ([`ins_kf::BlockId::TimeOffset`]): a GNSS time tag is the IMU time of the event plus `dt`,
+//!   so the position rows get `-v_a + dt a` and the velocity rows `-a`. Mounting
+//!   ([`ins_kf::BlockId::Mounting`]): NHC and wheel speed hold in the vehicle frame `C_b^v = (C_v^b)^T`,
+//!   error `C_hat_b^v = (I + [mu x]) C_b^v`. Wheel latency `tau` ([`ins_kf::BlockId::WheelLatency`]): the
+//!   speed output at `t` is the vehicle's at `t - tau`, column `-(1 + s) a_x`. Lever arms
+//!   ([`ins_kf::BlockId::LeverArm`], [`ins_kf::BlockId::WheelLeverArm`]) from `AuxParams` when their block
+//!   is in the layout, the constructor's otherwise. Sensor blocks (biases, z column, scale factors, matrix
+//!   elements, user blocks) get columns through their own [`ins_kf::StateBlock::sensor_jacobian`].
 //! - **Carrier phase** sign is an explicit input, [`PhaseSign`]: NovAtel's accumulated Doppler range (ADR) is
 //!   *minus* the carrier phase ([`PhaseSign::OppositeToRange`]); RINEX phase follows the range
 //!   ([`PhaseSign::SameAsRange`]).

@@ -9,8 +9,13 @@
 //!   `C_hat_b^e = (I + [psi x]) C_b^e` with `psi` resolved in ECEF (Groves 2nd ed. §14.2). Sensor states are
 //!   the errors left in the *compensated* IMU output: `w_hat - w = db_g + dM_g w`, `f_hat - f = db_a + dM_a f`.
 //! - **Corrections are subtracted** (`r = r_hat - dr`, `C = (I - [psi x]) C_hat`), and the IMU compensation
-//!   absorbs sensor errors (`b_g += db_g`, `M_g += dM_g`). Parameters (lever arm, odometer scale, time offset)
-//!   are estimates in [`AuxParams`]; their errors are estimate minus truth and are subtracted.
+//!   absorbs sensor errors (`b_g += db_g`, `M_g += dM_g`). Parameters (lever arms, odometer scale and
+//!   latency, time offset, mounting) are estimates in [`AuxParams`]; their errors are estimate minus truth
+//!   and are subtracted (the mounting rotation `C_hat_b^v = (I + [mu x]) C_b^v`: `C_b^v <- exp(-[mu x])
+//!   C_hat_b^v`, like the attitude).
+//! - **State sets** ([`StateSet`], built by [`LayoutConfig::blocks`]): 9 (position, velocity, attitude),
+//!   15 (+ biases), 18 (+ the gyro z column, the paper's), 21 (+ gyro and accelerometer scale factors,
+//!   KF-GINS's).
 //! - **Measurements** ([`Measurement`]): innovation `dz = h(x_hat) - z` (predicted minus measured),
 //!   `H = dh/d(dx)`, so `dz = H dx - v`; the filter estimates `dx_hat = K dz`.
 //!

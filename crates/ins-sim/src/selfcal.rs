@@ -110,7 +110,8 @@ pub struct SelfCalConfig {
     pub nhc_sigma_mps: (f64, f64),
     /// The true installation.
     pub truth: Installation,
-    /// The filter's initial estimates.
+    /// The filter's initial estimates (and the fixed values of the parameters whose block is not in the
+    /// layout: a lever arm is then the models' constructor value, taken from here too).
     pub initial: Installation,
     /// The filter's blocks (the first three position, velocity, attitude).
     pub blocks: Vec<Arc<dyn StateBlock>>,
@@ -147,8 +148,12 @@ impl Outcome {
         Some(self.final_error.dot(&c.solve(&self.final_error)))
     }
 
-    /// NEES of a subset of the block's states.
+    /// NEES of a subset of the block's states (`None` if an index is out of range or the covariance of the
+    /// subset is not positive definite).
     pub fn nees_of(&self, states: &[usize]) -> Option<f64> {
+        if states.iter().any(|&i| i >= self.final_error.len()) {
+            return None;
+        }
         let p = DMatrix::from_fn(states.len(), states.len(), |i, j| self.covariance[(states[i], states[j])]);
         let e = DVector::from_fn(states.len(), |i, _| self.final_error[states[i]]);
         let c = p.cholesky()?;
@@ -232,6 +237,9 @@ fn errors(
 
 /// Simulate the drive and run the closed loop, deterministic for `seed`.
 pub fn run(cfg: &SelfCalConfig, seed: u64) -> Result<SelfCalRun, Error> {
+    crate::error::check("context window [s]", cfg.context_window_s, 0.0, 10.0)?;
+    crate::error::check("true time offset [s]", cfg.truth.time_offset_s, -1.0, 1.0)?;
+    crate::error::check("true wheel latency [s]", cfg.truth.wheel_latency_s, 0.0, 1.0)?;
     let route = cfg.route.generate(seed_of(seed, 1))?;
     let body = Mounted { inner: route.clone(), mounting_vb: cfg.truth.mounting_vb };
     let mut model = ImuErrorModel::new(&cfg.imu, seed_of(seed, 2))?;
