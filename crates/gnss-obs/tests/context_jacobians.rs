@@ -208,3 +208,65 @@ proptest! {
         check_all(&model, &w, &layout)?;
     }
 }
+
+/// Absent blocks get no columns, but their values still shape the prediction: with a 9-state layout only
+/// position, velocity and attitude columns come out, while the time offset, mounting, latency and scale in
+/// `AuxParams` still move the innovations (fixed, known parameters), and the lever arms are the
+/// constructors' instead of `AuxParams`'.
+#[test]
+fn absent_blocks_get_no_columns_but_their_values_are_used() {
+    let nav9 = StateLayout::new(full_layout().slots()[..3].iter().map(|s| s.block.clone()).collect()).unwrap();
+    let t = GpsTime::from_week_sow(1485, 152143.0).unwrap();
+    let nav = NavState::from_geodetic(
+        t,
+        &Geodetic::from_degrees(45.0, 7.0, 300.0),
+        &Vector3::new(10.0, 2.0, 0.0),
+        &Euler::new(0.0, 0.0, 0.2),
+    );
+    let base = World {
+        nav,
+        comp: ImuCompensation::default(),
+        raw_w: Vector3::new(0.0, 0.0, 0.2),
+        raw_f: Vector3::new(1.0, 0.5, -9.8),
+        aux: AuxParams::default(),
+    };
+    let mut shifted = base.clone();
+    shifted.aux.time_offset_s = 0.1;
+    shifted.aux.wheel_latency_s = 0.3;
+    shifted.aux.odometer_scale = 0.01;
+    shifted.aux.mounting_vb = Euler::new(0.0, 0.02, 0.02).to_quaternion();
+    shifted.aux.lever_arm_b_m = Vector3::new(5.0, 5.0, 5.0);
+    shifted.aux.wheel_lever_arm_b_m = Vector3::new(5.0, 5.0, 5.0);
+    let l = Vector3::new(0.3, -0.1, -1.2);
+    let models: Vec<Box<dyn MeasurementModel>> = vec![
+        Box::new(GnssPosition::new(FixPosition::Ecef(nav.pos_e_m), Vector3::repeat(0.02), l).unwrap()),
+        Box::new(GnssVelocity::new(nav.vel_e_mps, Vector3::repeat(0.05), l, Vector3::zeros()).unwrap()),
+        Box::new(WheelSpeed::new(10.0, 0.05, Vector3::new(-1.0, 0.0, 0.4), Vector3::zeros()).unwrap()),
+        Box::new(Nhc::new(0.1, 0.05, Vector3::zeros(), Vector3::zeros()).unwrap()),
+    ];
+    for m in &models {
+        fn ctx<'a>(w: &'a World, layout: &'a StateLayout) -> ModelContext<'a> {
+            ModelContext {
+                nav: &w.nav,
+                compensation: &w.comp,
+                raw_omega_ib_b_radps: w.raw_w,
+                raw_f_ib_b_mps2: w.raw_f,
+                aux: &w.aux,
+                layout,
+            }
+        }
+        let a = m.measurement(&ctx(&base, &nav9)).unwrap();
+        let b = m.measurement(&ctx(&shifted, &nav9)).unwrap();
+        assert!(
+            b.jacobian.iter().all(|(id, _)| matches!(id, BlockId::Position | BlockId::Velocity | BlockId::Attitude)),
+            "{}",
+            m.label()
+        );
+        // 0.1 s at 10 m/s is 1 m (position), 0.1 s of 1 m/s^2 is 0.1 m/s (velocity), 0.3 s of it less 1 %
+        // of 10 m/s is 0.2 m/s (wheel), 0.02 rad of
+        // 10 m/s is 0.2 m/s (NHC): every model moves by at least 5 cm(/s); a 5 m lever arm would move the
+        // GNSS predictions by metres, and does not, since the block is absent.
+        let moved = (&b.innovation - &a.innovation).norm();
+        assert!(moved > 0.05 && moved < 2.0, "{}: innovation moved by {moved}", m.label());
+    }
+}
