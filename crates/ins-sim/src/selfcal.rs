@@ -18,6 +18,28 @@
 //! question here is the parameters, not alignment), applies at 1 Hz a GNSS position and a GNSS velocity,
 //! at the odometer rate a wheel speed and an NHC (the IMU point is the vehicle's non-holonomic point in
 //! [`crate::trajectory::LandVehicle`]), each followed by the closed-loop correction.
+//!
+//! ## Measured (`cargo test -p ins-sim --test selfcal -- --nocapture`)
+//! Four 20-minute medium-dynamics drives with 8 % grades, 30 states (21 + time offset, lever arm, mounting,
+//! odometer scale and latency), all parameters started wrong (0.1 s, 0.5 m per axis, 2 deg, 2 %, 0.3 s,
+//! 1000 ppm), worst final error of the four / mean final sigma:
+//!
+//! | parameter | SiIMU01 | HG1700-class |
+//! |---|---|---|
+//! | time offset | 1.0 ms / 0.73 ms | 0.25 ms / 0.25 ms |
+//! | lever arm x, y | 0.7, 0.2 cm / 0.44, 0.26 cm | 0.3, 0.2 cm / 0.20, 0.16 cm |
+//! | lever arm z | 4.8 cm / 4.1 cm | 5.7 cm / 3.3 cm |
+//! | mounting pitch, yaw | 0.004, 0.022 deg / 0.004, 0.027 deg | 0.001, 0.008 deg / 0.002, 0.005 deg |
+//! | odometer scale | 0.005 % / 0.004 % | 0.006 % / 0.004 % |
+//! | odometer latency | 1.2 ms / 0.78 ms | 0.57 ms / 0.40 ms |
+//! | gyro z scale | 126 ppm / 47 ppm | 41 ppm / 22 ppm |
+//! | accelerometer x, y scale | 1844, 1019 ppm / 583, 706 ppm | 195, 245 ppm / 98, 113 ppm |
+//!
+//! Not observable on a land vehicle, and the filter says so (sigma near the prior): the mounting roll (a
+//! rotation about the direction of travel changes no constraint), the gyro x and y scale factors (no roll
+//! or pitch rates to speak of) and the accelerometer z scale factor (gravity never changes on z). The
+//! vertical lever arm needs pitch changes: its sigma is 10 cm on flat roads, 3 to 4 cm with 8 % grades and
+//! about 2 cm with 15 % (measured, one seed).
 
 use std::sync::Arc;
 
