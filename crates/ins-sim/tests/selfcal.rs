@@ -196,10 +196,11 @@ fn recovery(imu: ImuSpec, gyro_z_ppm: Option<f64>, accel_xy_ppm: Option<f64>, ac
 
 /// The paper's MEMS IMU: every installation parameter to the task's bounds. Its velocity random walk
 /// (1 m/s/sqrt(h)) leaves the scale factors at tens (gyro z) to hundreds (accelerometer x, y) of ppm:
-/// reported. The accelerometer-scale NEES is not asserted with this IMU: the z scale factor ends
-/// 2.2 to 3 sigma high in every seed, with the velocity random walk alone as the IMU's noise and not
-/// without it (measured; not explained yet: the z scale and bias are nearly collinear under constant
-/// gravity, and only their sum is well observed).
+/// reported. The accelerometer-scale NEES is not asserted with this IMU: the z scale factor and the z bias
+/// end 2.2 to 3 sigma high together in every seed, along the direction gravity cannot separate. Cause
+/// (measured): the filter builds the scale columns of its transition from the measured increments, whose
+/// white noise also drives the velocity error (errors in the regressor); the velocity random walk alone
+/// produces it, and building the transition from the noise-free increments removes it (-0.1 to -1 sigma).
 #[test]
 fn the_siimu01_recovers_the_installation() {
     recovery(ImuSpec::siimu01(), None, None, false);
