@@ -810,7 +810,8 @@ pub(crate) fn median_interval_s(times: &[GpsTime]) -> Option<f64> {
     if d.is_empty() {
         return None;
     }
-    let mid = d.len() / 2;
+    // The lower median: with an even count, gaps (the long intervals) must not pull it up.
+    let mid = (d.len() - 1) / 2;
     let (_, m, _) = d.select_nth_unstable(mid);
     Some(*m as f64 * 1e-9)
 }
