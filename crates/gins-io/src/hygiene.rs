@@ -1,9 +1,19 @@
 //! IMU stream hygiene: gaps, duplicate and backwards time stamps.
 //!
-//! A **gap** is an interval between consecutive time stamps longer than 1.5 nominal intervals ([`GAP_FACTOR`]):
-//! at least one sample is missing. It is reported with its length; the readers hold rate-type data across a gap
-//! no longer than [`ins_core::MAX_SAMPLE_INTERVAL_S`] ("bridged") and otherwise restart the stream after it
-//! ("unbridged": the navigator sees a discontinuity and must coast or re-initialise).
+//! A **gap** is where samples are missing. The nominal interval is the median interval of the data.
+//! - For **rate-type** data (Kingston, drive_0708) and for in-memory streams ([`check_samples`]) a gap is an
+//!   interval between consecutive time stamps longer than 1.5 nominal intervals ([`GAP_FACTOR`]). The readers
+//!   hold the rates across a gap no longer than [`ins_core::MAX_SAMPLE_INTERVAL_S`] ("bridged": the sample
+//!   covers the whole interval) and otherwise restart the stream after it ("unbridged": the sample covers one
+//!   nominal interval and the navigator sees a discontinuity it must bridge or refuse).
+//! - For **increment** data a longer interval is a longer increment, not a missing sample: the increment
+//!   already integrates the whole interval. KF-GINS files ([`crate::kfgins`]) have a gap only beyond
+//!   [`crate::kfgins::MAX_INCREMENT_INTERVAL_S`] (the format's own rule); SiIMU01 captures
+//!   ([`crate::siimu01`]) have fixed 10 ms frames, so a longer interval there is a lost or dropped frame.
+//!
+//! In the text formats every sample's interval ends at its time tag and starts at the previous tag, except
+//! after an unbridged gap, so a navigator never has to bridge between samples of the file: no increment is
+//! stretched or counted twice.
 //!
 //! A time stamp equal to the previous one (**duplicate**) or earlier (**backwards**) is an error naming the line
 //! (or, for an in-memory stream, the 1-based sample number): such data cannot be integrated without guessing.

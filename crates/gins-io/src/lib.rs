@@ -27,8 +27,9 @@
 //!
 //! ## Speed
 //! Parsing reads the whole file into memory once and splits it with a byte scan and `str::parse::<f64>`
-//! (no regex, no per-line allocation); texts over 256 KiB are parsed in parallel chunks (rayon). A
-//! 35 000-line IMU file reads in a few milliseconds (`cargo bench -p gins-io`).
+//! (no regex, no per-line allocation); texts over 256 KiB are parsed in parallel chunks (rayon), and the
+//! checks that need the previous row (time order, intervals) run afterwards on the parsed rows. Read times
+//! of the real recordings: `cargo bench -p gins-io --bench read` (with `GINS_DATA` set).
 //!
 //! ## Formats
 //! - [`kingston`]: the NavINST Kingston 2008 CSV exports (10 Hz IMU, BESTGPSPOS, BESTGPSVEL, INSPVA, OBD speed,
