@@ -42,13 +42,6 @@ fn data_dir() -> Option<PathBuf> {
     }
 }
 
-fn assert_names(e: &Error, file: &Path, line: usize, field: &str) {
-    let msg = e.to_string();
-    let loc = format!("{}:{line}:", file.display());
-    assert!(msg.contains(&loc), "message `{msg}` should name `{loc}`");
-    assert!(msg.contains(&format!("`{field}`")), "message `{msg}` should name field `{field}`");
-}
-
 // ---------------------------------------------------------------------------------------------------------
 // run configuration
 

@@ -1,8 +1,14 @@
 //! The per-epoch solution CSV gins writes, and a reader for it.
 //!
-//! One header row ([`HEADER`]), then one row per epoch; degrees and the units in the column names at this
-//! edge, SI in [`SolutionRow`]. Sigmas and bias estimates that the filter does not carry (the biases while it
-//! runs 9 states) are written as `nan` and read back as NaN.
+//! One header row ([`HEADER`]), then one row per epoch with exactly its 27 comma-separated fields; degrees
+//! and the units in the column names at this edge, SI in [`SolutionRow`]. Sigmas and bias estimates that the
+//! filter does not carry (the biases while it runs 9 states) are written as `nan` and read back as NaN.
+//!
+//! The reader checks the field count, the numbers, latitude `[-90, 90]`, longitude `[-180, 360]`, roll
+//! `[-180, 180]`, pitch `[-90, 90]`, heading `[-180, 360]` deg, sigmas `>= 0` or `nan` (the writer rounds:
+//! a sigma below half its last digit reads back as 0), the status word and increasing times; heights and
+//! velocities only need to be finite, so that a diverged solution can still be read back and compared.
+//! The writer replaces its file atomically ([`SolutionWriter::create`], [`write_solution`]).
 //!
 //! ```
 //! use gins_io::{FilterStatus, SolutionRow, solution};
@@ -320,8 +326,12 @@ pub fn parse_solution(file: &Path, text: &str) -> Result<Vec<SolutionRow>, Error
             .filter(|ns| *ns < NS_PER_WEEK)
             .ok_or_else(|| l.parse_error("gps_sow_s", l.fields[1], "not seconds of week in [0, 604800)"))?;
         let time = GpsTime::from_nanos(week as i64 * NS_PER_WEEK + sow_ns);
-        let position = l.lat_lon_h(2, ["lat_deg", "lon_deg", "h_m"], super::HeightDatum::Ellipsoid)?;
-        let vel = l.velocity(5, ["vn_mps", "ve_mps", "vd_mps"])?;
+        // Latitude, longitude and angles in their ranges; height and velocity only finite: the reader must
+        // read whatever the writer wrote, a diverged solution included.
+        let lat = l.ranged(2, "lat_deg", -90.0, 90.0, "latitude outside [-90, 90] deg")?;
+        let lon = l.ranged(3, "lon_deg", -180.0, 360.0, "longitude outside [-180, 360] deg")?;
+        let position = Geodetic::from_degrees(lat, lon, l.f64(4, "h_m")?);
+        let vel = l.vec3(5, ["vn_mps", "ve_mps", "vd_mps"])?;
         let euler = l.euler_deg(8, ["roll_deg", "pitch_deg", "heading_deg"])?;
         let status = l.fields[20]
             .parse::<FilterStatus>()

@@ -239,7 +239,7 @@ fn formats() -> Vec<Format> {
             read: |p, _| ok(solution::read_solution(p)),
             sigmas: &[(11, "sd_n_m"), (14, "sd_vn_mps"), (19, "sd_heading_deg")],
             lat: Some((2, "lat_deg")),
-            vel: Some((5, "vn_mps")),
+            vel: None, // the solution reader reads any finite velocity its writer wrote
         },
         Format {
             name: "siimu01 marks",
