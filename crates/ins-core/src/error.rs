@@ -22,8 +22,9 @@ pub enum Error {
         /// The offending value.
         value: f64,
     },
-    /// A sample interval that is zero, negative or longer than [`crate::MAX_SAMPLE_INTERVAL_S`].
-    #[error("sample interval {dt_s} s is not in (0, {max} s]", max = crate::MAX_SAMPLE_INTERVAL_S)]
+    /// A sample interval shorter than [`crate::MIN_SAMPLE_INTERVAL_S`] (zero and negative included) or longer
+    /// than [`crate::MAX_SAMPLE_INTERVAL_S`].
+    #[error("sample interval {dt_s} s is not in [{min} s, {max} s]", min = crate::MIN_SAMPLE_INTERVAL_S, max = crate::MAX_SAMPLE_INTERVAL_S)]
     BadInterval {
         /// The interval given, in seconds.
         dt_s: f64,

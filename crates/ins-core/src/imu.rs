@@ -7,6 +7,11 @@ use crate::{Error, GpsTime};
 /// The longest interval a single sample may span, s. Longer spans are gaps in the data: the caller
 /// (a reader or the navigator) must report or bridge them explicitly.
 pub const MAX_SAMPLE_INTERVAL_S: f64 = 1.0;
+/// The shortest interval a sample may span, s: half the 1 ns resolution of [`GpsTime`]. Two distinct
+/// times are at least 1 ns apart, so a shorter interval is not one the time tags can hold; it is garbage
+/// (a denormal such as 5e-324 s), and the covariance propagation, which divides by the square of the
+/// interval, would overflow.
+pub const MIN_SAMPLE_INTERVAL_S: f64 = 0.5e-9;
 /// The largest angular rate a sample may imply, rad/s (about 11 500 deg/s: no vehicle IMU measures more).
 pub const MAX_RATE_RADPS: f64 = 200.0;
 /// The largest specific force a sample may imply, m/s^2 (about 200 g).
@@ -27,8 +32,8 @@ pub struct ImuSample {
 }
 
 impl ImuSample {
-    /// A checked sample: finite values, `0 < dt_s <= MAX_SAMPLE_INTERVAL_S`, rates and specific forces
-    /// below [`MAX_RATE_RADPS`] and [`MAX_SPECIFIC_FORCE_MPS2`].
+    /// A checked sample: finite values, [`MIN_SAMPLE_INTERVAL_S`] `<= dt_s <=` [`MAX_SAMPLE_INTERVAL_S`],
+    /// rates and specific forces below [`MAX_RATE_RADPS`] and [`MAX_SPECIFIC_FORCE_MPS2`].
     pub fn new(t_end: GpsTime, dt_s: f64, dtheta_rad: Vector3<f64>, dv_mps: Vector3<f64>) -> Result<Self, Error> {
         let s = Self { t_end, dt_s, dtheta_rad, dv_mps };
         s.validate()?;
@@ -46,12 +51,14 @@ impl ImuSample {
         Self::new(t_end, dt_s, omega_radps * dt_s, f_mps2 * dt_s)
     }
 
-    /// Check a sample built by hand (see [`ImuSample::new`]).
+    /// Check a sample built by hand (see [`ImuSample::new`]). The one check of a sample in the workspace:
+    /// the mechanizer ([`crate::Mechanizer::step`]) and the filter's propagation both use it, so they accept
+    /// and refuse the same samples.
     pub fn validate(&self) -> Result<(), Error> {
         if !self.dt_s.is_finite() {
             return Err(Error::NonFinite { quantity: "sample interval", value: self.dt_s });
         }
-        if self.dt_s <= 0.0 || self.dt_s > MAX_SAMPLE_INTERVAL_S {
+        if !(MIN_SAMPLE_INTERVAL_S..=MAX_SAMPLE_INTERVAL_S).contains(&self.dt_s) {
             return Err(Error::BadInterval { dt_s: self.dt_s });
         }
         for (q, v) in [("delta-theta", &self.dtheta_rad), ("delta-v", &self.dv_mps)] {

@@ -73,6 +73,8 @@ pub mod truth;
 pub use attitude::{Euler, skew};
 pub use earth::Geodetic;
 pub use error::Error;
-pub use imu::{ImuCompensation, ImuSample, MAX_RATE_RADPS, MAX_SAMPLE_INTERVAL_S, MAX_SPECIFIC_FORCE_MPS2};
+pub use imu::{
+    ImuCompensation, ImuSample, MAX_RATE_RADPS, MAX_SAMPLE_INTERVAL_S, MAX_SPECIFIC_FORCE_MPS2, MIN_SAMPLE_INTERVAL_S,
+};
 pub use mech::{Compensation, Mechanizer, NavState, continuity_tolerance_s};
 pub use time::{GpsTime, NS_PER_WEEK};

@@ -434,29 +434,14 @@ impl ErrorStateFilter {
     /// Accumulate one IMU step into the transition: `nav` is the navigation state at the *start* of the step
     /// and `sample` the *compensated* increments over it (what the mechanizer integrates). Cheap (about
     /// 60 ns CPU time a step at 18 states, sub-steps included); the covariance is propagated per
-    /// [`FilterConfig::propagation`]. Checks that every number is finite, the interval valid and the
-    /// quaternion unit (the range checks are the mechanizer's); on error nothing changes.
+    /// [`FilterConfig::propagation`]. The sample and the state pass the same checks as in the mechanizer
+    /// ([`ImuSample::validate`]: finite, a valid interval, rates and specific forces in range;
+    /// [`NavState::validate`]: finite, in range, a unit quaternion), so a sample the mechanizer refuses is
+    /// refused here too; on error nothing changes.
     pub fn accumulate(&mut self, nav: &NavState, sample: &ImuSample) -> Result<(), Error> {
-        // Cheap check first (one sum): finite numbers, a valid interval, a unit quaternion. Only if it fails
-        // do the full ins-core checks run, to name the culprit.
-        let q = nav.att_be.quaternion();
-        let sum = sample.dt_s
-            + sample.dtheta_rad.sum()
-            + sample.dv_mps.sum()
-            + nav.pos_e_m.sum()
-            + nav.vel_e_mps.sum()
-            + q.coords.sum();
-        let quick = sum.is_finite()
-            && sample.dt_s > 0.0
-            && sample.dt_s <= ins_core::MAX_SAMPLE_INTERVAL_S
-            && (q.norm_squared() - 1.0).abs() < 1e-6;
-        if !quick {
-            sample.validate()?;
-            nav.validate()?;
-            if !sum.is_finite() {
-                return Err(Error::NonFinite { quantity: "navigation state or IMU sample", value: sum });
-            }
-        }
+        // Finite is not enough: dv = 1e300 m/s over dt = 5e-324 s is finite and turns the covariance NaN.
+        sample.validate()?;
+        nav.validate()?;
         self.acc.add(nav, sample);
         if self.acc.sub_dt >= self.config.dynamics_substep_s - 1e-9 {
             self.acc.flush_substep();

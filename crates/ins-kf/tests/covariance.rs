@@ -431,3 +431,61 @@ fn expand_with_an_explicit_prior() {
     assert_eq!(kf.covariance().view((0, 0), (15, 15)).into_owned(), before);
     assert!(kf.covariance().view((15, 0), (3, 15)).iter().all(|x| *x == 0.0));
 }
+
+/// The filter refuses exactly the samples the mechanizer refuses (one check, `ImuSample::validate`), and a
+/// refused sample leaves the covariance bit for bit as it was.
+#[test]
+fn samples_the_mechanizer_refuses_are_refused_and_leave_the_covariance_untouched() {
+    let fc = FilterConfig { propagation: PropagationInterval::EveryStep, ..FilterConfig::default() };
+    let mut kf = ErrorStateFilter::new(StateLayout::standard(StateSet::Bias15, &cfg()).unwrap(), fc).unwrap();
+    let nav = nav0();
+    let good =
+        ImuSample::from_rates(nav.time.add_nanos(10_000_000), 0.01, Vector3::zeros(), Vector3::new(0.0, 0.0, -9.8))
+            .unwrap();
+    kf.accumulate(&nav, &good).unwrap();
+    let before = kf.covariance().clone();
+    // finite but absurd: 2e323 m/s^2; and a finite position beyond the Moon
+    let absurd = ImuSample { dt_s: 5e-324, dv_mps: Vector3::new(1e300, 0.0, 0.0), ..good };
+    let mech = ins_core::Mechanizer::new(nav).unwrap().step(&absurd).unwrap_err();
+    assert_eq!(kf.accumulate(&nav, &absurd).unwrap_err(), Error::Core(mech));
+    let far = NavState { pos_e_m: Vector3::new(1e300, 0.0, 0.0), ..nav };
+    assert!(kf.accumulate(&far, &good).is_err());
+    assert_eq!(kf.covariance(), &before);
+    assert_eq!(kf.pending_s(), 0.0);
+    kf.accumulate(&nav, &good).unwrap();
+    assert!(kf.covariance().iter().all(|x| x.is_finite()));
+    // A denormal interval without any motion is refused too (the propagation divides by its square), while
+    // the shortest real one (1 ns, the time resolution) propagates to a finite covariance.
+    let before = kf.covariance().clone();
+    let denormal = ImuSample { dt_s: 5e-324, dtheta_rad: Vector3::zeros(), dv_mps: Vector3::zeros(), ..good };
+    assert!(matches!(kf.accumulate(&nav, &denormal), Err(Error::Core(ins_core::Error::BadInterval { .. }))));
+    assert_eq!(kf.covariance(), &before);
+    kf.accumulate(&nav, &ImuSample { dt_s: 1e-9, ..denormal }).unwrap();
+    assert!(kf.covariance().iter().all(|x| x.is_finite()));
+}
+
+proptest! {
+    #[test]
+    fn the_filter_accepts_a_sample_iff_the_shared_check_does(
+        dt in prop_oneof![Just(5e-324), Just(1e-12), 1e-4..1.5f64, Just(-0.01), Just(f64::NAN)],
+        dth in prop::array::uniform3(prop_oneof![-1e3..1e3f64, Just(1e300), Just(0.0)]),
+        dv in prop::array::uniform3(prop_oneof![-1e3..1e3f64, Just(-1e300), Just(0.0)]),
+    ) {
+        let fc = FilterConfig { propagation: PropagationInterval::EveryStep, ..FilterConfig::default() };
+        let mut kf = ErrorStateFilter::new(StateLayout::standard(StateSet::Bias15, &cfg()).unwrap(), fc).unwrap();
+        let nav = nav0();
+        let s = ImuSample { t_end: nav.time.add_seconds(if dt.is_finite() && dt > 0.0 { dt } else { 0.01 }), dt_s: dt,
+            dtheta_rad: Vector3::from(dth), dv_mps: Vector3::from(dv) };
+        let before = kf.covariance().clone();
+        let valid = s.validate().is_ok();
+        let kf_ok = kf.accumulate(&nav, &s).is_ok();
+        prop_assert_eq!(kf_ok, valid);
+        // the mechanizer refuses every sample the check refuses (and more: its own time continuity)
+        prop_assert!(valid || ins_core::Mechanizer::new(nav).unwrap().step(&s).is_err());
+        if kf_ok {
+            prop_assert!(kf.covariance().iter().all(|x| x.is_finite()));
+        } else {
+            prop_assert_eq!(kf.covariance(), &before);
+        }
+    }
+}
