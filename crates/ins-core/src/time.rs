@@ -14,7 +14,8 @@ pub const NS_PER_WEEK: i64 = 604_800 * 1_000_000_000;
 ///
 /// Integer nanoseconds keep the full precision over the whole GPS era (an `f64` count of seconds since 1980
 /// has only about 0.2 µs resolution today). Differences of two times come back as `f64` seconds through
-/// [`GpsTime::seconds_since`], which is exact to the nanosecond for any interval under about 100 days.
+/// [`GpsTime::seconds_since`], for any two times without overflow, better than 1 ns for intervals under
+/// 97 days.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
 pub struct GpsTime {
     ns: i64,
@@ -66,9 +67,13 @@ impl GpsTime {
         (r / 1_000_000_000) as f64 + (r % 1_000_000_000) as f64 * 1e-9
     }
 
-    /// `self - earlier` in seconds.
+    /// `self - earlier` in seconds, for any two times (the difference is formed in `i128`, so the whole
+    /// range, up to 2^64 ns = 584 years apart, never overflows). The whole seconds are exact and the
+    /// nanoseconds are added once, so the result is within one unit in the last place of the exact
+    /// difference: better than 1 ns while the interval is under 2^23 s (97 days).
     pub fn seconds_since(self, earlier: GpsTime) -> f64 {
-        let d = self.ns - earlier.ns;
+        let d = self.ns as i128 - earlier.ns as i128;
+        // |d / 1e9| < 1.9e10 is an integer an f64 holds exactly; |d % 1e9| < 1e9 too.
         (d / 1_000_000_000) as f64 + (d % 1_000_000_000) as f64 * 1e-9
     }
 

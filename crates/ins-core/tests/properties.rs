@@ -81,3 +81,58 @@ proptest! {
         prop_assert!(a.att_be.angle_to(&b.att_be) < 1e-7);
     }
 }
+
+/// `(|r - d / 1e9| in ns, one ulp of r in ns)`, exactly (integer arithmetic on the bits of `r`).
+fn error_ns(r: f64, d_ns: i128) -> (f64, f64) {
+    assert!(r.is_finite());
+    if r == 0.0 {
+        return (d_ns.abs() as f64, 0.0);
+    }
+    let bits = r.abs().to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    assert!(biased > 0, "subnormal result {r}");
+    let mant = ((bits & ((1 << 52) - 1)) | (1 << 52)) as i128 * r.signum() as i128;
+    // r = mant * 2^e exactly; for e < 0, |r 1e9 - d| = |mant 1e9 - d 2^-e| / 2^-e
+    let e = biased - 1075;
+    if e >= 0 {
+        (((mant << e) * 1_000_000_000 - d_ns).abs() as f64, 1e9 * (1i128 << e) as f64)
+    } else {
+        let num = (mant * 1_000_000_000 - (d_ns << -e)).abs();
+        (num as f64 / (1i128 << -e) as f64, 1e9 / (1i128 << -e) as f64)
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 5000, ..ProptestConfig::default() })]
+
+    /// Over the whole representable range (up to 2^64 ns apart): no overflow, one ulp of the exact
+    /// difference, antisymmetric, and better than 1 ns below 2^23 s.
+    #[test]
+    fn seconds_since_is_exact_to_one_ulp_over_the_whole_range(
+        a in any::<i64>(),
+        b in prop_oneof![any::<i64>(), (-1_000_000_000_000_000i64..1_000_000_000_000_000)],
+        near in -10_000_000_000_000_000i64..10_000_000_000_000_000,
+    ) {
+        for (x, y) in [(a, b), (a, a.saturating_add(near)), (i64::MAX, i64::MIN), (i64::MIN, i64::MAX)] {
+            let (tx, ty) = (GpsTime::from_nanos(x), GpsTime::from_nanos(y));
+            let d = x as i128 - y as i128;
+            let r = tx.seconds_since(ty);
+            let (err_ns, ulp_ns) = error_ns(r, d);
+            prop_assert!(err_ns <= ulp_ns, "{} - {}: {} s, off by {} ns, ulp {} ns", x, y, r, err_ns, ulp_ns);
+            prop_assert_eq!(ty.seconds_since(tx), -r);
+            prop_assert_eq!(tx - ty, r);
+            if d.abs() < (1i128 << 23) * 1_000_000_000 {
+                prop_assert!(err_ns < 1.0, "{} - {}: {} s, off by {} ns", x, y, r, err_ns);
+            }
+        }
+    }
+}
+
+#[test]
+fn seconds_since_at_the_ends_of_the_range() {
+    let (lo, hi) = (GpsTime::from_nanos(i64::MIN), GpsTime::from_nanos(i64::MAX));
+    // 2^64 - 1 ns: 18 446 744 073.709 551 615 s, to the f64 nearest (ulp 4e-6 s)
+    approx::assert_relative_eq!(hi.seconds_since(lo), 18_446_744_073.709_551_615, max_relative = 1e-16);
+    assert_eq!(lo.seconds_since(hi), -hi.seconds_since(lo));
+    assert_eq!(hi.seconds_since(hi), 0.0);
+}
