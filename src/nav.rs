@@ -135,20 +135,22 @@ pub struct ImuNoise {
 }
 
 impl ImuNoise {
-    /// The SiIMU01 of the paper's Table 2: ARW 1 deg/sqrt(h) (Table 5 measured 0.3), VRW 1 m/s/sqrt(h), gyro
-    /// bias 100 deg/h turn-on with 5 deg/h instability, accelerometer 10 mg turn-on with 0.5 mg instability,
-    /// z-column 1500 ppm scale / 1 mrad misalignment.
+    /// The SiIMU01 from the one preset, [`ins_core::ImuSpec::siimu01`] (the paper's Tables 2, 5 and 6;
+    /// ARW 0.3 deg/sqrt(h) as measured for Table 5). The turn-on biases are the constants' prior; the
+    /// instability makes them wander: a random walk with the PSD of the Gauss-Markov instability,
+    /// [`ins_core::GyroSpec::bias_psd_rad2ps3`], keeps the turn-on variance instead of letting a decaying
+    /// Gauss-Markov model forget it. The filter's noise is the same on the three axes: per-axis values
+    /// enter as their largest. z-column: the 1500 ppm scale factor (the larger of it and the 1 mrad
+    /// misalignment).
     pub fn siimu01() -> Self {
-        let d = std::f64::consts::PI / 180.0;
+        let s = ins_core::ImuSpec::siimu01();
+        let (g, a) = (&s.gyro, &s.accel);
         Self {
-            gyro_arw_rad_per_sqrt_s: 0.3 * d / 60.0,
-            accel_vrw_mps_per_sqrt_s: 1.0 / 60.0,
-            // The turn-on biases are constants (the prior); the instability makes them wander. A random walk
-            // whose PSD is that of the 5 deg/h / 0.5 mg Gauss-Markov instability (300 s) keeps the turn-on
-            // variance instead of letting a decaying Gauss-Markov model forget it.
-            gyro_bias: ErrorModel::random_walk(100.0 * d / 3600.0, 2.0 * (5.0 * d / 3600.0f64).powi(2) / 300.0),
-            accel_bias: ErrorModel::random_walk(0.1, 2.0 * (0.5e-3 * 9.81f64).powi(2) / 300.0),
-            gyro_z_column: ErrorModel::random_constant(1.5e-3),
+            gyro_arw_rad_per_sqrt_s: g.arw_rad_per_rts.max(),
+            accel_vrw_mps_per_sqrt_s: a.vrw_mps_per_rts.max(),
+            gyro_bias: ErrorModel::random_walk(g.turn_on_bias_radps, g.bias_psd_rad2ps3().max()),
+            accel_bias: ErrorModel::random_walk(a.turn_on_bias_mps2, a.bias_psd_m2ps5().max()),
+            gyro_z_column: ErrorModel::random_constant(g.scale_factor.max(g.misalignment_rad)),
         }
     }
 }

@@ -24,6 +24,11 @@
 //!   correction is therefore always *subtracted*: `r = r_hat - dr`, `C_b^e = (I - [psi x]) C_hat_b^e`,
 //!   and the compensation absorbs it: `b_g += db_g`.
 //!
+//! ## IMU specifications
+//! [`ImuSpec`] ([`GyroSpec`], [`AccelSpec`]): the error figures of an IMU, per axis where they differ in
+//! practice, with the presets SiIMU01 (the paper's unit), HG1700 class and consumer MEMS, and the
+//! power spectral densities a filter or a simulator derives from them.
+//!
 //! ## Mechanization
 //! [`Mechanizer`] implements Groves 2nd ed. section 5.5 in ECEF: attitude update with the body rotation
 //! vector (two-sample coning correction, Savage ch. 7) and the Earth-rotation term; delta-v with the
@@ -63,6 +68,7 @@ mod error;
 mod imu;
 mod math;
 mod mech;
+mod spec;
 mod time;
 
 pub mod attitude;
@@ -77,4 +83,7 @@ pub use imu::{
     ImuCompensation, ImuSample, MAX_RATE_RADPS, MAX_SAMPLE_INTERVAL_S, MAX_SPECIFIC_FORCE_MPS2, MIN_SAMPLE_INTERVAL_S,
 };
 pub use mech::{Compensation, Mechanizer, NavState, continuity_tolerance_s};
+pub use spec::{
+    AccelSpec, DEG_PER_H, DEG_PER_RTH, G0_MPS2, GyroSpec, ImuSpec, MILLI_G, MPS_PER_RTH, SIIMU01_BIAS_CORR_TIME_S,
+};
 pub use time::{GpsTime, NS_PER_WEEK};

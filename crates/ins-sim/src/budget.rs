@@ -149,17 +149,21 @@ impl BudgetSpec {
         }
     }
 
-    /// The budget inputs of an IMU error specification, with the paper's manoeuvres.
+    /// The budget inputs of an IMU error specification, with the paper's manoeuvres. The rows are
+    /// horizontal position errors, driven by the tilt (x, y) gyros and the horizontal (x, y)
+    /// accelerometers of a level vehicle, so the per-axis noise and instability enter as the larger of
+    /// the x and y values.
     pub fn from_imu(imu: &crate::imu::ImuSpec) -> Self {
+        let horizontal = |v: &nalgebra::Vector3<f64>| v.x.max(v.y);
         Self {
             name: imu.name,
-            gyro_bias_instability_radps: imu.gyro.bias_instability_radps,
+            gyro_bias_instability_radps: horizontal(&imu.gyro.bias_instability_radps),
             gyro_scale_factor: imu.gyro.scale_factor,
-            gyro_arw_rad_per_rts: imu.gyro.arw_rad_per_rts,
+            gyro_arw_rad_per_rts: horizontal(&imu.gyro.arw_rad_per_rts),
             gyro_misalignment_rad: imu.gyro.misalignment_rad,
-            accel_bias_instability_mps2: imu.accel.bias_instability_mps2,
+            accel_bias_instability_mps2: horizontal(&imu.accel.bias_instability_mps2),
             accel_scale_factor: imu.accel.scale_factor,
-            accel_vrw_mps_per_rts: imu.accel.vrw_mps_per_rts,
+            accel_vrw_mps_per_rts: horizontal(&imu.accel.vrw_mps_per_rts),
             accel_misalignment_rad: imu.accel.misalignment_rad,
             ..Self::siimu01_paper()
         }

@@ -204,9 +204,9 @@ pub fn simulate_source(
             let samples = manoeuvre_samples(&m, t0(), idx(tmax))?;
             let mut noisy = perfect;
             if source == Source::GyroNoise {
-                noisy.gyro.arw_rad_per_rts = spec.gyro_arw_rad_per_rts;
+                noisy.gyro.arw_rad_per_rts = Vector3::repeat(spec.gyro_arw_rad_per_rts);
             } else {
-                noisy.accel.vrw_mps_per_rts = spec.accel_vrw_mps_per_rts;
+                noisy.accel.vrw_mps_per_rts = Vector3::repeat(spec.accel_vrw_mps_per_rts);
             }
             let at: Vec<usize> = times_s.iter().map(|&t| idx(t)).collect();
             let mut sq = vec![0.0; at.len()];

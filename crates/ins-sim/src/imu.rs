@@ -3,12 +3,12 @@
 //! Sensor model (the same one `ins_core::ImuCompensation` inverts), per sample of length `dt`:
 //!
 //! ```text
-//! dtheta_meas = (I + M_g) dtheta + (b_g + b_g,GM(t)) dt + G dv + n_g,   n_g ~ N(0, ARW^2 dt)
-//! dv_meas     = (I + M_a) dv     + (b_a + b_a,GM(t)) dt        + n_a,   n_a ~ N(0, VRW^2 dt)
+//! dtheta_meas = (I + M_g) dtheta + (b_g + b_g,GM(t)) dt + G dv + n_g,   n_g ~ N(0, diag(ARW)^2 dt)
+//! dv_meas     = (I + M_a) dv     + (b_a + b_a,GM(t)) dt        + n_a,   n_a ~ N(0, diag(VRW)^2 dt)
 //! ```
 //!
 //! `b` is the turn-on bias (constant over a run), `b_GM` a first-order Gauss-Markov process with stationary
-//! standard deviation "bias instability" and correlation time `T`, discretised exactly
+//! standard deviation "bias instability" (per axis) and correlation time `T`, discretised exactly
 //! (`b_k+1 = exp(-dt/T) b_k + sigma sqrt(1 - exp(-2 dt/T)) w_k`, started from its stationary distribution).
 //! `M` holds scale factors on the diagonal and misalignments off it, `G` is the gyro g-sensitivity (rad/s per
 //! m/s^2 of specific force). An optional quantisation rounds each output to its LSB and carries the remainder
@@ -26,209 +26,9 @@ use rand_distr::StandardNormal;
 
 use crate::error::{Error, check};
 
-/// Degrees per hour in rad/s.
-pub const DEG_PER_H: f64 = std::f64::consts::PI / 180.0 / 3600.0;
-/// Degrees per root-hour in rad/sqrt(s).
-pub const DEG_PER_RTH: f64 = std::f64::consts::PI / 180.0 / 60.0;
-/// m/s per root-hour in m/s/sqrt(s).
-pub const MPS_PER_RTH: f64 = 1.0 / 60.0;
-/// Standard gravity, m/s^2 (the "g" of the specifications).
-pub const G0_MPS2: f64 = 9.806_65;
-/// One milli-g in m/s^2.
-pub const MILLI_G: f64 = G0_MPS2 * 1e-3;
-
-/// Error specification of a gyro triad (1-sigma values, the same for each axis).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GyroSpec {
-    /// Turn-on bias repeatability, rad/s.
-    pub turn_on_bias_radps: f64,
-    /// Bias instability: stationary sigma of the Gauss-Markov bias, rad/s.
-    pub bias_instability_radps: f64,
-    /// Correlation time of the Gauss-Markov bias, s.
-    pub bias_corr_time_s: f64,
-    /// Angle random walk, rad/sqrt(s).
-    pub arw_rad_per_rts: f64,
-    /// Scale-factor error, dimensionless (1e-6 = 1 ppm).
-    pub scale_factor: f64,
-    /// Axis misalignment / non-orthogonality, rad.
-    pub misalignment_rad: f64,
-    /// g-sensitivity, (rad/s) per (m/s^2).
-    pub g_sensitivity_radps_per_mps2: f64,
-    /// Output quantisation (LSB of delta-theta), rad; 0 for none.
-    pub quantization_rad: f64,
-}
-
-/// Error specification of an accelerometer triad (1-sigma values, the same for each axis).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct AccelSpec {
-    /// Turn-on bias repeatability, m/s^2.
-    pub turn_on_bias_mps2: f64,
-    /// Bias instability: stationary sigma of the Gauss-Markov bias, m/s^2.
-    pub bias_instability_mps2: f64,
-    /// Correlation time of the Gauss-Markov bias, s.
-    pub bias_corr_time_s: f64,
-    /// Velocity random walk, m/s/sqrt(s).
-    pub vrw_mps_per_rts: f64,
-    /// Scale-factor error, dimensionless.
-    pub scale_factor: f64,
-    /// Axis misalignment / non-orthogonality, rad.
-    pub misalignment_rad: f64,
-    /// Output quantisation (LSB of delta-v), m/s; 0 for none.
-    pub quantization_mps: f64,
-}
-
-/// A full IMU error specification.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ImuSpec {
-    /// Name for reports.
-    pub name: &'static str,
-    /// Gyros.
-    pub gyro: GyroSpec,
-    /// Accelerometers.
-    pub accel: AccelSpec,
-}
-
-impl ImuSpec {
-    /// The BAE SiIMU01 as the paper characterises it: Table 2 (100 deg/h and 10 mg turn-on, 5 deg/h and
-    /// 0.5 mg bias instability, 1 m/s/rt-h, 1 deg/h/g) and the inputs of Tables 5/6 (ARW 0.3 deg/rt-h
-    /// "based on raw data collected", 1500 ppm gyro and 2000 ppm accelerometer scale factor, 1 mrad
-    /// misalignment). The paper gives no correlation time; 100 s is assumed. Quantisation: the SiIMU01's
-    /// scaling is left to the imu-siimu01 encoder, so none here.
-    pub fn siimu01() -> Self {
-        Self {
-            name: "SiIMU01",
-            gyro: GyroSpec {
-                turn_on_bias_radps: 100.0 * DEG_PER_H,
-                bias_instability_radps: 5.0 * DEG_PER_H,
-                bias_corr_time_s: 100.0,
-                arw_rad_per_rts: 0.3 * DEG_PER_RTH,
-                scale_factor: 1500e-6,
-                misalignment_rad: 1e-3,
-                g_sensitivity_radps_per_mps2: 1.0 * DEG_PER_H / G0_MPS2,
-                quantization_rad: 0.0,
-            },
-            accel: AccelSpec {
-                turn_on_bias_mps2: 10.0 * MILLI_G,
-                bias_instability_mps2: 0.5 * MILLI_G,
-                bias_corr_time_s: 100.0,
-                vrw_mps_per_rts: 1.0 * MPS_PER_RTH,
-                scale_factor: 2000e-6,
-                misalignment_rad: 1e-3,
-                quantization_mps: 0.0,
-            },
-        }
-    }
-
-    /// The SiIMU01 with the data-sheet random walk of Table 2 (1 deg/rt-h) instead of the measured 0.3.
-    pub fn siimu01_datasheet() -> Self {
-        let mut s = Self::siimu01();
-        s.name = "SiIMU01 (data sheet)";
-        s.gyro.arw_rad_per_rts = 1.0 * DEG_PER_RTH;
-        s
-    }
-
-    /// A Honeywell HG1700-class tactical IMU (ring-laser gyros; the paper's attitude reference): 1 deg/h
-    /// and 1 mg bias, 0.125 deg/rt-h, 0.03 m/s/rt-h, 150/300 ppm, 0.1 mrad. Typical published class values,
-    /// not a data sheet.
-    pub fn hg1700() -> Self {
-        Self {
-            name: "HG1700-class",
-            gyro: GyroSpec {
-                turn_on_bias_radps: 1.0 * DEG_PER_H,
-                bias_instability_radps: 0.35 * DEG_PER_H,
-                bias_corr_time_s: 300.0,
-                arw_rad_per_rts: 0.125 * DEG_PER_RTH,
-                scale_factor: 150e-6,
-                misalignment_rad: 0.1e-3,
-                g_sensitivity_radps_per_mps2: 0.0,
-                quantization_rad: 0.0,
-            },
-            accel: AccelSpec {
-                turn_on_bias_mps2: 1.0 * MILLI_G,
-                bias_instability_mps2: 0.05 * MILLI_G,
-                bias_corr_time_s: 300.0,
-                vrw_mps_per_rts: 0.03 * MPS_PER_RTH,
-                scale_factor: 300e-6,
-                misalignment_rad: 0.1e-3,
-                quantization_mps: 0.0,
-            },
-        }
-    }
-
-    /// A consumer MEMS IMU (phone / automotive-grade class): 0.5 deg/s and 30 mg turn-on bias, 20 deg/h
-    /// and 0.2 mg instability, 0.5 deg/rt-h, 0.25 m/s/rt-h, 0.5 % scale factor, 5 mrad, 20 deg/h/g.
-    pub fn consumer_mems() -> Self {
-        Self {
-            name: "consumer MEMS",
-            gyro: GyroSpec {
-                turn_on_bias_radps: 1800.0 * DEG_PER_H,
-                bias_instability_radps: 20.0 * DEG_PER_H,
-                bias_corr_time_s: 60.0,
-                arw_rad_per_rts: 0.5 * DEG_PER_RTH,
-                scale_factor: 5000e-6,
-                misalignment_rad: 5e-3,
-                g_sensitivity_radps_per_mps2: 20.0 * DEG_PER_H / G0_MPS2,
-                quantization_rad: 0.0,
-            },
-            accel: AccelSpec {
-                turn_on_bias_mps2: 30.0 * MILLI_G,
-                bias_instability_mps2: 0.2 * MILLI_G,
-                bias_corr_time_s: 60.0,
-                vrw_mps_per_rts: 0.25 * MPS_PER_RTH,
-                scale_factor: 5000e-6,
-                misalignment_rad: 5e-3,
-                quantization_mps: 0.0,
-            },
-        }
-    }
-
-    /// An error-free IMU.
-    pub fn perfect() -> Self {
-        Self {
-            name: "perfect",
-            gyro: GyroSpec {
-                turn_on_bias_radps: 0.0,
-                bias_instability_radps: 0.0,
-                bias_corr_time_s: 100.0,
-                arw_rad_per_rts: 0.0,
-                scale_factor: 0.0,
-                misalignment_rad: 0.0,
-                g_sensitivity_radps_per_mps2: 0.0,
-                quantization_rad: 0.0,
-            },
-            accel: AccelSpec {
-                turn_on_bias_mps2: 0.0,
-                bias_instability_mps2: 0.0,
-                bias_corr_time_s: 100.0,
-                vrw_mps_per_rts: 0.0,
-                scale_factor: 0.0,
-                misalignment_rad: 0.0,
-                quantization_mps: 0.0,
-            },
-        }
-    }
-
-    fn validate(&self) -> Result<(), Error> {
-        let g = &self.gyro;
-        let a = &self.accel;
-        check("gyro turn-on bias [rad/s]", g.turn_on_bias_radps, 0.0, 1.0)?;
-        check("gyro bias instability [rad/s]", g.bias_instability_radps, 0.0, 1.0)?;
-        check("gyro bias correlation time [s]", g.bias_corr_time_s, 1e-3, 1e9)?;
-        check("gyro ARW [rad/rt-s]", g.arw_rad_per_rts, 0.0, 1.0)?;
-        check("gyro scale factor", g.scale_factor, 0.0, 0.1)?;
-        check("gyro misalignment [rad]", g.misalignment_rad, 0.0, 0.1)?;
-        check("gyro g-sensitivity", g.g_sensitivity_radps_per_mps2, 0.0, 1e-2)?;
-        check("gyro quantisation [rad]", g.quantization_rad, 0.0, 1e-2)?;
-        check("accel turn-on bias [m/s^2]", a.turn_on_bias_mps2, 0.0, 10.0)?;
-        check("accel bias instability [m/s^2]", a.bias_instability_mps2, 0.0, 10.0)?;
-        check("accel bias correlation time [s]", a.bias_corr_time_s, 1e-3, 1e9)?;
-        check("accel VRW [m/s/rt-s]", a.vrw_mps_per_rts, 0.0, 10.0)?;
-        check("accel scale factor", a.scale_factor, 0.0, 0.1)?;
-        check("accel misalignment [rad]", a.misalignment_rad, 0.0, 0.1)?;
-        check("accel quantisation [m/s]", a.quantization_mps, 0.0, 1.0)?;
-        Ok(())
-    }
-}
+// The specification types and presets live in ins-core (plain data, shared with the navigator); they are
+// re-exported here so `ins_sim::imu::ImuSpec` keeps working.
+pub use ins_core::{AccelSpec, DEG_PER_H, DEG_PER_RTH, G0_MPS2, GyroSpec, ImuSpec, MILLI_G, MPS_PER_RTH};
 
 /// The constant errors of one run, drawn from an [`ImuSpec`] (the truth a filter's estimates are judged by).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -271,6 +71,11 @@ fn nvec(rng: &mut ChaCha8Rng, sigma: f64) -> Vector3<f64> {
     Vector3::new(normal(rng), normal(rng), normal(rng)) * sigma
 }
 
+/// Three normals with per-axis sigmas (drawn in the same order as [`nvec`]).
+fn nvec3(rng: &mut ChaCha8Rng, sigma: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(normal(rng), normal(rng), normal(rng)).component_mul(sigma)
+}
+
 fn error_matrix(rng: &mut ChaCha8Rng, sf: f64, mis: f64) -> Matrix3<f64> {
     Matrix3::from_fn(|i, j| if i == j { sf * normal(rng) } else { mis * normal(rng) })
 }
@@ -302,8 +107,8 @@ impl ImuErrorModel {
             accel_matrix: error_matrix(&mut c, a.scale_factor, a.misalignment_rad),
             gyro_g_sensitivity: Matrix3::from_fn(|_, _| g.g_sensitivity_radps_per_mps2 * normal(&mut c)),
         };
-        let gm_gyro = nvec(&mut c, g.bias_instability_radps);
-        let gm_accel = nvec(&mut c, a.bias_instability_mps2);
+        let gm_gyro = nvec3(&mut c, &g.bias_instability_radps);
+        let gm_accel = nvec3(&mut c, &a.bias_instability_mps2);
         let mut noise = ChaCha8Rng::seed_from_u64(seed);
         noise.set_stream(1);
         Ok(Self {
@@ -356,21 +161,21 @@ impl ImuErrorModel {
             + e.gyro_g_sensitivity * truth.dv_mps;
         let mut dv = truth.dv_mps + e.accel_matrix * truth.dv_mps + (e.accel_bias_mps2 + self.gm_accel) * dt;
         let sdt = dt.sqrt();
-        if g.arw_rad_per_rts > 0.0 {
-            dth += nvec(&mut self.noise, g.arw_rad_per_rts * sdt);
+        let any = |v: &Vector3<f64>| v.iter().any(|x| *x > 0.0);
+        if any(&g.arw_rad_per_rts) {
+            dth += nvec3(&mut self.noise, &(g.arw_rad_per_rts * sdt));
         }
-        if a.vrw_mps_per_rts > 0.0 {
-            dv += nvec(&mut self.noise, a.vrw_mps_per_rts * sdt);
+        if any(&a.vrw_mps_per_rts) {
+            dv += nvec3(&mut self.noise, &(a.vrw_mps_per_rts * sdt));
         }
-        // Gauss-Markov step (exact discretisation).
+        // Gauss-Markov step (exact discretisation), per axis.
         for (state, sigma, tc) in [
             (&mut self.gm_gyro, g.bias_instability_radps, g.bias_corr_time_s),
             (&mut self.gm_accel, a.bias_instability_mps2, a.bias_corr_time_s),
         ] {
-            if sigma > 0.0 {
+            if any(&sigma) {
                 let phi = (-dt / tc).exp();
-                let q = sigma * (1.0 - phi * phi).sqrt();
-                let w = nvec(&mut self.noise, q);
+                let w = nvec3(&mut self.noise, &(sigma * (1.0 - phi * phi).sqrt()));
                 *state = *state * phi + w;
             }
         }
@@ -543,9 +348,12 @@ mod tests {
             let per: Vec<Vec<(f64, f64)>> = series.iter().map(|r| allan_deviation(r, dt, &[2, 1200])).collect();
             (0..2).map(|j| (per[0][j].0, (per.iter().map(|p| p[j].1.powi(2)).sum::<f64>() / 3.0).sqrt())).collect()
         };
+        // the preset is isotropic, so the pooled axes share one value (the x one)
+        let (g, a) = (&spec.gyro, &spec.accel);
+        assert_eq!(g.arw_rad_per_rts, Vector3::repeat(g.arw_rad_per_rts.x));
         for (ad, white, sigma, tc) in [
-            (pooled(&gx), spec.gyro.arw_rad_per_rts, spec.gyro.bias_instability_radps, spec.gyro.bias_corr_time_s),
-            (pooled(&ax), spec.accel.vrw_mps_per_rts, spec.accel.bias_instability_mps2, spec.accel.bias_corr_time_s),
+            (pooled(&gx), g.arw_rad_per_rts.x, g.bias_instability_radps.x, g.bias_corr_time_s),
+            (pooled(&ax), a.vrw_mps_per_rts.x, a.bias_instability_mps2.x, a.bias_corr_time_s),
         ] {
             let rw = ad[0].1 * ad[0].0.sqrt();
             assert_relative_eq!(rw, white, max_relative = 0.10);
@@ -556,6 +364,29 @@ mod tests {
             assert_relative_eq!(gm, gm_model, max_relative = 0.10);
             // And the whole curve at 60 s against the model, tighter.
             assert_relative_eq!(ad[1].1, allan_deviation_model(white, sigma, tc, tau), max_relative = 0.05);
+        }
+    }
+
+    /// Per-axis noise reaches each axis: angle random walks of 2.6, 16.3 and 0.59 deg/sqrt(h) (the size a
+    /// consumer MEMS unit shows at rest) and unequal velocity random walks come out of the simulated
+    /// increments axis by axis. 100 000 samples: the sample sigma is within 1 % of the true one at 3 sigma
+    /// (`3 / sqrt(2 n)`), so 2 % is a safe bound.
+    #[test]
+    fn per_axis_random_walks_reach_their_axes() {
+        let mut spec = ImuSpec::perfect();
+        spec.gyro.arw_rad_per_rts = Vector3::new(2.6, 16.3, 0.59) * DEG_PER_RTH;
+        spec.accel.vrw_mps_per_rts = Vector3::new(0.1, 0.5, 0.02) * MPS_PER_RTH;
+        let mut m = ImuErrorModel::new(&spec, 7).unwrap();
+        let (n, dt) = (100_000usize, 0.01);
+        let (mut sg, mut sa) = (Vector3::<f64>::zeros(), Vector3::<f64>::zeros());
+        for k in 0..n {
+            let s = m.corrupt(&zero_sample(k, dt));
+            sg += s.dtheta_rad.component_mul(&s.dtheta_rad);
+            sa += s.dv_mps.component_mul(&s.dv_mps);
+        }
+        for i in 0..3 {
+            assert_relative_eq!((sg[i] / n as f64 / dt).sqrt(), spec.gyro.arw_rad_per_rts[i], max_relative = 0.02);
+            assert_relative_eq!((sa[i] / n as f64 / dt).sqrt(), spec.accel.vrw_mps_per_rts[i], max_relative = 0.02);
         }
     }
 }

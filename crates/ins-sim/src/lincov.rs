@@ -59,12 +59,14 @@ struct Noise {
 const ALL_NOISE: Noise = Noise { arw: true, vrw: true, gyro_bias: true, accel_bias: true };
 
 /// The 33-state layout for an IMU spec. Biases: random constant (prior: turn-on repeatability) plus a
-/// random walk with the bias instability's Gauss-Markov PSD `2 sigma^2 / T` (over the minutes a filter
-/// looks back, the Gauss-Markov wander and a random walk of the same PSD are alike, and the turn-on part does
-/// not decay). Scale factors and misalignments: random constants.
+/// random walk with the bias instability's Gauss-Markov PSD ([`ins_core::GyroSpec::bias_psd_rad2ps3`]; over
+/// the minutes a filter looks back, the Gauss-Markov wander and a random walk of the same PSD are alike, and
+/// the turn-on part does not decay). Scale factors and misalignments: random constants. The filter's noise
+/// blocks are the same on the three axes, so per-axis values enter as their largest (an upper bound).
 fn layout(spec: &ImuSpec, noise: Noise) -> Result<StateLayout, Error> {
     let g = &spec.gyro;
     let a = &spec.accel;
+    let largest = |v: Vector3<f64>| v.max();
     let tiny = 1e-12;
     let pos = |x: f64| x.max(tiny);
     let on = |b: bool, x: f64| if b { x } else { 0.0 };
@@ -73,14 +75,14 @@ fn layout(spec: &ImuSpec, noise: Noise) -> Result<StateLayout, Error> {
     let off = [[false, true, true], [true, false, true], [true, true, false]];
     let blocks: Vec<Arc<dyn StateBlock>> = vec![
         Arc::new(NavBlock::position(Vector3::repeat(10.0)).map_err(kf)?),
-        Arc::new(NavBlock::velocity(Vector3::repeat(1.0), on(noise.vrw, a.vrw_mps_per_rts.powi(2))).map_err(kf)?),
-        Arc::new(NavBlock::attitude(Vector3::repeat(0.05), on(noise.arw, g.arw_rad_per_rts.powi(2))).map_err(kf)?),
+        Arc::new(NavBlock::velocity(Vector3::repeat(1.0), on(noise.vrw, largest(a.vrw_psd_m2ps3()))).map_err(kf)?),
+        Arc::new(NavBlock::attitude(Vector3::repeat(0.05), on(noise.arw, largest(g.arw_psd_rad2ps()))).map_err(kf)?),
         Arc::new(
             BiasBlock::new(
                 Sensor::Gyro,
                 ErrorModel::random_walk(
-                    pos(g.turn_on_bias_radps.max(g.bias_instability_radps)),
-                    on(noise.gyro_bias, 2.0 * g.bias_instability_radps.powi(2) / g.bias_corr_time_s),
+                    pos(g.turn_on_bias_radps.max(g.bias_instability_radps.max())),
+                    on(noise.gyro_bias, largest(g.bias_psd_rad2ps3())),
                 ),
             )
             .map_err(kf)?,
@@ -89,8 +91,8 @@ fn layout(spec: &ImuSpec, noise: Noise) -> Result<StateLayout, Error> {
             BiasBlock::new(
                 Sensor::Accel,
                 ErrorModel::random_walk(
-                    pos(a.turn_on_bias_mps2.max(a.bias_instability_mps2)),
-                    on(noise.accel_bias, 2.0 * a.bias_instability_mps2.powi(2) / a.bias_corr_time_s),
+                    pos(a.turn_on_bias_mps2.max(a.bias_instability_mps2.max())),
+                    on(noise.accel_bias, largest(a.bias_psd_m2ps5())),
                 ),
             )
             .map_err(kf)?,

@@ -40,10 +40,10 @@ proptest! {
     fn compensation_inverts_the_error_model(seed in any::<u64>(), w in proptest::array::uniform3(-2.0f64..2.0),
                                             f in proptest::array::uniform3(-20.0f64..20.0)) {
         let mut spec = ImuSpec::siimu01();
-        spec.gyro.arw_rad_per_rts = 0.0;
-        spec.accel.vrw_mps_per_rts = 0.0;
-        spec.gyro.bias_instability_radps = 0.0;
-        spec.accel.bias_instability_mps2 = 0.0;
+        spec.gyro.arw_rad_per_rts = nalgebra::Vector3::zeros();
+        spec.accel.vrw_mps_per_rts = nalgebra::Vector3::zeros();
+        spec.gyro.bias_instability_radps = nalgebra::Vector3::zeros();
+        spec.accel.bias_instability_mps2 = nalgebra::Vector3::zeros();
         spec.gyro.g_sensitivity_radps_per_mps2 = 0.0;
         let mut m = ImuErrorModel::new(&spec, seed).unwrap();
         let dt = 0.01;
