@@ -60,16 +60,17 @@ fn config(imu: ImuSpec) -> SelfCalConfig {
     let rw = |turn_on: f64, instability: f64, tau_s: f64| {
         ErrorModel::random_walk(turn_on, 2.0 * instability * instability / tau_s)
     };
+    // Per-axis figures enter as their largest, as in the navigator.
     let blocks: Vec<Arc<dyn StateBlock>> = vec![
         Arc::new(NavBlock::position(Vector3::repeat(0.1)).unwrap()),
-        Arc::new(NavBlock::velocity(Vector3::repeat(0.05), a.vrw_mps_per_rts.powi(2)).unwrap()),
-        Arc::new(NavBlock::attitude(Vector3::repeat(0.2 * DEG), g.arw_rad_per_rts.powi(2)).unwrap()),
+        Arc::new(NavBlock::velocity(Vector3::repeat(0.05), a.vrw_mps_per_rts.max().powi(2)).unwrap()),
+        Arc::new(NavBlock::attitude(Vector3::repeat(0.2 * DEG), g.arw_rad_per_rts.max().powi(2)).unwrap()),
         Arc::new(
-            BiasBlock::new(Sensor::Gyro, rw(g.turn_on_bias_radps, g.bias_instability_radps, g.bias_corr_time_s))
+            BiasBlock::new(Sensor::Gyro, rw(g.turn_on_bias_radps, g.bias_instability_radps.max(), g.bias_corr_time_s))
                 .unwrap(),
         ),
         Arc::new(
-            BiasBlock::new(Sensor::Accel, rw(a.turn_on_bias_mps2, a.bias_instability_mps2, a.bias_corr_time_s))
+            BiasBlock::new(Sensor::Accel, rw(a.turn_on_bias_mps2, a.bias_instability_mps2.max(), a.bias_corr_time_s))
                 .unwrap(),
         ),
         Arc::new(MatrixBlock::gyro_scale(rc(2000e-6)).unwrap()),

@@ -178,8 +178,8 @@ impl<T: Trajectory> Trajectory for Shifted<T> {
 pub fn white_noise_imu(arw_psd_rad2ps: f64, vrw_psd_m2ps3: f64) -> ImuSpec {
     let mut s = ImuSpec::perfect();
     s.name = "white noise";
-    s.gyro.arw_rad_per_rts = arw_psd_rad2ps.sqrt();
-    s.accel.vrw_mps_per_rts = vrw_psd_m2ps3.sqrt();
+    s.gyro.arw_rad_per_rts = nalgebra::Vector3::repeat(arw_psd_rad2ps.sqrt());
+    s.accel.vrw_mps_per_rts = nalgebra::Vector3::repeat(vrw_psd_m2ps3.sqrt());
     s
 }
 
