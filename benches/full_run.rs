@@ -69,9 +69,33 @@ fn sweeps(c: &mut Criterion) {
     }
 }
 
+/// The partial-coverage variants, where each outage selects its satellites from the carrier epochs of its
+/// window (the part of the sweep that touches the carrier-phase data).
+fn carrier_sweeps(c: &mut Criterion) {
+    let Some(cfg) = config("kingston.toml") else {
+        eprintln!("skipped: GINS_DATA not set");
+        return;
+    };
+    let run = load::load(&cfg, LoadOptions { carrier: true, wheel: false }).unwrap();
+    let t0 = run.recording.sweep_t0().unwrap();
+    let nav = Navigator::new(run.nav.clone()).unwrap();
+    let cfg = SweepConfig { step_s: 5.0, ..SweepConfig::default() };
+    let starts = sweep::outage_starts(t0, run.recording.imu.last().unwrap().t_end, &cfg).len();
+    let mut g = c.benchmark_group("outage sweep, 2 SV and 3 SV, 10 s outages");
+    g.sample_size(10).measurement_time(Duration::from_secs(20));
+    g.throughput(Throughput::Elements(2 * starts as u64));
+    g.bench_function(format!("kingston.toml: checkpointed, 5 s step ({starts} outages x 2 variants)"), |b| {
+        b.iter(|| {
+            sweep::sweep_with_policy(&run.recording, nav.clone(), t0, &[Variant::Sv2, Variant::Sv3], &cfg, &run.policy)
+                .unwrap()
+        })
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().measurement_time(Duration::from_secs(4)).sample_size(20);
-    targets = full_runs, sweeps
+    targets = full_runs, sweeps, carrier_sweeps
 }
 criterion_main!(benches);
