@@ -1,49 +1,236 @@
 //! The `gins` command: run the navigator on a recording, compare with a reference, sweep outages, print the
-//! error budget, or (no arguments) reproduce the paper's tables on simulated drives.
+//! error budget, or (`gins paper`, and `gins` with no arguments) reproduce the paper's tables on simulated
+//! drives.
+//!
+//! Exit status: 0 only with a trustworthy result, 1 when the work failed (unreadable input, a run that never
+//! navigated, a sweep without outages), 2 for a usage error (unknown or repeated option, a value out of
+//! range, conflicting options), always found before any data is read.
+//!
+//! The arguments are parsed by `clap` (derive): per-subcommand help, value checks with the option's name
+//! and the standard exit codes, which a hand-written parser got wrong. Progress bars come from `indicatif`,
+//! drawn on stderr only when stderr is a terminal.
 
+use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
+
+use clap::{CommandFactory, Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use gins::eval::config::RunConfig;
 use gins::eval::load::{self, LoadedRun};
 use gins::eval::report;
 use gins::eval::stats::ErrorKind;
-use gins::eval::sweep::{self, SweepConfig, Variant};
+use gins::eval::sweep::{self, DriftReference, SweepConfig, Variant};
 use gins::nav::Navigator;
 
-const USAGE: &str = "\
-gins: GNSS/INS navigation (Ford et al., NovAtel/BAE: MEMS IMU + RTK GPS)
+#[derive(Parser)]
+#[command(
+    name = "gins",
+    version,
+    about = "GNSS/INS navigation: a MEMS IMU loosely coupled with RTK GPS, carrier-phase double differences and wheel speed",
+    long_about = "GNSS/INS navigation after Ford, Hamilton, Bobye and Day (NovAtel/BAE): a MEMS IMU loosely coupled \
+with RTK GPS, time-differenced carrier-phase double differences and wheel pickoff.\n\n\
+Without a subcommand, `gins` runs `gins paper`.\n\n\
+CONFIG is a TOML run configuration (see configs/ in the repository); its paths may start with ${GINS_DATA}, \
+the directory named by the GINS_DATA environment variable.\n\n\
+Exit status: 0 with a trustworthy result, 1 when the work failed, 2 for a usage error.",
+    propagate_version = true
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
 
-usage:
-  gins                          reproduce the paper's Tables 7-11 on simulated drives (SiIMU01, seeded)
-  gins run CONFIG [--out FILE]  process a recording; write the solution CSV; print the comparison
-  gins compare CONFIG [--solution FILE]
-                                compare a solution CSV with the configuration's reference
-  gins sweep CONFIG [--variants 0sv,2sv,3sv,wp,2sv_wp,3sv_wp,nhc,nhc_wp] [--states 15,18]
-                    [--length S] [--step S] [--drift | --drift-velocity | --drift-carrier] [--out DIR]
-                                the outage sweep of ../shared/bench/SWEEP-PROTOCOL.md
-  gins budget                   the paper's error budget (Tables 5 and 6) next to its printed figures
-  gins help                     this text
+#[derive(Subcommand)]
+enum Command {
+    /// Reproduce the paper's Tables 7-11 on simulated drives (the default)
+    #[command(long_about = "Reproduce the paper's Tables 7 to 11 on six simulated drives (ins-sim's SiIMU01 preset, \
+fixed seeds, so the report is the same on every run).\n\n\
+Writes the report (markdown) to standard output: per drive and pooled, RMS north/east/up end errors of 10 s outages \
+and the horizontal error peak to peak in metres (Tables 7-9, 0 SV with 15 and 18 states, and the 2 SV, 3 SV and \
+wheel variants), attitude standard deviations against the truth in degrees (Table 10), and times to steady state \
+in seconds from first motion (Table 11), each next to the paper's figure. The time taken goes to stderr.")]
+    Paper(PaperArgs),
+    /// Process a recording: write the solution CSV and print the comparison with the reference
+    #[command(long_about = "Process a recording with the settings of CONFIG.\n\n\
+Writes the solution CSV (one row per GNSS epoch: GPS week and seconds of week, latitude and longitude in degrees, \
+ellipsoidal height in m, NED velocity in m/s, roll/pitch/heading in degrees, their 1-sigma, the filter status and \
+the bias estimates) to --out or the configuration's output.solution. Prints the navigator's counters, the time to \
+steady state in s, and, where CONFIG has a reference, the position difference (RMS and mean north/east/up, p95 \
+horizontal, m) and the attitude difference (standard deviation, degrees) from steady state on.\n\n\
+Fails (exit 1) if the navigator never reaches its full state set or rejects most GNSS fixes.")]
+    Run(RunArgs),
+    /// Compare a solution CSV with the configuration's reference
+    #[command(long_about = "Compare a solution CSV (as written by `gins run`) with the reference trajectory of \
+CONFIG, from the first epoch with the full state set on.\n\n\
+Prints the position difference (RMS and mean north/east/up, p95 horizontal, m) and, if the reference has attitude, \
+the attitude difference with the constant mounting offset removed (standard deviation, degrees). Writes nothing.")]
+    Compare(CompareArgs),
+    /// The outage sweep: 10 s GNSS outages every second, errors at their ends
+    #[command(long_about = "The outage sweep of docs/sweep-protocol.md: GNSS positions are withheld for --length \
+seconds, starting every --step seconds from T0 + --warm-up (or --first-outage), with only what the variant leaves \
+(0 SV: nothing; 2 SV / 3 SV: carrier-phase double differences; WP: wheel speed; NHC: non-holonomic constraints), \
+and the position error at each outage end is recorded.\n\n\
+Writes into --out (default: sweep-NAME beside the configured solution): per state set and variant a CSV of the \
+outages (start in GPS seconds of week; end error, drift and the navigator's 1-sigma, north/east/up, m) and SVG \
+plots of north, east and up; summary.md (RMS north/east/up and horizontal, p95 and max horizontal in m, outages \
+used and skipped, share within 1 sigma in %), also printed; summary.json (the same, null where there is no figure).\n\n\
+Fails (exit 1) when a variant has no outage, saying why they were skipped.")]
+    Sweep(SweepArgs),
+    /// The paper's error budget (Tables 5 and 6) next to its printed figures
+    #[command(long_about = "The paper's error budget: the closed-form position error of each SiIMU01 sensor error \
+(Tables 3-6) after an outage of the given lengths, in metres, next to the paper's printed figures, with notes \
+where they differ and why. Writes the table to standard output.")]
+    Budget(BudgetArgs),
+}
 
-CONFIG is a TOML run configuration (see configs/); paths may start with ${GINS_DATA}.";
+#[derive(clap::Args)]
+struct PaperArgs {
+    /// Do not draw a progress bar (it is drawn on stderr only when stderr is a terminal)
+    #[arg(long)]
+    no_progress: bool,
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// The TOML run configuration
+    config: PathBuf,
+    /// The solution CSV to write (default: the configuration's output.solution)
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct CompareArgs {
+    /// The TOML run configuration (for its reference and lever arm)
+    config: PathBuf,
+    /// The solution CSV to compare (default: the configuration's output.solution)
+    #[arg(long, value_name = "FILE")]
+    solution: Option<PathBuf>,
+}
+
+/// What the drift (error growth over the outage) is measured against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum DriftArg {
+    /// The protocol's: the reference positions at the outage start and end
+    Positions,
+    /// The reference velocity integrated over the outage (beyond the protocol)
+    Velocity,
+    /// The antenna displacement from the carrier phases of all satellites (beyond the protocol)
+    Carrier,
+}
+
+#[derive(clap::Args)]
+struct SweepArgs {
+    /// The TOML run configuration
+    config: PathBuf,
+    /// Variants, comma-separated: 0sv, 2sv, 3sv, wp, 2sv_wp, 3sv_wp, nhc, nhc_wp (default: all the recording
+    /// has the data for)
+    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_variant)]
+    variants: Vec<Variant>,
+    /// State sets, comma-separated: 9, 15, 18
+    #[arg(long, value_name = "LIST", value_delimiter = ',', default_value = "15,18", value_parser = parse_states)]
+    states: Vec<u32>,
+    /// Outage length, s, in (0, 3600]
+    #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = parse_length, allow_negative_numbers = true)]
+    length: f64,
+    /// Step between outage starts, s, at least 0.001
+    #[arg(long, value_name = "S", default_value_t = 1.0, value_parser = parse_step, allow_negative_numbers = true)]
+    step: f64,
+    /// Time from T0 (the first whole GPS second with a fix) to the first outage start, s, in [0, 604800]
+    #[arg(long, value_name = "S", default_value_t = 120.0, value_parser = parse_warm_up, allow_negative_numbers = true, conflicts_with = "first_outage")]
+    warm_up: f64,
+    /// The first outage start instead, GPS seconds of week (of T0's week), in [0, 604800)
+    #[arg(long, value_name = "SOW", value_parser = parse_sow, allow_negative_numbers = true)]
+    first_outage: Option<f64>,
+    /// Summarise the drift (error growth over the outage) against this reference instead of the end error
+    #[arg(long, value_name = "REFERENCE", value_enum)]
+    drift: Option<DriftArg>,
+    /// Output directory (default: sweep-NAME beside the configured solution)
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Do not draw a progress bar (it is drawn on stderr only when stderr is a terminal)
+    #[arg(long)]
+    no_progress: bool,
+}
+
+#[derive(clap::Args)]
+struct BudgetArgs {
+    /// Outage lengths to evaluate, s, comma-separated, each in (0, 3600]
+    #[arg(long, value_name = "LIST", value_delimiter = ',', default_value = "10,30", value_parser = parse_length, allow_negative_numbers = true)]
+    at: Vec<f64>,
+}
+
+fn parse_number(s: &str) -> Result<f64, String> {
+    let x: f64 = s.trim().parse().map_err(|_| format!("`{s}` is not a number"))?;
+    if x.is_finite() { Ok(x) } else { Err(format!("`{s}` is not finite")) }
+}
+
+fn parse_length(s: &str) -> Result<f64, String> {
+    let x = parse_number(s)?;
+    if x > 0.0 && x <= sweep::MAX_OUTAGE_S {
+        Ok(x)
+    } else {
+        Err(format!("{x} s is outside (0, {}] s", sweep::MAX_OUTAGE_S))
+    }
+}
+
+fn parse_step(s: &str) -> Result<f64, String> {
+    let x = parse_number(s)?;
+    if (sweep::MIN_STEP_S..=sweep::MAX_WARMUP_S).contains(&x) {
+        Ok(x)
+    } else {
+        Err(format!(
+            "{s} s is outside [{}, {}] s (a step below 1 ms would mean millions of outages)",
+            sweep::MIN_STEP_S,
+            sweep::MAX_WARMUP_S
+        ))
+    }
+}
+
+fn parse_warm_up(s: &str) -> Result<f64, String> {
+    let x = parse_number(s)?;
+    if (0.0..=sweep::MAX_WARMUP_S).contains(&x) {
+        Ok(x)
+    } else {
+        Err(format!("{x} s is outside [0, {}] s", sweep::MAX_WARMUP_S))
+    }
+}
+
+fn parse_sow(s: &str) -> Result<f64, String> {
+    let x = parse_number(s)?;
+    if (0.0..604_800.0).contains(&x) { Ok(x) } else { Err(format!("{x} s is outside [0, 604800) s of week")) }
+}
+
+fn parse_variant(s: &str) -> Result<Variant, String> {
+    Variant::parse(s).ok_or_else(|| {
+        let all: Vec<&str> = Variant::ALL.iter().map(|v| v.slug()).collect();
+        format!("unknown variant `{s}` (one of {})", all.join(", "))
+    })
+}
+
+fn parse_states(s: &str) -> Result<u32, String> {
+    match s.trim() {
+        "9" => Ok(9),
+        "15" => Ok(15),
+        "18" => Ok(18),
+        _ => Err(format!("`{s}` is not 9, 15 or 18")),
+    }
+}
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let result = match args.first().map(String::as_str) {
-        None => gins::paper::main_job().map(|s| print!("{s}")),
-        Some("run") => cmd_run(&args[1..]),
-        Some("compare") => cmd_compare(&args[1..]),
-        Some("sweep") => cmd_sweep(&args[1..]),
-        Some("budget") => {
-            print!("{}", ins_sim::budget_report(&ins_sim::BudgetSpec::siimu01_paper(), &[10.0, 30.0]));
+    let cli = Cli::parse();
+    let result = match cli.command.unwrap_or(Command::Paper(PaperArgs { no_progress: false })) {
+        Command::Paper(a) => cmd_paper(&a),
+        Command::Run(a) => cmd_run(&a),
+        Command::Compare(a) => cmd_compare(&a),
+        Command::Sweep(a) => cmd_sweep(&a),
+        Command::Budget(a) => {
+            print!("{}", ins_sim::budget_report(&ins_sim::BudgetSpec::siimu01_paper(), &a.at));
             Ok(())
         }
-        Some("help" | "--help" | "-h") => {
-            println!("{USAGE}");
-            Ok(())
-        }
-        Some(other) => Err(format!("unknown command `{other}`\n\n{USAGE}")),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -54,35 +241,56 @@ fn main() -> ExitCode {
     }
 }
 
-/// `--key value` options after the positional arguments.
-fn option<'a>(args: &'a [String], key: &str) -> Result<Option<&'a str>, String> {
-    match args.iter().position(|a| a == key) {
-        Some(i) => args.get(i + 1).map(|s| Some(s.as_str())).ok_or_else(|| format!("`{key}` needs a value")),
-        None => Ok(None),
+/// A usage error found after parsing (options that cannot go together): clap's message, exit status 2.
+fn usage_error(subcommand: &str, msg: impl std::fmt::Display) -> ! {
+    let mut cmd = Cli::command();
+    let sub = cmd.find_subcommand_mut(subcommand).map(|c| c.clone()).unwrap_or(cmd);
+    sub.bin_name(format!("gins {subcommand}")).error(clap::error::ErrorKind::ValueValidation, msg).exit()
+}
+
+/// A progress bar on stderr, hidden unless stderr is a terminal (and not switched off).
+fn progress_bar(what: &str, enabled: bool) -> ProgressBar {
+    let target = if enabled && std::io::stderr().is_terminal() {
+        ProgressDrawTarget::stderr()
+    } else {
+        ProgressDrawTarget::hidden()
+    };
+    let bar = ProgressBar::with_draw_target(None, target);
+    let style = ProgressStyle::with_template("{msg} [{elapsed_precise}] {wide_bar} {pos}/{len} (eta {eta})")
+        .unwrap_or_else(|_| ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar.set_message(what.to_string());
+    bar
+}
+
+/// The paper job's progress on a bar.
+struct BarProgress(ProgressBar);
+
+impl gins::paper::Progress for BarProgress {
+    fn add_total(&self, units: u64) {
+        self.0.inc_length(units);
+    }
+    fn advance(&self, units: u64) {
+        self.0.inc(units);
     }
 }
 
-fn check_options(args: &[String], known: &[&str], flags: &[&str]) -> Result<(), String> {
-    let mut i = 0;
-    while i < args.len() {
-        let a = &args[i];
-        if flags.contains(&a.as_str()) {
-            i += 1;
-        } else if known.contains(&a.as_str()) {
-            i += 2;
-        } else {
-            return Err(format!("unknown option `{a}`\n\n{USAGE}"));
-        }
-    }
+fn cmd_paper(a: &PaperArgs) -> Result<(), String> {
+    let bar = BarProgress(progress_bar("paper tables (outages)", !a.no_progress));
+    let report = gins::paper::main_job_with_progress(&bar);
+    bar.0.finish_and_clear();
+    print!("{}", report?);
     Ok(())
 }
 
-fn load_config(args: &[String], all_inputs: bool) -> Result<(LoadedRun, &[String]), String> {
-    let path = args.first().ok_or_else(|| format!("missing CONFIG\n\n{USAGE}"))?;
-    let cfg = RunConfig::from_file(Path::new(path)).map_err(|e| e.to_string())?;
+fn read_config(path: &Path) -> Result<RunConfig, String> {
+    RunConfig::from_file(path).map_err(|e| e.to_string())
+}
+
+fn load_run(cfg: &RunConfig, all_inputs: bool) -> Result<LoadedRun, String> {
     let t = Instant::now();
-    let what = if all_inputs { load::LoadOptions::all() } else { load::LoadOptions::for_config(&cfg) };
-    let run = load::load(&cfg, what).map_err(|e| e.to_string())?;
+    let what = if all_inputs { load::LoadOptions::all() } else { load::LoadOptions::for_config(cfg) };
+    let run = load::load(cfg, what).map_err(|e| e.to_string())?;
     eprintln!(
         "read {} IMU samples, {} fixes, {} carrier epochs, {} wheel speeds, {} reference epochs in {:.2} s",
         run.recording.imu.len(),
@@ -95,7 +303,7 @@ fn load_config(args: &[String], all_inputs: bool) -> Result<(LoadedRun, &[String
     for (t, len) in &run.imu_gaps {
         eprintln!("IMU gap of {len:.3} s at {t}");
     }
-    Ok((run, &args[1..]))
+    Ok(run)
 }
 
 fn print_comparison(c: &report::Comparison) {
@@ -123,10 +331,10 @@ fn print_comparison(c: &report::Comparison) {
     }
 }
 
-fn cmd_run(args: &[String]) -> Result<(), String> {
-    let (run, rest) = load_config(args, false)?;
-    check_options(rest, &["--out"], &[])?;
-    let out_path = option(rest, "--out")?.map(PathBuf::from).unwrap_or(run.config.output.solution.clone());
+fn cmd_run(a: &RunArgs) -> Result<(), String> {
+    let cfg = read_config(&a.config)?;
+    let run = load_run(&cfg, false)?;
+    let out_path = a.out.clone().unwrap_or(run.config.output.solution.clone());
     let t = Instant::now();
     let nav = Navigator::new(run.nav.clone()).map_err(|e| e.to_string())?;
     let out = report::run_full(&run.recording, nav, &run.policy).map_err(|e| e.to_string())?;
@@ -137,7 +345,7 @@ fn cmd_run(args: &[String]) -> Result<(), String> {
         dt,
         run.recording.imu.len() as f64 / dt / 1e6
     );
-    if let Some(dir) = out_path.parent() {
+    if let Some(dir) = out_path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
     gins::io::solution::write_solution(&out_path, &out.rows).map_err(|e| e.to_string())?;
@@ -152,6 +360,20 @@ fn cmd_run(args: &[String]) -> Result<(), String> {
         (Some(m), None) => println!("first motion {m}; steady state not reached"),
         _ => println!("no motion seen"),
     }
+    let c = &out.counters;
+    if out.full_from.is_none() {
+        return Err(format!(
+            "the navigator never reached its full state set ({} epochs written to {}): no trustworthy solution",
+            out.rows.len(),
+            out_path.display()
+        ));
+    }
+    if c.position_rejected > c.position_updates {
+        return Err(format!(
+            "the navigator rejected {} GNSS fixes and used only {}: check the fix sigmas, lever arm and time offsets",
+            c.position_rejected, c.position_updates
+        ));
+    }
     let from = out.steady_from(tol, run.nav.track_min_speed_mps).unwrap_or_default();
     println!("compared from {from} (steady state)");
     if let Some(c) = report::compare(&out.rows, &run.nav.antenna_lever_b_m, &run.recording, from) {
@@ -163,10 +385,10 @@ fn cmd_run(args: &[String]) -> Result<(), String> {
     Ok(())
 }
 
-fn cmd_compare(args: &[String]) -> Result<(), String> {
-    let (run, rest) = load_config(args, false)?;
-    check_options(rest, &["--solution"], &[])?;
-    let path = option(rest, "--solution")?.map(PathBuf::from).unwrap_or(run.config.output.solution.clone());
+fn cmd_compare(a: &CompareArgs) -> Result<(), String> {
+    let cfg = read_config(&a.config)?;
+    let run = load_run(&cfg, false)?;
+    let path = a.solution.clone().unwrap_or(run.config.output.solution.clone());
     let rows = gins::io::solution::read_solution(&path).map_err(|e| e.to_string())?;
     let from = rows
         .iter()
@@ -179,96 +401,138 @@ fn cmd_compare(args: &[String]) -> Result<(), String> {
     Ok(())
 }
 
-fn cmd_sweep(args: &[String]) -> Result<(), String> {
-    let (run, rest) = load_config(args, true)?;
-    check_options(
-        rest,
-        &["--variants", "--states", "--length", "--step", "--out"],
-        &["--drift", "--drift-velocity", "--drift-carrier"],
-    )?;
-    let variants: Vec<Variant> = match option(rest, "--variants")? {
-        Some(list) => list
-            .split(',')
-            .map(|v| Variant::parse(v).ok_or_else(|| format!("--variants: unknown variant `{v}`")))
-            .collect::<Result<_, _>>()?,
-        None => Variant::ALL.iter().copied().filter(|v| v.available(&run.recording)).collect(),
+/// The values in their first order, each once.
+fn unique<T: PartialEq + Copy>(v: &[T]) -> Vec<T> {
+    let mut out: Vec<T> = Vec::with_capacity(v.len());
+    for &x in v {
+        if !out.contains(&x) {
+            out.push(x);
+        }
+    }
+    out
+}
+
+fn cmd_sweep(a: &SweepArgs) -> Result<(), String> {
+    // Everything the options alone decide is checked before the configuration is read.
+    let mut cfg = SweepConfig { outage_s: a.length, step_s: a.step, warmup_s: a.warm_up, ..SweepConfig::default() };
+    let kind = match a.drift {
+        None => ErrorKind::EndError,
+        Some(d) => {
+            cfg.drift_reference = match d {
+                DriftArg::Positions => DriftReference::Position,
+                DriftArg::Velocity => DriftReference::Velocity,
+                DriftArg::Carrier => DriftReference::CarrierPhase,
+            };
+            ErrorKind::Drift
+        }
     };
-    let states: Vec<u32> = match option(rest, "--states")? {
-        Some(s) => s
-            .split(',')
-            .map(|x| x.trim().parse::<u32>().map_err(|_| format!("--states: `{x}`")))
-            .collect::<Result<_, _>>()?,
-        None => vec![15, 18],
-    };
-    let mut cfg = SweepConfig::default();
-    if let Some(l) = option(rest, "--length")? {
-        cfg.outage_s = l.parse().map_err(|_| format!("--length: `{l}` is not a number of seconds"))?;
+    if let Err(e) = cfg.validate() {
+        usage_error("sweep", e);
     }
-    if let Some(s) = option(rest, "--step")? {
-        cfg.step_s = s.parse().map_err(|_| format!("--step: `{s}` is not a number of seconds"))?;
-    }
-    if !(cfg.outage_s > 0.0 && cfg.step_s > 0.0) {
-        return Err("--length and --step must be positive".into());
-    }
-    let has = |f: &str| rest.iter().any(|a| a == f);
-    if has("--drift-velocity") {
-        cfg.drift_reference = sweep::DriftReference::Velocity;
-    }
-    if has("--drift-carrier") {
-        cfg.drift_reference = sweep::DriftReference::CarrierPhase;
-    }
-    let kind = if has("--drift") || has("--drift-velocity") || has("--drift-carrier") {
-        ErrorKind::Drift
+    let states = unique(&a.states);
+    let requested = unique(&a.variants);
+
+    let run_cfg = read_config(&a.config)?;
+    let run = load_run(&run_cfg, true)?;
+    let rec = &run.recording;
+    let variants: Vec<Variant> = if requested.is_empty() {
+        Variant::ALL.iter().copied().filter(|v| v.available(rec)).collect()
     } else {
-        ErrorKind::EndError
+        if let Some(v) = requested.iter().find(|v| !v.available(rec)) {
+            return Err(format!(
+                "variant {} needs {} but {} has none",
+                v.slug(),
+                if v.satellites() > 0 {
+                    "carrier-phase observations (inputs.raw_obs)"
+                } else {
+                    "wheel speeds (inputs.wheel_speed)"
+                },
+                a.config.display()
+            ));
+        }
+        requested
     };
-    let out_dir = option(rest, "--out")?.map(PathBuf::from).unwrap_or_else(|| {
+    let t0 = rec.sweep_t0().ok_or("no IMU samples, or no GNSS fix after the IMU starts: no T0 for the sweep")?;
+    if let Some(sow) = a.first_outage {
+        let week = u32::try_from(t0.week()).map_err(|_| format!("T0 {t0} has no GPS week"))?;
+        cfg.first_outage =
+            Some(ins_core::GpsTime::from_week_sow(week, sow).map_err(|e| format!("--first-outage: {e}"))?);
+    }
+    let out_dir = a.out.clone().unwrap_or_else(|| {
         run.config
             .output
             .solution
             .parent()
             .map(Path::to_path_buf)
             .unwrap_or_default()
-            .join(format!("sweep-{}", run.recording.name))
+            .join(format!("sweep-{}", rec.name))
     });
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
-    let t0 = run.recording.sweep_t0().ok_or("no IMU samples, or no GNSS fix after the IMU starts")?;
+
+    let bar = progress_bar("sweep (outage windows)", !a.no_progress);
     let mut named = Vec::new();
     let t = Instant::now();
-    for n in states {
+    for &n in &states {
         let mut nav_cfg = run.nav.clone();
         nav_cfg.state_set = match n {
             9 => ins_kf::StateSet::Nav9,
             15 => ins_kf::StateSet::Bias15,
-            18 => ins_kf::StateSet::ZColumn18,
-            _ => return Err(format!("--states: {n} is not 9, 15 or 18")),
+            _ => ins_kf::StateSet::ZColumn18,
         };
         let nav = Navigator::new(nav_cfg).map_err(|e| e.to_string())?;
-        let res = sweep::sweep_with_policy(&run.recording, nav, t0, &variants, &cfg, &run.policy)
-            .map_err(|e| e.to_string())?;
+        let mut last = 0;
+        let mut on_progress = |p: sweep::SweepProgress| {
+            if bar.length().is_none() {
+                bar.set_length((p.total * states.len()) as u64);
+            }
+            bar.inc((p.done - last) as u64);
+            last = p.done;
+        };
+        let res = sweep::sweep_with_progress(rec, nav, t0, &variants, &cfg, &run.policy, &mut on_progress);
+        let res = res.inspect_err(|_| bar.finish_and_clear()).map_err(|e| format!("{}: {e}", a.config.display()))?;
         for r in res {
             let name = format!("{} states, {}", n, r.variant.label());
             let stem = format!("{}_{}", n, r.variant.slug());
-            std::fs::write(out_dir.join(format!("{stem}.csv")), sweep::outages_csv(&r)).map_err(|e| e.to_string())?;
-            for (axis, svg) in sweep::plots(&run.recording.name, &r, kind) {
-                std::fs::write(out_dir.join(format!("{stem}_{axis}.svg")), svg).map_err(|e| e.to_string())?;
+            let path = out_dir.join(format!("{stem}.csv"));
+            std::fs::write(&path, sweep::outages_csv(&r)).map_err(|e| format!("{}: {e}", path.display()))?;
+            for (axis, svg) in sweep::plots(&rec.name, &r, kind) {
+                let path = out_dir.join(format!("{stem}_{axis}.svg"));
+                std::fs::write(&path, svg).map_err(|e| format!("{}: {e}", path.display()))?;
             }
             named.push((name, r));
         }
     }
+    bar.finish_and_clear();
     let dt = t.elapsed().as_secs_f64();
     let outages: usize = named.iter().map(|(_, r)| r.outages.len() + r.skipped).sum();
+    let first = match cfg.first_outage {
+        Some(f) => format!("from {:.3} s of week", f.sow_s()),
+        None => format!("from T0 + {} s", cfg.warmup_s),
+    };
     let md = sweep::summary_markdown(
-        &format!("{}: {} s outages every {} s (T0 = {t0})", run.recording.name, cfg.outage_s, cfg.step_s),
+        &format!("{}: {} s outages every {} s {first} (T0 = {t0})", rec.name, cfg.outage_s, cfg.step_s),
         &named,
         kind,
     );
-    std::fs::write(out_dir.join("summary.md"), &md).map_err(|e| e.to_string())?;
-    std::fs::write(out_dir.join("summary.json"), sweep::summary_json(&named, kind)).map_err(|e| e.to_string())?;
+    let path = out_dir.join("summary.md");
+    std::fs::write(&path, &md).map_err(|e| format!("{}: {e}", path.display()))?;
+    let path = out_dir.join("summary.json");
+    std::fs::write(&path, sweep::summary_json(&named, kind)).map_err(|e| format!("{}: {e}", path.display()))?;
     print!("{md}");
     println!(
         "\n{outages} outages in {dt:.2} s; per-outage CSV, summary.md, summary.json and SVG plots in {}",
         out_dir.display()
     );
+    let empty: Vec<String> = named
+        .iter()
+        .filter(|(_, r)| r.outages.is_empty())
+        .map(|(name, r)| {
+            let err = r.first_error.as_deref().map(|e| format!("; first navigator error: {e}")).unwrap_or_default();
+            format!("{name}: no outage used of {} ({}{err})", r.skipped, r.skip_reasons.describe())
+        })
+        .collect();
+    if !empty.is_empty() {
+        return Err(format!("no result for every variant:\n  {}", empty.join("\n  ")));
+    }
     Ok(())
 }

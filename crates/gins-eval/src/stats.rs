@@ -1,4 +1,4 @@
-//! Summary statistics of outage sweeps and solution comparisons (`../shared/bench/SWEEP-PROTOCOL.md`).
+//! Summary statistics of outage sweeps (`docs/sweep-protocol.md` in the repository) and solution comparisons.
 
 /// One outage of a sweep: end error, drift and the navigator's own sigma, all north/east/up in metres.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -16,8 +16,9 @@ pub struct OutageResult {
     pub drift_sigma_neu_m: [f64; 3],
 }
 
-/// The protocol's summary row for one data set and variant.
-#[derive(Clone, Debug, PartialEq, Default)]
+/// The protocol's summary row for one data set and variant. Without outages (`count == 0`) there is no
+/// figure: every length and share is NaN, never a zero that reads as a perfect result.
+#[derive(Clone, Debug, PartialEq)]
 pub struct SweepSummary {
     /// Outages used.
     pub count: usize,
@@ -51,7 +52,15 @@ impl SweepSummary {
     pub fn from_outages(outages: &[OutageResult], skipped: usize, kind: ErrorKind) -> Self {
         let n = outages.len();
         if n == 0 {
-            return Self { skipped, ..Self::default() };
+            return Self {
+                count: 0,
+                skipped,
+                rms_neu_m: [f64::NAN; 3],
+                rms_horizontal_m: f64::NAN,
+                p95_horizontal_m: f64::NAN,
+                max_horizontal_m: f64::NAN,
+                within_sigma: [f64::NAN; 3],
+            };
         }
         let pick = |o: &OutageResult| match kind {
             ErrorKind::EndError => (o.end_error_neu_m, o.sigma_neu_m),
@@ -146,8 +155,11 @@ mod tests {
     }
 
     #[test]
-    fn empty_sweep_is_all_zero_counts() {
+    fn empty_sweep_has_no_figures() {
         let s = SweepSummary::from_outages(&[], 7, ErrorKind::Drift);
         assert_eq!((s.count, s.skipped), (0, 7));
+        // No outage, no figure: a 0.000 would read as a perfect navigator.
+        assert!(s.rms_neu_m.iter().chain(&s.within_sigma).all(|x| x.is_nan()));
+        assert!(s.rms_horizontal_m.is_nan() && s.p95_horizontal_m.is_nan() && s.max_horizontal_m.is_nan());
     }
 }

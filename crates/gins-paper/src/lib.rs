@@ -11,7 +11,7 @@
 //!
 //! Definitions used throughout:
 //! - *End error*: the protocol's `p_nav(t_k + 10 s) - p_ref(t_k + 10 s)`, north/east/up
-//!   (`../shared/bench/SWEEP-PROTOCOL.md`); T0 is the first fix (a whole second), first outage at T0 + 120 s,
+//!   (`docs/sweep-protocol.md` in the repository); T0 is the first fix (a whole second), first outage at T0 + 120 s,
 //!   one outage per second, only outages that start with the full state set in.
 //! - *HptoP* (the paper's "horizontal error peak to peak", not defined there): `max - min` over a run's
 //!   outages of the horizontal end-error magnitude `sqrt(eN^2 + eE^2)`. The other reading, the larger of the
@@ -21,6 +21,10 @@
 //!   3.712 likewise), so the mean of the runs is printed too.
 //! - *TTSS*: [`gins_eval::report::RunOutput::ttss_s`], the paper's: from first motion to the first of 10
 //!   consecutive epochs with the INS heading within 2 deg of the GNSS track (speeds >= 3 m/s).
+//!
+//! The job takes a while (tens of seconds on two cores); [`run_with_progress`] reports how far it is
+//! through a [`Progress`] (the `gins` command draws a progress bar from it). The library itself never
+//! writes to a terminal.
 
 #![deny(missing_docs)]
 
@@ -49,6 +53,22 @@ const TTSS_TOLERANCE_RAD: f64 = 2.0 * std::f64::consts::PI / 180.0;
 const STANDARD_GRAVITY_MPS2: f64 = 9.806_65;
 /// Slowest speed at which the GNSS track counts for TTSS, m/s.
 const TTSS_MIN_SPEED_MPS: f64 = 3.0;
+
+/// Progress of the main job, in work units: one unit is one outage of one variant (`L` seconds of
+/// navigation), a full run counts as its length over `L`. Called from any of the job's threads; the
+/// methods have no-op defaults and `()` reports nothing.
+pub trait Progress: Sync {
+    /// `units` more work is known (called once, before any is done, with the whole job).
+    fn add_total(&self, units: u64) {
+        let _ = units;
+    }
+    /// `units` of work are done.
+    fn advance(&self, units: u64) {
+        let _ = units;
+    }
+}
+
+impl Progress for () {}
 
 /// One drive of the job: dynamics, seed, the initial heading error of the pull-in alignments.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -202,16 +222,37 @@ fn navigator(cfg: NavConfig) -> Result<Navigator, String> {
     Navigator::new(cfg).map_err(|e| e.to_string())
 }
 
-/// Sweep `variants` with a state set.
+/// Sweep `variants` with a state set (each window done advances `progress` by one unit per variant).
 fn sweep_with(
     rec: &Recording,
     base: &NavConfig,
     set: StateSet,
     variants: &[Variant],
     cfg: &SweepConfig,
+    progress: &dyn Progress,
 ) -> Result<Vec<sweep::VariantResult>, String> {
     let nav = navigator(NavConfig { state_set: set, ..base.clone() })?;
-    sweep::sweep(rec, nav, t0(rec)?, variants, cfg).map_err(|e| format!("{}: sweep: {e}", rec.name))
+    let mut last = 0;
+    let mut on_progress = |p: sweep::SweepProgress| {
+        progress.advance(((p.done - last) * variants.len()) as u64);
+        last = p.done;
+    };
+    sweep::sweep_with_progress(rec, nav, t0(rec)?, variants, cfg, &Policy::gnss_only(), &mut on_progress)
+        .map_err(|e| format!("{}: sweep: {e}", rec.name))
+}
+
+/// The work units of one drive's evaluation (see [`Progress`]): the outages of its two sweeps (1 and
+/// [`TABLE9_VARIANTS`] variants) and its full runs.
+fn work_units(rec: &Recording, spec: &DriveSpec, cfg: &PaperConfig) -> Result<(u64, u64), String> {
+    let end = rec.imu.last().map(|s| s.t_end).ok_or_else(|| format!("{}: no IMU samples", rec.name))?;
+    let windows = sweep::outage_starts(t0(rec)?, end, &cfg.sweep).map_err(|e| format!("{}: {e}", rec.name))?.len();
+    let start = rec.imu.first().map(|s| s.t_start()).unwrap_or(end);
+    let full_run = (end.seconds_since(start) / cfg.sweep.outage_s).ceil() as u64;
+    // Attitude, the fast path, Table 11's pair and a pair per other pull-in error (as `evaluate` runs them).
+    let sign = spec.heading_error_rad.signum();
+    let others = cfg.pull_in_errors_rad.iter().filter(|&&e| sign * e != spec.heading_error_rad).count() as u64;
+    let runs = 4 + 2 * others;
+    Ok((windows as u64 * (1 + TABLE9_VARIANTS.len() as u64) + runs * full_run, full_run))
 }
 
 /// TTSS of one full-GNSS run with an alignment procedure and heading initialisation (15 states, as the
@@ -237,14 +278,38 @@ fn attitude(rec: &Recording, base: &NavConfig, warmup_s: f64) -> Result<Option<A
     Ok(report::compare(&out.rows, &base.antenna_lever_b_m, rec, from).and_then(|c| c.attitude))
 }
 
-/// Run every test of the paper on one simulated drive.
-pub fn evaluate(drive: &SimulatedDrive, spec: &DriveSpec, cfg: &PaperConfig) -> Result<DriveResult, String> {
+/// The recording of a simulated drive, named after its run.
+fn drive_recording(drive: &SimulatedDrive, spec: &DriveSpec) -> Recording {
     let mut rec = crate::sim::recording(drive);
     rec.name = spec.label.to_string();
+    rec
+}
+
+/// Run every test of the paper on one simulated drive.
+pub fn evaluate(drive: &SimulatedDrive, spec: &DriveSpec, cfg: &PaperConfig) -> Result<DriveResult, String> {
+    evaluate_with_progress(drive, spec, cfg, &())
+}
+
+/// [`evaluate`], reporting the work done to `progress` (it does not add the total: [`run_with_progress`]
+/// does, for all drives at once).
+pub fn evaluate_with_progress(
+    drive: &SimulatedDrive,
+    spec: &DriveSpec,
+    cfg: &PaperConfig,
+    progress: &dyn Progress,
+) -> Result<DriveResult, String> {
+    let rec = drive_recording(drive, spec);
+    let (_, full_run) = work_units(&rec, spec, cfg)?;
     let base = crate::sim::nav_config(drive);
-    let sv0_15 = sweep_with(&rec, &base, StateSet::Bias15, &[Variant::Sv0], &cfg.sweep)?.remove(0);
-    let states18 = sweep_with(&rec, &base, StateSet::ZColumn18, &TABLE9_VARIANTS, &cfg.sweep)?;
+    let sv0_15 = sweep_with(&rec, &base, StateSet::Bias15, &[Variant::Sv0], &cfg.sweep, progress)?.remove(0);
+    let states18 = sweep_with(&rec, &base, StateSet::ZColumn18, &TABLE9_VARIANTS, &cfg.sweep, progress)?;
     let attitude = attitude(&rec, &base, cfg.sweep.warmup_s)?;
+    progress.advance(full_run);
+    let ttss_with = |alignment, heading| {
+        let t = ttss_with(&rec, &base, alignment, heading);
+        progress.advance(full_run);
+        t
+    };
     let t_first = rec.fixes.first().map(|f| f.time).ok_or("no fixes")?;
     // Both alignments from the same wrong heading, given at the first fix.
     let pull_in = |error_rad: f64| -> Result<PullIn, String> {
@@ -253,17 +318,13 @@ pub fn evaluate(drive: &SimulatedDrive, spec: &DriveSpec, cfg: &PaperConfig) -> 
             sigma_rad: cfg.heading_sigma_rad,
         };
         Ok(PullIn {
-            all_states_s: ttss_with(&rec, &base, AlignmentMode::AllStates, given)?,
-            nine_first_s: ttss_with(&rec, &base, AlignmentMode::NineFirst, given)?,
+            all_states_s: ttss_with(AlignmentMode::AllStates, given)?,
+            nine_first_s: ttss_with(AlignmentMode::NineFirst, given)?,
         })
     };
     let table11 = pull_in(spec.heading_error_rad)?;
     let PullIn { all_states_s, nine_first_s } = table11;
-    let ttss = Ttss {
-        all_states_s,
-        nine_first_s,
-        fast_path_s: ttss_with(&rec, &base, AlignmentMode::NineFirst, base.heading)?,
-    };
+    let ttss = Ttss { all_states_s, nine_first_s, fast_path_s: ttss_with(AlignmentMode::NineFirst, base.heading)? };
     let sign = spec.heading_error_rad.signum();
     let pull_in = cfg
         .pull_in_errors_rad
@@ -286,8 +347,19 @@ pub fn evaluate(drive: &SimulatedDrive, spec: &DriveSpec, cfg: &PaperConfig) -> 
 
 /// Simulate and evaluate every drive (in parallel; the result is in the drives' order and deterministic).
 pub fn run(cfg: &PaperConfig) -> Result<Vec<DriveResult>, String> {
+    run_with_progress(cfg, &())
+}
+
+/// [`run`], reporting progress: the whole job's work units once the drives are simulated, then the work
+/// done as it is done.
+pub fn run_with_progress(cfg: &PaperConfig, progress: &dyn Progress) -> Result<Vec<DriveResult>, String> {
     let drives = simulate(cfg)?;
-    drives.par_iter().zip(cfg.drives.par_iter()).map(|(d, s)| evaluate(d, s, cfg)).collect()
+    let mut total = 0;
+    for (d, s) in drives.iter().zip(&cfg.drives) {
+        total += work_units(&drive_recording(d, s), s, cfg)?.0;
+    }
+    progress.add_total(total);
+    drives.par_iter().zip(cfg.drives.par_iter()).map(|(d, s)| evaluate_with_progress(d, s, cfg, progress)).collect()
 }
 
 /// One table row of outage statistics.
@@ -716,7 +788,7 @@ pub fn report(results: &[DriveResult], cfg: &PaperConfig) -> String {
     let mut s = format!(
         "# The paper's Tables 7-11 on simulated drives\n\n{} drives (ins-sim SiIMU01 preset, RTK fixes 1 Hz, carrier \
          phase, wheel), MD {:.0} s, LD {:.0} s, seeds {:?}; 10-s outages every {:.0} s from T0 + {:.0} s \
-         (../shared/bench/SWEEP-PROTOCOL.md); HptoP = max - min of the horizontal end-error magnitude, N/E p-p = the larger of the north and east \
+         (docs/sweep-protocol.md); HptoP = max - min of the horizontal end-error magnitude, N/E p-p = the larger of the north and east \
          signed errors' max - min.\n\n",
         results.len(),
         cfg.md_duration_s,
@@ -736,9 +808,14 @@ pub fn report(results: &[DriveResult], cfg: &PaperConfig) -> String {
 
 /// Run everything and return the report text.
 pub fn main_job() -> Result<String, String> {
+    main_job_with_progress(&())
+}
+
+/// [`main_job`], reporting progress.
+pub fn main_job_with_progress(progress: &dyn Progress) -> Result<String, String> {
     let cfg = PaperConfig::default();
     let t = std::time::Instant::now();
-    let results = run(&cfg)?;
+    let results = run_with_progress(&cfg, progress)?;
     // The time goes to stderr: the report itself is deterministic.
     eprintln!("gins: the paper's tables computed in {:.1} s", t.elapsed().as_secs_f64());
     Ok(report(&results, &cfg))

@@ -1,0 +1,229 @@
+//! The `gins` command as a user meets it: help and version, exit statuses (2 for usage errors, found before
+//! any file is read; 1 for failures, with the reason), on small synthetic KF-GINS recordings written to a
+//! temporary directory.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn gins(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gins")).args(args).env_remove("GINS_DATA").output().expect("gins runs")
+}
+
+fn text(o: &Output) -> (String, String) {
+    (String::from_utf8_lossy(&o.stdout).into_owned(), String::from_utf8_lossy(&o.stderr).into_owned())
+}
+
+/// A fresh temporary directory for one test.
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("gins-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A stationary recording of `duration_s` in KF-GINS text (IMU at 100 Hz, fixes and reference at 1 Hz,
+/// GPS week 2200 from 1000 s of week) and a run configuration for it; returns the configuration's path.
+fn stationary_recording(dir: &Path, duration_s: u32) -> PathBuf {
+    let (lat, lon, h) = (30.5, 114.3, 20.0);
+    let mut imu = String::new();
+    for k in 1..=duration_s * 100 {
+        // At rest in FRD: the specific force points up, -g along z, over 10 ms.
+        imu.push_str(&format!("{:.2} 0 0 0 0 0 {:.6}\n", 1000.0 + k as f64 * 0.01, -9.7936 * 0.01));
+    }
+    let mut gnss = String::new();
+    let mut nav = String::new();
+    for s in 0..=duration_s {
+        let t = 1000 + s;
+        gnss.push_str(&format!("{t}.000 {lat} {lon} {h} 0.02 0.02 0.04\n"));
+        nav.push_str(&format!("2200 {t}.000 {lat} {lon} {h} 0 0 0 0 0 0\n"));
+    }
+    std::fs::write(dir.join("imu.txt"), imu).unwrap();
+    std::fs::write(dir.join("gnss.txt"), gnss).unwrap();
+    std::fs::write(dir.join("truth.nav"), nav).unwrap();
+    let config = dir.join("run.toml");
+    std::fs::write(&config, config_text("imu.txt")).unwrap();
+    config
+}
+
+/// A complete run configuration (as in gins-eval's config example) reading `imu` and the files above.
+fn config_text(imu: &str) -> String {
+    format!(
+        r#"
+name = "still"
+[inputs]
+gps_week = 2200
+imu = {{ path = "{imu}", format = "kf-gins" }}
+gnss = {{ path = "gnss.txt", format = "kf-gins", heights = "ellipsoid" }}
+reference = {{ path = "truth.nav", format = "kf-gins-nav", heights = "ellipsoid" }}
+[imu]
+sensor_to_body = {{ roll_deg = 0.0, pitch_deg = 0.0, yaw_deg = 0.0 }}
+[imu.noise]
+gyro_arw_deg_per_sqrt_h = 0.2
+accel_vrw_mps_per_sqrt_h = 0.1
+gyro_bias_instability_deg_per_h = 1.0
+gyro_bias_tau_s = 3600.0
+accel_bias_instability_mg = 0.1
+accel_bias_tau_s = 3600.0
+initial_gyro_bias_sigma_deg_per_h = 10.0
+initial_accel_bias_sigma_mg = 1.0
+[gnss]
+antenna_lever_arm_m = [0.0, 0.0, 0.0]
+[filter]
+states = 15
+[measurements]
+position = true
+[alignment]
+mode = "gnss-velocity-heading"
+[output]
+solution = "out/solution.csv"
+"#
+    )
+}
+
+#[test]
+fn every_subcommand_has_help_naming_its_options() {
+    for (sub, options) in [
+        ("run", &["--out"][..]),
+        ("compare", &["--solution"]),
+        ("sweep", &["--variants", "--states", "--length", "--step", "--warm-up", "--first-outage", "--drift", "--out"]),
+        ("budget", &["--at"]),
+        ("paper", &["--no-progress"]),
+    ] {
+        let o = gins(&[sub, "--help"]);
+        let (out, err) = text(&o);
+        assert_eq!(o.status.code(), Some(0), "gins {sub} --help: {err}");
+        assert!(out.contains(&format!("gins {sub}")), "gins {sub} --help:\n{out}");
+        for opt in options {
+            assert!(out.contains(opt), "gins {sub} --help does not name {opt}:\n{out}");
+        }
+    }
+    // The top-level help lists the subcommands.
+    let (out, _) = text(&gins(&["--help"]));
+    for sub in ["run", "compare", "sweep", "budget", "paper"] {
+        assert!(out.contains(sub), "{out}");
+    }
+}
+
+#[test]
+fn version_is_the_package_version() {
+    let o = gins(&["--version"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert_eq!(text(&o).0.trim(), format!("gins {}", env!("CARGO_PKG_VERSION")));
+}
+
+#[test]
+fn unknown_options_and_repeated_options_are_usage_errors() {
+    for args in [
+        &["--bogus"][..],
+        &["run", "x.toml", "--bogus"],
+        &["sweep", "x.toml", "--drift-velocity"],
+        &["budget", "--at"],
+        &["run", "x.toml", "--out", "a.csv", "--out", "b.csv"],
+        &["sweep", "x.toml", "--out", "a", "--out", "b"],
+        &["frobnicate"],
+    ] {
+        let o = gins(args);
+        assert_eq!(o.status.code(), Some(2), "gins {args:?}: {}", text(&o).1);
+    }
+}
+
+#[test]
+fn conflicting_drift_references_are_refused() {
+    for args in [
+        &["sweep", "x.toml", "--drift", "positions", "--drift", "velocity"][..],
+        &["sweep", "x.toml", "--drift", "--drift-velocity"],
+        &["sweep", "x.toml", "--drift", "nonsense"],
+        &["sweep", "x.toml", "--warm-up", "60", "--first-outage", "1200"],
+    ] {
+        let o = gins(args);
+        assert_eq!(o.status.code(), Some(2), "gins {args:?}: {}", text(&o).1);
+    }
+}
+
+#[test]
+fn bad_sweep_settings_exit_2_before_any_file_is_read() {
+    // The configuration does not exist: a usage error must be found without opening it.
+    let missing = temp_dir("missing").join("no-such-config.toml");
+    let m = missing.to_str().unwrap();
+    for (args, option) in [
+        (vec!["--step", "1e-10"], "--step"),
+        (vec!["--step", "0"], "--step"),
+        (vec!["--step", "nan"], "--step"),
+        (vec!["--length", "0"], "--length"),
+        (vec!["--length", "3600.5"], "--length"),
+        (vec!["--warm-up", "-1"], "--warm-up"),
+        (vec!["--first-outage", "604800"], "--first-outage"),
+        (vec!["--states", "12"], "--states"),
+        (vec!["--variants", "4sv"], "--variants"),
+    ] {
+        let mut all = vec!["sweep", m];
+        all.extend(&args);
+        let o = gins(&all);
+        let (_, err) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "gins {all:?}: {err}");
+        assert!(err.contains(option), "gins {all:?} does not name {option}: {err}");
+        assert!(!err.contains("no-such-config"), "gins {all:?} read the configuration: {err}");
+    }
+    // With good settings the missing configuration is the failure (exit 1), named.
+    let o = gins(&["sweep", m]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).1.contains("no-such-config.toml"), "{}", text(&o).1);
+}
+
+#[test]
+fn sweep_on_a_recording_too_short_for_the_warm_up_fails_with_the_reason() {
+    let dir = temp_dir("short");
+    // 60 s of data cannot hold the 120 s warm-up and one 10 s outage.
+    let config = stationary_recording(&dir, 60);
+    let out = dir.join("sweep");
+    let o = gins(&[
+        "sweep",
+        config.to_str().unwrap(),
+        "--variants",
+        "0sv",
+        "--states",
+        "15",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (stdout, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "stdout: {stdout}\nstderr: {err}");
+    assert!(err.contains("too short") && err.contains("warm-up"), "{err}");
+    // No summary of nothing was written.
+    assert!(!out.join("summary.json").exists());
+    assert!(!stdout.contains("0.000"), "{stdout}");
+}
+
+#[test]
+fn sweep_whose_outages_are_all_skipped_fails_and_writes_null() {
+    let dir = temp_dir("still");
+    // 150 s at rest: the outages fit (120 s warm-up + 10 s), but a stationary vehicle never validates its
+    // heading, so the navigator never runs its full state set and every outage is skipped for that.
+    let config = stationary_recording(&dir, 150);
+    let out = dir.join("sweep");
+    let o = gins(&[
+        "sweep",
+        config.to_str().unwrap(),
+        "--variants",
+        "0sv",
+        "--states",
+        "15",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (stdout, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "stdout: {stdout}\nstderr: {err}");
+    assert!(err.contains("no outage used") && err.contains("not yet navigating"), "{err}");
+    let json = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(json.contains("\"rms_h_m\": null") && json.contains("\"count\": 0"), "{json}");
+}
+
+#[test]
+fn budget_prints_the_tables_at_the_lengths_asked() {
+    let o = gins(&["budget", "--at", "10,30"]);
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(!out.is_empty());
+    let o = gins(&["budget", "--at", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+}
