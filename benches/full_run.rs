@@ -49,7 +49,7 @@ fn sweeps(c: &mut Criterion) {
         let t0 = run.recording.sweep_t0().unwrap();
         let nav = Navigator::new(run.nav.clone()).unwrap();
         let full = SweepConfig::default();
-        let starts = sweep::outage_starts(t0, run.recording.imu.last().unwrap().t_end, &full).len();
+        let starts = sweep::outage_starts(t0, run.recording.imu.last().unwrap().t_end, &full).unwrap().len();
         let mut g = c.benchmark_group("outage sweep, 0 SV, 10 s outages");
         g.sample_size(10).measurement_time(Duration::from_secs(8));
         g.throughput(Throughput::Elements(starts as u64));
@@ -60,7 +60,7 @@ fn sweeps(c: &mut Criterion) {
         });
         // The naive way re-runs from the start for every outage: timed on every n-th outage only.
         let sparse = SweepConfig { step_s: naive_step_s, ..full };
-        let n = sweep::outage_starts(t0, run.recording.imu.last().unwrap().t_end, &sparse).len();
+        let n = sweep::outage_starts(t0, run.recording.imu.last().unwrap().t_end, &sparse).unwrap().len();
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function(format!("{name}: naive re-run, {naive_step_s} s step ({n} outages)"), |b| {
             b.iter(|| sweep::sweep_naive(&run.recording, nav.clone(), t0, Variant::Sv0, &sparse, &run.policy).unwrap())
@@ -80,7 +80,7 @@ fn carrier_sweeps(c: &mut Criterion) {
     let t0 = run.recording.sweep_t0().unwrap();
     let nav = Navigator::new(run.nav.clone()).unwrap();
     let cfg = SweepConfig { step_s: 5.0, ..SweepConfig::default() };
-    let starts = sweep::outage_starts(t0, run.recording.imu.last().unwrap().t_end, &cfg).len();
+    let starts = sweep::outage_starts(t0, run.recording.imu.last().unwrap().t_end, &cfg).unwrap().len();
     let mut g = c.benchmark_group("outage sweep, 2 SV and 3 SV, 10 s outages");
     g.sample_size(10).measurement_time(Duration::from_secs(20));
     g.throughput(Throughput::Elements(2 * starts as u64));

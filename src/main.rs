@@ -248,14 +248,15 @@ fn usage_error(subcommand: &str, msg: impl std::fmt::Display) -> ! {
     sub.bin_name(format!("gins {subcommand}")).error(clap::error::ErrorKind::ValueValidation, msg).exit()
 }
 
-/// A progress bar on stderr, hidden unless stderr is a terminal (and not switched off).
-fn progress_bar(what: &str, enabled: bool) -> ProgressBar {
+/// A progress bar on stderr, hidden unless stderr is a terminal (and not switched off); `len` is the
+/// initial length (`None`: set later, `Some(0)`: grown with `inc_length`).
+fn progress_bar(what: &str, enabled: bool, len: Option<u64>) -> ProgressBar {
     let target = if enabled && std::io::stderr().is_terminal() {
         ProgressDrawTarget::stderr()
     } else {
         ProgressDrawTarget::hidden()
     };
-    let bar = ProgressBar::with_draw_target(None, target);
+    let bar = ProgressBar::with_draw_target(len, target);
     let style = ProgressStyle::with_template("{msg} [{elapsed_precise}] {wide_bar} {pos}/{len} (eta {eta})")
         .unwrap_or_else(|_| ProgressStyle::default_bar());
     bar.set_style(style);
@@ -276,7 +277,7 @@ impl gins::paper::Progress for BarProgress {
 }
 
 fn cmd_paper(a: &PaperArgs) -> Result<(), String> {
-    let bar = BarProgress(progress_bar("paper tables (outages)", !a.no_progress));
+    let bar = BarProgress(progress_bar("paper tables (outages)", !a.no_progress, Some(0)));
     let report = gins::paper::main_job_with_progress(&bar);
     bar.0.finish_and_clear();
     print!("{}", report?);
@@ -469,7 +470,7 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), String> {
     });
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
 
-    let bar = progress_bar("sweep (outage windows)", !a.no_progress);
+    let bar = progress_bar("sweep (outage windows)", !a.no_progress, None);
     let mut named = Vec::new();
     let t = Instant::now();
     for &n in &states {

@@ -114,3 +114,31 @@ fn checkpointed_sweep_equals_the_naive_rerun() {
         assert_eq!(slow.skipped, fast[i].skipped);
     }
 }
+
+#[test]
+fn outages_do_not_depend_on_how_the_sweep_is_batched() {
+    // The sweep holds checkpoints for a few hundred outages at a time. 380 outages (1 s step from T0 + 30 s
+    // on a 420 s drive) span two batches; a second sweep starting 200 outages later has its batch boundaries
+    // elsewhere. Its outages must be the first sweep's from there on, bit for bit.
+    let drive = short_drive(420.0);
+    let rec = gins::paper::sim::recording(&drive);
+    let nav = Navigator::new(gins::paper::sim::nav_config(&drive)).unwrap();
+    let t0 = drive.config.start;
+    let cfg = SweepConfig { warmup_s: 30.0, ..SweepConfig::default() };
+    let variants = [Variant::Sv0, Variant::Sv2Wp];
+    let all = sweep::sweep(&rec, nav.clone(), t0, &variants, &cfg).unwrap();
+    let later_start = t0.add_seconds(30.0 + 200.0);
+    let later =
+        sweep::sweep(&rec, nav, t0, &variants, &SweepConfig { first_outage: Some(later_start), ..cfg }).unwrap();
+    for (a, b) in all.iter().zip(&later) {
+        let tail: Vec<_> = a.outages.iter().filter(|o| o.start_sow_s >= later_start.sow_s() - 1e-6).copied().collect();
+        assert!(
+            a.outages.len() > 300 && tail.len() > 150,
+            "{:?}: {} / {} outages",
+            a.variant,
+            a.outages.len(),
+            tail.len()
+        );
+        assert_eq!(tail, b.outages, "{:?}", a.variant);
+    }
+}

@@ -5,6 +5,7 @@
 //! the pull-in scan is left out (it is a report, not a claim of the paper).
 
 use std::sync::OnceLock;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use gins::eval::sweep::Variant;
 use gins::paper::{self, DriveResult, Dynamics, PaperConfig};
@@ -13,9 +14,47 @@ fn config() -> PaperConfig {
     PaperConfig { pull_in_errors_rad: Vec::new(), ..PaperConfig::default() }
 }
 
+/// Counts the job's progress reports.
+#[derive(Default)]
+struct Counted {
+    total: AtomicU64,
+    done: AtomicU64,
+    early: AtomicU64,
+}
+
+impl paper::Progress for Counted {
+    fn add_total(&self, units: u64) {
+        self.total.fetch_add(units, Ordering::SeqCst);
+    }
+    fn advance(&self, units: u64) {
+        if self.total.load(Ordering::SeqCst) == 0 {
+            self.early.fetch_add(units, Ordering::SeqCst);
+        }
+        self.done.fetch_add(units, Ordering::SeqCst);
+    }
+}
+
+fn progress() -> &'static Counted {
+    static P: OnceLock<Counted> = OnceLock::new();
+    P.get_or_init(Counted::default)
+}
+
 fn results() -> &'static [DriveResult] {
     static R: OnceLock<Vec<DriveResult>> = OnceLock::new();
-    R.get_or_init(|| paper::run(&config()).expect("the main job runs on its simulated drives"))
+    R.get_or_init(|| {
+        paper::run_with_progress(&config(), progress()).expect("the main job runs on its simulated drives")
+    })
+}
+
+#[test]
+fn progress_is_announced_first_and_ends_at_its_total() {
+    // A progress bar that stops short of, or runs past, 100 % would misreport the job.
+    let _ = results();
+    let p = progress();
+    let (total, done) = (p.total.load(Ordering::SeqCst), p.done.load(Ordering::SeqCst));
+    assert!(total > 0);
+    assert_eq!(done, total, "work done against the total announced");
+    assert_eq!(p.early.load(Ordering::SeqCst), 0, "work reported before the total");
 }
 
 #[test]

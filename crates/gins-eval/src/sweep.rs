@@ -707,35 +707,51 @@ pub fn sweep_with_progress(
     let max_sats = if rec.carrier.is_empty() { 0 } else { variants.iter().map(|v| v.satellites()).max().unwrap_or(0) };
     let mut results: Vec<VariantResult> =
         variants.iter().map(|&v| VariantResult::collect(v, cfg.outage_s, [])).collect();
-    let mut done = 0;
-    on_progress(SweepProgress { done, total: starts.len() });
-    for chunk in starts.chunks(BATCH) {
+    // The checkpoints of one batch, from the continuous run(s) carried on from the previous batch.
+    type Batch = (Vec<Option<Session>>, Option<Vec<Option<Session>>>);
+    let mut checkpoint = |chunk: &[GpsTime]| -> Result<Batch, NavError> {
         let cps = advance_checkpoints(&mut main, rec, &fixes, chunk, &base, cfg)?;
         let wheel_cps = match &mut wheel {
             Some(w) => Some(advance_checkpoints(w, rec, &fixes, chunk, &wheel_policy, cfg)?),
             None => None,
         };
-        let sats: Vec<Vec<SvId>> = if max_sats > 0 {
-            chunk
-                .par_iter()
-                .map(|&t| outage_satellites(rec, t, t.add_seconds(cfg.outage_s), max_sats, lock_tol_s))
-                .collect()
-        } else {
-            vec![Vec::new(); chunk.len()]
-        };
+        Ok((cps, wheel_cps))
+    };
+    let chunks: Vec<&[GpsTime]> = starts.chunks(BATCH).collect();
+    let mut done = 0;
+    on_progress(SweepProgress { done, total: starts.len() });
+    let mut next = chunks.first().map(|c| checkpoint(c));
+    for (b, chunk) in chunks.iter().enumerate() {
+        let (cps, wheel_cps) = next.take().transpose()?.unwrap_or_default();
         let n = chunk.len();
-        let rows: Vec<Result<OutageResult, Skip>> = (0..variants.len() * n)
-            .into_par_iter()
-            .map(|i| {
-                let (v, j) = (variants[i / n], i % n);
-                let cp = match (&wheel_cps, v.wheel()) {
-                    (Some(w), true) => &w[j],
-                    _ => &cps[j],
+        // The outages of this batch run in parallel while the continuous run goes on to the next batch's
+        // checkpoints (the one sequential part of the sweep, about a tenth of its work, is hidden).
+        let (rows, following) = rayon::join(
+            || {
+                let sats: Vec<Vec<SvId>> = if max_sats > 0 {
+                    chunk
+                        .par_iter()
+                        .map(|&t| outage_satellites(rec, t, t.add_seconds(cfg.outage_s), max_sats, lock_tol_s))
+                        .collect()
+                } else {
+                    vec![Vec::new(); n]
                 };
-                let cp = cp.as_ref().ok_or(Skip::NotNavigating)?;
-                run_outage(cp, rec, &fixes, v, chunk[j], &sats[j], cfg)
-            })
-            .collect();
+                (0..variants.len() * n)
+                    .into_par_iter()
+                    .map(|i| {
+                        let (v, j) = (variants[i / n], i % n);
+                        let cp = match (&wheel_cps, v.wheel()) {
+                            (Some(w), true) => &w[j],
+                            _ => &cps[j],
+                        };
+                        let cp = cp.as_ref().ok_or(Skip::NotNavigating)?;
+                        run_outage(cp, rec, &fixes, v, chunk[j], &sats[j], cfg)
+                    })
+                    .collect::<Vec<Result<OutageResult, Skip>>>()
+            },
+            || chunks.get(b + 1).map(|c| checkpoint(c)),
+        );
+        next = following;
         for (i, row) in rows.into_iter().enumerate() {
             results[i / n].push(row);
         }
