@@ -5,10 +5,10 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use gins::config::RunConfig;
-use gins::load::{self, LoadOptions};
+use gins::eval::config::RunConfig;
+use gins::eval::load::{self, LoadOptions};
+use gins::eval::sweep::{self, SweepConfig, Variant};
 use gins::nav::Navigator;
-use gins::sweep::{self, SweepConfig, Variant};
 
 fn config(name: &str) -> Option<RunConfig> {
     let data = std::env::var_os("GINS_DATA").map(PathBuf::from)?;
@@ -30,7 +30,7 @@ fn full_runs(c: &mut Criterion) {
             b.iter(|| {
                 let run = load::load(&cfg, LoadOptions::for_config(&cfg)).unwrap();
                 let nav = Navigator::new(run.nav.clone()).unwrap();
-                let o = gins::report::run_full(&run.recording, nav, &run.policy).unwrap();
+                let o = gins::eval::report::run_full(&run.recording, nav, &run.policy).unwrap();
                 gins::io::solution::write_solution(&out, &o.rows).unwrap();
                 o.rows.len()
             })
@@ -49,7 +49,7 @@ fn sweeps(c: &mut Criterion) {
         let t0 = run.recording.sweep_t0().unwrap();
         let nav = Navigator::new(run.nav.clone()).unwrap();
         let full = SweepConfig::default();
-        let starts = sweep::outage_starts(t0, run.recording.imu.last().unwrap().t_end, &full).len();
+        let starts = sweep::outage_starts(t0, run.recording.imu.last().unwrap().t_end, &full).unwrap().len();
         let mut g = c.benchmark_group("outage sweep, 0 SV, 10 s outages");
         g.sample_size(10).measurement_time(Duration::from_secs(8));
         g.throughput(Throughput::Elements(starts as u64));
@@ -60,7 +60,7 @@ fn sweeps(c: &mut Criterion) {
         });
         // The naive way re-runs from the start for every outage: timed on every n-th outage only.
         let sparse = SweepConfig { step_s: naive_step_s, ..full };
-        let n = sweep::outage_starts(t0, run.recording.imu.last().unwrap().t_end, &sparse).len();
+        let n = sweep::outage_starts(t0, run.recording.imu.last().unwrap().t_end, &sparse).unwrap().len();
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function(format!("{name}: naive re-run, {naive_step_s} s step ({n} outages)"), |b| {
             b.iter(|| sweep::sweep_naive(&run.recording, nav.clone(), t0, Variant::Sv0, &sparse, &run.policy).unwrap())
@@ -69,9 +69,33 @@ fn sweeps(c: &mut Criterion) {
     }
 }
 
+/// The partial-coverage variants, where each outage selects its satellites from the carrier epochs of its
+/// window (the part of the sweep that touches the carrier-phase data).
+fn carrier_sweeps(c: &mut Criterion) {
+    let Some(cfg) = config("kingston.toml") else {
+        eprintln!("skipped: GINS_DATA not set");
+        return;
+    };
+    let run = load::load(&cfg, LoadOptions { carrier: true, wheel: false }).unwrap();
+    let t0 = run.recording.sweep_t0().unwrap();
+    let nav = Navigator::new(run.nav.clone()).unwrap();
+    let cfg = SweepConfig { step_s: 5.0, ..SweepConfig::default() };
+    let starts = sweep::outage_starts(t0, run.recording.imu.last().unwrap().t_end, &cfg).unwrap().len();
+    let mut g = c.benchmark_group("outage sweep, 2 SV and 3 SV, 10 s outages");
+    g.sample_size(10).measurement_time(Duration::from_secs(20));
+    g.throughput(Throughput::Elements(2 * starts as u64));
+    g.bench_function(format!("kingston.toml: checkpointed, 5 s step ({starts} outages x 2 variants)"), |b| {
+        b.iter(|| {
+            sweep::sweep_with_policy(&run.recording, nav.clone(), t0, &[Variant::Sv2, Variant::Sv3], &cfg, &run.policy)
+                .unwrap()
+        })
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().measurement_time(Duration::from_secs(4)).sample_size(20);
-    targets = full_runs, sweeps
+    targets = full_runs, sweeps, carrier_sweeps
 }
 criterion_main!(benches);

@@ -5,7 +5,7 @@ use std::io::Write;
 
 use gins::io::{ImuReadOptions, sensor_to_body};
 use gins::nav::Navigator;
-use gins::run::{Policy, Session};
+use gins::nav::{Policy, Session};
 use imu_siimu01::{FRAME_LEN, Mounting};
 use ins_sim::{DriveConfig, SimulatedDrive};
 use nalgebra::UnitQuaternion;
@@ -44,9 +44,10 @@ fn a_damaged_capture_decodes_and_navigates_like_the_samples() {
         time_offset_s: -(latency_ns as f64) * 1e-9,
         ..ImuReadOptions::default()
     };
-    let (data, stats) = gins::io::siimu01::read_capture(&bin, &tag, &opts).unwrap();
-    assert_eq!(stats.frames as usize, drive.imu.len() - damaged.len());
-    assert_eq!(stats.lost as usize, damaged.len());
+    let gins::io::Capture { imu: data, stats } = gins::io::siimu01::read_capture(&bin, &tag, &opts).unwrap();
+    assert_eq!(stats.samples as usize, drive.imu.len() - damaged.len());
+    assert_eq!(stats.decoder.frames as usize, drive.imu.len() - damaged.len());
+    assert_eq!(stats.decoder.lost_frames as usize, damaged.len());
     assert_eq!(data.gaps.len(), damaged.len(), "each lost frame is a 20 ms gap");
     // The decoded samples are the simulated ones to the quantisation (2^-33 rad, 2^-28 m/s per frame,
     // carried) and the same times.
@@ -61,12 +62,12 @@ fn a_damaged_capture_decodes_and_navigates_like_the_samples() {
     }
     // Navigated: the lost frames are bridged (counted), and the solution stays within 2 cm of the one from
     // the undamaged samples.
-    let mut rec = gins::sim::recording(&drive);
+    let mut rec = gins::paper::sim::recording(&drive);
     let clean = rec.clone();
     rec.imu = data.samples;
     let end = drive.config.start.add_seconds(199.0);
-    let run = |r: &gins::run::Recording| {
-        let mut s = Session::new(Navigator::new(gins::sim::nav_config(&drive)).unwrap());
+    let run = |r: &gins::nav::Recording| {
+        let mut s = Session::new(Navigator::new(gins::paper::sim::nav_config(&drive)).unwrap());
         s.run_until(r, end, &Policy::gnss_only(), &r.fixes, &mut |_, _| {}).unwrap();
         s
     };

@@ -28,6 +28,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         gyro_bias: ErrorModel::random_constant(100.0 * deg / 3600.0),
         accel_bias: ErrorModel::random_constant(0.01),
         gyro_z_column: ErrorModel::random_constant(1e-3),
+        gyro_scale: ErrorModel::random_constant(1e-3),
+        accel_scale: ErrorModel::random_constant(1e-3),
     };
     let layout = StateLayout::standard(StateSet::Bias15, &cfg)?;
     let mut kf = ErrorStateFilter::new(layout, FilterConfig::default())?;

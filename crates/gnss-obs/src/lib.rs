@@ -23,6 +23,16 @@
 //!   point), in metres. Models take the *current estimate* of a lever arm, of the odometer scale and of the
 //!   compensated angular rate; whether the matching error blocks get Jacobian columns is chosen with
 //!   [`LeverArmBlock`], [`GyroBlocks`] and [`OdometerScaleBlock`].
+//! - **Self-calibration parameters** (the [`MeasurementModel`] path, evaluated in a [`ModelContext`]): every
+//!   value comes from [`ins_kf::AuxParams`] and gets Jacobian columns when its block is in the layout. Time
+//!   offset `dt` ([`ins_kf::BlockId::TimeOffset`]): a GNSS time tag is the IMU time of the event plus `dt`,
+//!   so the position rows get `-v_a + dt a` and the velocity rows `-a`. Mounting
+//!   ([`ins_kf::BlockId::Mounting`]): NHC and wheel speed hold in the vehicle frame `C_b^v = (C_v^b)^T`,
+//!   error `C_hat_b^v = (I + [mu x]) C_b^v`. Wheel latency `tau` ([`ins_kf::BlockId::WheelLatency`]): the
+//!   speed output at `t` is the vehicle's at `t - tau`, column `-(1 + s) a_x`. Lever arms
+//!   ([`ins_kf::BlockId::LeverArm`], [`ins_kf::BlockId::WheelLeverArm`]) from `AuxParams` when their block
+//!   is in the layout, the constructor's otherwise. Sensor blocks (biases, z column, scale factors, matrix
+//!   elements, user blocks) get columns through their own [`ins_kf::StateBlock::sensor_jacobian`].
 //! - **Carrier phase** sign is an explicit input, [`PhaseSign`]: NovAtel's accumulated Doppler range (ADR) is
 //!   *minus* the carrier phase ([`PhaseSign::OppositeToRange`]); RINEX phase follows the range
 //!   ([`PhaseSign::SameAsRange`]).
@@ -31,7 +41,9 @@
 //! - [`GnssPosition`], [`GnssVelocity`] (with the lever-arm rotation term).
 //! - [`WheelSpeed`] (odometer along-track speed), [`Nhc`], [`Zupt`], [`Zaru`].
 //! - [`tdcp`]: time-differenced carrier-phase double differences, cycle-slip screening and satellite
-//!   selection.
+//!   selection; [`mod@displacement`]: the receiver displacement from the same observations.
+//! - Satellites: [`SvId`] (system and number, `G05`), [`GnssSystem`], [`Exclusion`], and the shared
+//!   geometry [`geometric_range`], [`elevation_rad`], [`lock_continuous`].
 //!
 //! `cargo run -p gnss-obs --example position_update`: a 15-state GNSS position update with a lever arm.
 //!
@@ -62,6 +74,7 @@ pub mod displacement;
 mod error;
 mod gnss;
 mod model;
+mod sat;
 pub mod tdcp;
 mod vehicle;
 
@@ -73,9 +86,11 @@ pub use displacement::{
 pub use error::Error;
 pub use gnss::{FixPosition, GnssPosition, GnssVelocity};
 pub use model::{MeasurementModel, ModelContext};
+pub use sat::{
+    Exclusion, ExclusionReason, GnssSystem, Range, SatStateEpoch, SvId, elevation_rad, geometric_range, lock_continuous,
+};
 pub use tdcp::{
-    DoubleDifferences, Exclusion, ExclusionReason, ObsEpoch, PhaseSign, SatObs, SatStateEpoch, SvId, TdcpConfig,
-    double_differences, select_satellites,
+    DoubleDifferences, ObsEpoch, PhaseSign, SatObs, SystemMixing, TdcpConfig, double_differences, select_satellites,
 };
 pub use vehicle::{Nhc, OdometerScaleBlock, WheelSpeed, Zaru, Zupt};
 

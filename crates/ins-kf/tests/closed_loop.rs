@@ -20,6 +20,8 @@ fn layout18() -> StateLayout {
         gyro_bias: ErrorModel::random_constant(100.0 * deg / 3600.0),
         accel_bias: ErrorModel::random_constant(0.05),
         gyro_z_column: ErrorModel::random_constant(5e-3),
+        gyro_scale: ErrorModel::random_constant(1e-3),
+        accel_scale: ErrorModel::random_constant(1e-3),
     };
     StateLayout::standard(StateSet::ZColumn18, &cfg).unwrap()
 }
@@ -262,6 +264,8 @@ fn layout_correction_applies_any_dx_block_by_block() {
         gyro_bias: ins_kf::ErrorModel::random_constant(1e-4),
         accel_bias: ins_kf::ErrorModel::random_constant(1e-2),
         gyro_z_column: ins_kf::ErrorModel::random_constant(1e-3),
+        gyro_scale: ins_kf::ErrorModel::random_constant(1e-3),
+        accel_scale: ins_kf::ErrorModel::random_constant(1e-3),
     };
     let layout = ins_kf::StateLayout::standard(ins_kf::StateSet::Bias15, &cfg).unwrap();
     let t0 = ins_core::GpsTime::from_week_sow(2000, 0.0).unwrap();

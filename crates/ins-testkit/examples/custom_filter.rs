@@ -80,6 +80,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         gyro_bias: ErrorModel::random_constant(10.0 * deg / 3600.0),
         accel_bias: ErrorModel::random_constant(0.05),
         gyro_z_column: ErrorModel::random_constant(1e-3),
+        gyro_scale: ErrorModel::random_constant(1e-3),
+        accel_scale: ErrorModel::random_constant(1e-3),
     };
     let mut blocks = cfg.blocks(StateSet::Bias15)?;
     blocks.push(Arc::new(AccelZScale));

@@ -46,6 +46,8 @@
 //!     arw_psd_rad2ps: 1e-8, vrw_psd_m2ps3: 1e-6,
 //!     gyro_bias: ErrorModel::random_constant(1e-4), accel_bias: ErrorModel::random_constant(1e-2),
 //!     gyro_z_column: ErrorModel::random_constant(1e-3),
+//!     gyro_scale: ErrorModel::random_constant(1e-3),
+//!     accel_scale: ErrorModel::random_constant(1e-3),
 //! };
 //! let mut blocks = cfg.blocks(StateSet::ZColumn18)?;
 //! blocks.push(Arc::new(ParamBlock::lever_arm(ErrorModel::random_constant(0.1))?));

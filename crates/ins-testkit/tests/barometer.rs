@@ -23,6 +23,8 @@ fn layout() -> StateLayout {
         gyro_bias: ErrorModel::random_constant(1e-4),
         accel_bias: ErrorModel::random_constant(0.05),
         gyro_z_column: ErrorModel::random_constant(1e-3),
+        gyro_scale: ErrorModel::random_constant(1e-3),
+        accel_scale: ErrorModel::random_constant(1e-3),
     };
     let mut blocks = cfg.blocks(StateSet::Bias15).unwrap();
     blocks.push(Arc::new(BaroBias));

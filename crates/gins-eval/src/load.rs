@@ -1,0 +1,259 @@
+//! From a run configuration to a [`Recording`] and a [`NavConfig`]: the readers' output in the navigator's
+//! conventions, and the configuration's noise model in the filter's.
+
+use std::sync::Arc;
+
+use gnss_obs::PhaseSign;
+use gnss_obs::tdcp::{ObsEpoch, SatObs, SatStateEpoch};
+use ins_core::GpsTime;
+use ins_kf::{ErrorModel, StateSet as KfStateSet};
+
+use crate::config::{self, AlignmentMode as CfgAlign, ExtraState, RunConfig, StateSet};
+use gins_io::{self as io, Error};
+use gins_nav::{AlignmentMode, HeadingInit, ImuNoise, InitialState, NavConfig};
+use gins_nav::{Policy, Recording, ReferencePointKind};
+use ins_core::Euler;
+use nalgebra::Vector3;
+
+/// GPS L1 carrier wavelength, m (c / 1575.42 MHz).
+pub const L1_WAVELENGTH_M: f64 = gnss_obs::SPEED_OF_LIGHT_MPS / 1_575.42e6;
+
+/// Everything a run needs.
+#[derive(Clone, Debug)]
+pub struct LoadedRun {
+    /// The configuration it came from.
+    pub config: RunConfig,
+    /// The inputs.
+    pub recording: Recording,
+    /// The navigator settings.
+    pub nav: NavConfig,
+    /// Which measurements the full run uses.
+    pub policy: Policy,
+    /// IMU gaps the reader found (start time, length s).
+    pub imu_gaps: Vec<(GpsTime, f64)>,
+}
+
+/// The navigator settings a configuration describes. Every value comes from the configuration (or its
+/// `imu.preset`); what a configuration cannot say (alignment thresholds, detector settings) is the
+/// navigator's documented algorithm default, not a sensor's figure. Errors name the key.
+pub fn nav_config(c: &RunConfig) -> Result<NavConfig, Error> {
+    let bad = |reason: String| Error::Config { file: c.source.clone(), reason };
+    let si = c.imu.noise.to_si(c.imu.preset).map_err(bad)?;
+    // The priors only some state sets use: required by those, never silently defaulted for them.
+    let need = |v: Option<f64>, key: &str, why: &str| {
+        v.ok_or_else(|| bad(format!("`imu.noise.{key}` is missing: {why} (or give an `imu.preset`)")))
+    };
+    let uses_matrix = c.extra(ExtraState::GyroScaleMisalignment) || c.extra(ExtraState::AccelScaleMisalignment);
+    // A prior for a block that is never in the layout: any valid value, unused.
+    const UNUSED: f64 = 1e-3;
+    let z_col = match c.filter.states {
+        StateSet::Eighteen => need(
+            si.initial_gyro_z_column_sigma,
+            "initial_gyro_z_column_sigma_ppm",
+            "18 states estimate the gyro z column",
+        )?,
+        _ => si.initial_gyro_z_column_sigma.unwrap_or(UNUSED),
+    };
+    let (g_scale, a_scale) = if matches!(c.filter.states, StateSet::TwentyOne) || uses_matrix {
+        (
+            need(si.initial_gyro_scale_sigma, "initial_gyro_scale_sigma_ppm", "the scale-factor states need it")?,
+            need(si.initial_accel_scale_sigma, "initial_accel_scale_sigma_ppm", "the scale-factor states need it")?,
+        )
+    } else {
+        (UNUSED, UNUSED)
+    };
+    let d = std::f64::consts::PI / 180.0;
+    // Turn-on bias as the prior of a random walk whose PSD is the Gauss-Markov instability's
+    // (2 sigma^2 / tau): a decaying Gauss-Markov state would forget the turn-on uncertainty it cannot
+    // observe yet and make the filter overconfident.
+    let imu = ImuNoise {
+        gyro_arw_rad_per_sqrt_s: si.gyro_arw_rad_per_sqrt_s,
+        accel_vrw_mps_per_sqrt_s: si.accel_vrw_mps_per_sqrt_s,
+        gyro_bias: ErrorModel::random_walk(
+            si.initial_gyro_bias_sigma_radps,
+            2.0 * si.gyro_bias_sigma_radps.powi(2) / si.gyro_bias_tau_s,
+        ),
+        accel_bias: ErrorModel::random_walk(
+            si.initial_accel_bias_sigma_mps2,
+            2.0 * si.accel_bias_sigma_mps2.powi(2) / si.accel_bias_tau_s,
+        ),
+        gyro_z_column: ErrorModel::random_constant(z_col),
+        gyro_scale: ErrorModel::random_constant(g_scale),
+        accel_scale: ErrorModel::random_constant(a_scale),
+    };
+    let mut n = NavConfig::new(imu);
+    n.state_set = match c.filter.states {
+        StateSet::Nine => KfStateSet::Nav9,
+        StateSet::Fifteen => KfStateSet::Bias15,
+        StateSet::Eighteen => KfStateSet::ZColumn18,
+        StateSet::TwentyOne => KfStateSet::Scale21,
+    };
+    // Extra blocks. Odometer scale: 2 % prior (a tyre's radius changes by about that with pressure and
+    // wear) and a slow random walk; lever arm: 0.5 m prior (a lever arm measured with a tape is better);
+    // scale/misalignment matrices: the gyro and accelerometer scale-factor priors.
+    n.odometer_scale = c.extra(ExtraState::OdometerScale).then(|| ErrorModel::random_walk(0.02, 1e-8));
+    n.lever_arm_state = c.extra(ExtraState::AntennaLeverArm).then(|| ErrorModel::random_constant(0.5));
+    n.gyro_matrix_state = c.extra(ExtraState::GyroScaleMisalignment).then_some(ErrorModel::random_constant(g_scale));
+    n.accel_matrix_state = c.extra(ExtraState::AccelScaleMisalignment).then_some(ErrorModel::random_constant(a_scale));
+    if matches!(c.filter.states, StateSet::TwentyOne)
+        && (n.gyro_matrix_state.is_some() || n.accel_matrix_state.is_some())
+    {
+        return Err(bad(
+            "`states = 21` has the scale factors already: no scale-misalignment extra states with it".into()
+        ));
+    }
+    n.antenna_lever_b_m = c.gnss.antenna_lever_arm_b_m();
+    if let Some(w) = &c.wheel {
+        n.wheel_lever_b_m = w.lever_arm_b_m();
+        n.wheel_sigma_mps = w.speed_sigma_mps;
+    }
+    if let Some(r) = c.filter.robust {
+        n.robust.downweight_from = r.downweight_from_sigma.unwrap_or(n.robust.downweight_from);
+        n.robust.reject_from = r.reject_from_sigma.unwrap_or(n.robust.reject_from);
+        n.robust.fault_window_s = r.fault_window_s.unwrap_or(n.robust.fault_window_s);
+        n.robust.adapt_noise = r.adapt_noise.unwrap_or(n.robust.adapt_noise);
+    }
+    n.position_sigma_floor_m = c.gnss.min_position_sigma_m.max(1e-3);
+    n.position_sigma_scale = c.gnss.position_sigma_scale;
+    n.use_gnss_velocity = c.measurements.velocity;
+    n.zupt_sigma_mps = c.measurements.zupt.then_some(0.02);
+    let min_speed = c.alignment.min_speed_mps.unwrap_or(3.0);
+    let sigma = c.alignment.initial_heading_sigma_deg.unwrap_or(5.0) * d;
+    n.alignment = match c.alignment.mode {
+        CfgAlign::AllStates => AlignmentMode::AllStates,
+        CfgAlign::NineFirst => AlignmentMode::NineFirst,
+    };
+    n.heading = match c.alignment.initial_heading_deg {
+        Some(h) => HeadingInit::Given { heading_rad: h * d, sigma_rad: sigma },
+        None => HeadingInit::GnssVelocity { min_speed_mps: min_speed, sigma_rad: sigma },
+    };
+    n.track_min_speed_mps = min_speed;
+    let i = &c.initial;
+    n.initial = InitialState {
+        velocity_ned_mps: i.velocity_ned_mps.map(|v| (Vector3::from(v), i.velocity_sigma_mps.unwrap_or(0.5))),
+        attitude: match (i.attitude_deg, i.attitude_sigma_deg) {
+            (Some(a), Some(s)) => Some((Euler::new(a[0] * d, a[1] * d, a[2] * d), Vector3::from(s) * d)),
+            _ => None,
+        },
+        gyro_bias_radps: i.gyro_bias_deg_per_h.map_or(Vector3::zeros(), |b| Vector3::from(b) * d / 3600.0),
+        accel_bias_mps2: i.accel_bias_mg.map_or(Vector3::zeros(), |b| Vector3::from(b) * config::MPS2_PER_MG),
+    };
+    n.dd.phase_sign = PhaseSign::OppositeToRange;
+    n.dd.sat_state_epoch = SatStateEpoch::TransmitTimeReceiveFrame;
+    if let Some(s) = c.gnss.carrier_phase_sigma_m {
+        n.dd.sigma_floor_zenith_m = s;
+    }
+    n.validate().map_err(|e| bad(format!("the navigator refuses this configuration: {e}")))?;
+    Ok(n)
+}
+
+/// Kingston raw observations as double-difference input (L1 ADR in the NovAtel sign; satellite clock
+/// changes taken as zero, see below).
+pub fn carrier_epochs(raw: &[io::kingston::ObsEpoch]) -> Vec<Arc<ObsEpoch>> {
+    raw.iter()
+        .map(|e| {
+            Arc::new(ObsEpoch {
+                time: e.time,
+                sats: e
+                    .sats
+                    .iter()
+                    .map(|s| SatObs {
+                        sv: s.sv,
+                        phase_cycles: s.adr_l1_cycles,
+                        phase_sigma_cycles: s.sigma_adr_l1_cycles.max(1e-3),
+                        wavelength_m: L1_WAVELENGTH_M,
+                        cn0_dbhz: s.cn0_l1_dbhz,
+                        lock_time_s: s.lock_time_l1_s,
+                        sat_pos_e_m: s.sat_pos_e_m,
+                        sat_vel_e_mps: s.sat_vel_e_mps,
+                        // The `dt_sv` column is printed to 1 us (300 m) and `sat_clk_corr_m` is missing in 63 %
+                        // of rows, so the satellite clock change over a differencing interval is taken as zero:
+                        // GPS clock drifts are below 1e-11 s/s, 3 mm over 1 s (p95 where the correction is
+                        // known). A quantised dt_sv would put 300 m steps into the time differences.
+                        sat_clock_s: 0.0,
+                    })
+                    .collect(),
+            })
+        })
+        .collect()
+}
+
+/// Which optional inputs to read (the 8 MB of raw observations are only needed for double differences).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// Read the raw carrier-phase observations.
+    pub carrier: bool,
+    /// Read the wheel speeds.
+    pub wheel: bool,
+}
+
+impl LoadOptions {
+    /// What the configuration's measurement switches use.
+    pub fn for_config(c: &RunConfig) -> Self {
+        Self { carrier: c.measurements.double_differences, wheel: c.measurements.wheel_speed }
+    }
+
+    /// Everything configured (for the outage sweep's variants).
+    pub fn all() -> Self {
+        Self { carrier: true, wheel: true }
+    }
+}
+
+/// Read the inputs of a configuration.
+pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
+    let imu = c.read_imu()?;
+    let fixes = c.read_gnss()?;
+    let velocities = c.read_gnss_velocity()?.unwrap_or_default();
+    let reference = c.read_reference()?.unwrap_or_default();
+    // The wheel time offset is applied once, by the reader call.
+    let wheel = if what.wheel { c.read_wheel_speed()?.unwrap_or_default() } else { Vec::new() };
+    let carrier =
+        if what.carrier { c.read_raw_obs()?.map(|r| carrier_epochs(&r)).unwrap_or_default() } else { Vec::new() };
+    // IMU, GNSS and reference must share time (a wrong GPS week, or files of different days, would otherwise
+    // navigate nothing and say nothing).
+    let span = |a: Option<GpsTime>, b: Option<GpsTime>| a.zip(b).map(|(a, b)| io::TimeSpan::new(a, b));
+    let mut spans = Vec::new();
+    if let Some(s) = span(imu.samples.first().map(|s| s.t_start()), imu.samples.last().map(|s| s.t_end)) {
+        spans.push((format!("IMU ({})", c.inputs.imu.path.display()), s?));
+    }
+    if let Some(s) = span(fixes.first().map(|f| f.time), fixes.last().map(|f| f.time)) {
+        spans.push((format!("GNSS ({})", c.inputs.gnss.path.display()), s?));
+    }
+    if let (Some(f), Some(s)) =
+        (&c.inputs.reference, span(reference.first().map(|r| r.time), reference.last().map(|r| r.time)))
+    {
+        spans.push((format!("reference ({})", f.path.display()), s?));
+    }
+    let named: Vec<(&str, io::TimeSpan)> = spans.iter().map(|(n, s)| (n.as_str(), *s)).collect();
+    io::check_overlap(&named)?;
+    let reference_point = match c.inputs.reference.as_ref().map(|r| r.format) {
+        Some(config::ReferenceFormat::RtklibPos) => ReferencePointKind::Antenna,
+        _ => ReferencePointKind::Imu,
+    };
+    let m = &c.measurements;
+    let policy = Policy {
+        positions: m.position,
+        velocities: true,
+        carrier: m.double_differences.then_some(None),
+        wheel: m.wheel_speed,
+        nhc: m.nhc,
+    };
+    let imu_gaps = imu.gaps.iter().map(|g| (g.start, g.length_s)).collect();
+    Ok(LoadedRun {
+        config: c.clone(),
+        recording: Recording {
+            name: c.name.clone().unwrap_or_else(|| "run".into()),
+            imu: imu.samples,
+            fixes,
+            velocities,
+            velocity_sigma_mps: c.gnss.velocity_sigma_mps.unwrap_or(0.1),
+            carrier,
+            wheel,
+            reference,
+            reference_point,
+        },
+        nav: nav_config(c)?,
+        policy,
+        imu_gaps,
+    })
+}

@@ -1,0 +1,1583 @@
+//! The integrated navigator: the paper's INS task (IMU rate) and Kalman filter task (GNSS rate), closed
+//! loop, with the alignment procedure.
+//!
+//! ## Feeding it
+//! [`Navigator`] consumes IMU samples ([`Navigator::imu`]) and observations at the current INS time
+//! ([`Navigator::push`]). The observations of one epoch are applied together by [`Navigator::end_epoch`] (or
+//! by the next IMU sample, which ends the epoch first), in a fixed order: position, velocity, carrier phase,
+//! wheel, user models, NHC (then ZUPT while at rest). So the result does not depend on the order in which a
+//! caller pushes the observations of an epoch. A live stream is fed sample by sample: bring the INS to the
+//! observation time (split the IMU sample that spans it with [`ImuSample::split_at`]), push what arrived for
+//! that time, end the epoch, read [`Navigator::solution`]. [`crate::Session`] does exactly that for a recorded
+//! [`crate::Recording`].
+//!
+//! Every measurement goes through one path ([`MeasurementModel`] in a [`ModelContext`], then the filter update
+//! with the robust gate, the counters and the closed-loop reset); a user model joins with
+//! [`Observation::Model`].
+//!
+//! ## Alignment (no gyrocompassing)
+//! 1. *Initializing*: IMU samples are averaged while the vehicle is at rest (levelling: roll and pitch from
+//!    the mean specific force). The first GNSS fix gives the position (a configured initial velocity,
+//!    attitude and biases are used as given).
+//! 2. *Heading*: with [`HeadingInit::GnssVelocity`] the heading is taken from the GNSS track as soon as the
+//!    speed exceeds the threshold: the receiver's velocity where there is one, else the velocity between
+//!    successive position fixes. With [`HeadingInit::Given`] the filter starts from a given heading.
+//! 3. *Aligning* ([`AlignmentMode::NineFirst`], the paper's procedure): only the 9 navigation states are
+//!    estimated until the heading is validated: the last `validation_epochs` position updates were all
+//!    accepted with a mean NIS per degree of freedom below 3, and the median of |INS heading - GNSS track|
+//!    over the last `validation_epochs` moving epochs is within `heading_tolerance_rad`. A heading the track
+//!    contradicts for the whole window (median beyond `reseed_heading_rad`) is re-seeded from the track,
+//!    whatever its first source, so any initial heading error, up to 180 deg, is recovered. During this phase
+//!    the attitude and velocity process noise also cover the unestimated turn-on biases. Then the bias and
+//!    extra blocks join with their priors (*Navigating*). [`AlignmentMode::AllStates`] estimates every state
+//!    from the start (the paper's Table 11 comparison).
+//!
+//! ## Faults
+//! Every update is weighted robustly (IGG-III, [`RobustConfig`]). A run of rejected position fixes that
+//! starts with a jump of the fixes against the INS (far more than the INS drifts in one interval) is a fix
+//! fault: it is bridged by the change between consecutive rejected fixes (a constant fault cancels in it),
+//! and a consistent offset that persists for `fault_window_s` is taken as a real change (a receiver
+//! re-converging): the position is re-anchored. A run that starts without a jump is the INS drifting off
+//! the fixes (an overconfident filter): the position covariance is opened to the
+//! offset and the fix applied once three fixes in a row agree on the offset (multipath scatters; a drift
+//! does not). An IMU gap longer than `max_gap_s` re-initialises the navigator from the next fix, keeping
+//! the attitude and the IMU calibration; nothing before the gap is lost.
+
+use std::collections::VecDeque;
+use std::sync::Arc;
+
+use gnss_obs::tdcp::{self, ObsEpoch};
+use gnss_obs::{FixPosition, GnssPosition, GnssVelocity, MeasurementModel, ModelContext, Nhc, SvId, WheelSpeed, Zupt};
+use ins_core::attitude::wrap_pi;
+use ins_core::{Euler, Geodetic, GpsTime, ImuCompensation, ImuSample, Mechanizer, NavState, earth};
+use ins_kf::{
+    AuxParams, BlockId, ErrorStateFilter, Gate, LayoutConfig, MatrixBlock, Measurement, ParamBlock, Sensor, StateBlock,
+    StateLayout, StateSet,
+};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+
+use crate::config::{AlignmentMode, HeadingInit, NavConfig};
+use crate::counters::{MeasurementKind, NavCounters};
+use crate::input::{GnssFix, OdometerSpeed};
+
+/// The largest GNSS velocity component the navigator accepts, m/s.
+pub const MAX_GNSS_SPEED_MPS: f64 = 2000.0;
+
+/// The largest innovation (m) a GNSS fix may have to be applied without the gate (while initialising, or
+/// when re-anchoring after a persistent offset): a fix further off is refused whatever the filter thinks.
+pub const MAX_UNGATED_INNOVATION_M: f64 = 1.0e4;
+
+/// The position-clone tag reserved for the drift reference ([`Navigator::start_drift_clone`]).
+pub const DRIFT_CLONE_TAG: u32 = u32::MAX;
+
+/// The position-clone tag reserved for the fix-displacement bridge over rejected fixes.
+pub const FIX_CLONE_TAG: u32 = u32::MAX - 1;
+
+/// The heading sigma a re-seed from the GNSS track gets when the heading was given, rad (5 deg: the track
+/// of a car at speed, sideslip and the lever-arm rotation term included).
+const TRACK_HEADING_SIGMA_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
+
+/// Median of NIS per degree of freedom of a consistent 3-row measurement (chi-square with 3 dof, divided by
+/// 3): the target of the fix-sigma scale estimate.
+const MEDIAN_NIS_PER_DOF_3: f64 = 0.7887;
+
+/// Fixes in the fading test's window.
+const FADING_WINDOW: usize = 10;
+
+/// The fading test fires when the median NIS per degree of freedom of the window is this many times a
+/// consistent filter's: 3 is far in the tail for a median of 10 (its 99.9 % point is about 2.2).
+const FADING_RATIO: f64 = 3.0;
+
+/// Errors of the navigator.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum NavError {
+    /// An IMU sample whose end time is not after the previous one (duplicate or backwards).
+    #[error(
+        "IMU sample ending at {t_end} does not follow the previous sample ending at {previous} (duplicate or backwards time stamp)"
+    )]
+    ImuTimeOrder {
+        /// The offending sample's end time.
+        t_end: GpsTime,
+        /// The previous sample's end time.
+        previous: GpsTime,
+    },
+    /// A measurement whose time is not the INS time (the caller must bring the INS to the epoch first).
+    #[error("{what} at {time} arrives while the INS is at {ins_time} ({late_s:+.3} s late); rejected")]
+    NotAtEpoch {
+        /// Which measurement.
+        what: &'static str,
+        /// Its time.
+        time: GpsTime,
+        /// The INS time.
+        ins_time: GpsTime,
+        /// How late it is, s.
+        late_s: f64,
+    },
+    /// A measurement value that cannot be used (non-finite, or a sigma that is not positive).
+    #[error("{what} at {time}: {field} = {value}: {reason}")]
+    BadMeasurement {
+        /// Which measurement.
+        what: &'static str,
+        /// Its time.
+        time: GpsTime,
+        /// The field.
+        field: &'static str,
+        /// The value.
+        value: f64,
+        /// Why it was refused.
+        reason: &'static str,
+    },
+    /// A configuration value that cannot be used.
+    #[error("configuration: {field} = {value}: {reason}")]
+    Config {
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// Why not.
+        reason: &'static str,
+    },
+    /// From the mechanization.
+    #[error(transparent)]
+    Core(#[from] ins_core::Error),
+    /// From the filter.
+    #[error(transparent)]
+    Filter(#[from] ins_kf::Error),
+    /// From a measurement model.
+    #[error(transparent)]
+    Model(#[from] gnss_obs::Error),
+}
+
+/// One observation for the current epoch ([`Navigator::push`]).
+#[derive(Clone, Debug)]
+pub enum Observation {
+    /// A GNSS position fix (antenna).
+    Position(GnssFix),
+    /// A GNSS antenna velocity, NED, with its 1-sigma per axis, m/s.
+    Velocity {
+        /// Epoch.
+        time: GpsTime,
+        /// Velocity north, east, down, m/s.
+        vel_ned_mps: Vector3<f64>,
+        /// Its 1-sigma, m/s.
+        sigma_ned_mps: Vector3<f64>,
+    },
+    /// A carrier-phase epoch: double differences against the previous epoch's clone. `select` limits the
+    /// satellites (the best 2 or 3 of an outage); `None` uses all.
+    Carrier {
+        /// The observations.
+        obs: Arc<ObsEpoch>,
+        /// Satellites to use.
+        select: Option<Vec<SvId>>,
+    },
+    /// A wheel (odometer) speed.
+    Wheel(OdometerSpeed),
+    /// A user-defined measurement model, applied through the same path as the built-in ones.
+    Model {
+        /// Epoch.
+        time: GpsTime,
+        /// The model.
+        model: Arc<dyn MeasurementModel>,
+    },
+    /// The non-holonomic constraint at this epoch (applied when moving faster than 1 m/s).
+    Nhc {
+        /// Epoch.
+        time: GpsTime,
+    },
+}
+
+impl Observation {
+    /// Its epoch.
+    pub fn time(&self) -> GpsTime {
+        match self {
+            Observation::Position(f) => f.time,
+            Observation::Velocity { time, .. } | Observation::Model { time, .. } | Observation::Nhc { time } => *time,
+            Observation::Carrier { obs, .. } => obs.time,
+            Observation::Wheel(w) => w.time,
+        }
+    }
+
+    /// Which kind of measurement it is.
+    pub fn kind(&self) -> MeasurementKind {
+        match self {
+            Observation::Position(_) => MeasurementKind::Position,
+            Observation::Velocity { .. } => MeasurementKind::Velocity,
+            Observation::Carrier { .. } => MeasurementKind::DoubleDifference,
+            Observation::Wheel(_) => MeasurementKind::Wheel,
+            Observation::Model { model, .. } => MeasurementKind::User(model.label()),
+            Observation::Nhc { .. } => MeasurementKind::Nhc,
+        }
+    }
+
+    fn rank(&self) -> u8 {
+        match self {
+            Observation::Position(_) => 0,
+            Observation::Velocity { .. } => 1,
+            Observation::Carrier { .. } => 2,
+            Observation::Wheel(_) => 3,
+            Observation::Model { .. } => 4,
+            Observation::Nhc { .. } => 5,
+        }
+    }
+}
+
+/// What became of one observation.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    /// Applied with this weight (1 full, below 1 down-weighted) and normalised innovation squared.
+    Applied {
+        /// IGG-III weight.
+        weight: f64,
+        /// NIS.
+        nis: f64,
+    },
+    /// Applied without the gate (initialisation, re-anchoring).
+    Ungated,
+    /// Rejected by the gate (too far from the prediction).
+    Rejected {
+        /// NIS.
+        nis: f64,
+    },
+    /// Not used because of the navigator's state (not initialised, heading unknown, standing still for NHC).
+    NotUsed,
+    /// The model could not be formed: why.
+    Refused(String),
+}
+
+impl Outcome {
+    /// Whether the observation changed the estimate.
+    pub fn used(&self) -> bool {
+        matches!(self, Outcome::Applied { .. } | Outcome::Ungated)
+    }
+}
+
+/// What one epoch's observations did, in the order they were applied.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EpochReport {
+    /// Each observation's kind and outcome.
+    pub outcomes: Vec<(MeasurementKind, Outcome)>,
+}
+
+impl EpochReport {
+    /// Whether an observation of this kind was used.
+    pub fn used(&self, kind: MeasurementKind) -> bool {
+        self.outcomes.iter().any(|(k, o)| *k == kind && o.used())
+    }
+
+    /// The first outcome of this kind.
+    pub fn outcome(&self, kind: MeasurementKind) -> Option<&Outcome> {
+        self.outcomes.iter().find(|(k, _)| *k == kind).map(|(_, o)| o)
+    }
+}
+
+/// Where the navigator is in its alignment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Status {
+    /// No position yet, or no heading yet (after a long IMU gap too, until the next fix).
+    Initializing,
+    /// Nine states, heading not yet validated.
+    Aligning,
+    /// Full state set.
+    Navigating,
+}
+
+impl Status {
+    /// Short name for files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Initializing => "initializing",
+            Status::Aligning => "aligning",
+            Status::Navigating => "navigating",
+        }
+    }
+}
+
+fn median(v: &VecDeque<f64>) -> f64 {
+    let mut x: Vec<f64> = v.iter().copied().collect();
+    x.sort_by(f64::total_cmp);
+    x.get(x.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+/// One epoch of the navigator's output.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Solution {
+    /// The INS state (IMU point).
+    pub nav: NavState,
+    /// 1-sigma position north/east/down, m.
+    pub sigma_pos_ned_m: Vector3<f64>,
+    /// 1-sigma velocity north/east/down, m/s.
+    pub sigma_vel_ned_mps: Vector3<f64>,
+    /// 1-sigma attitude error about north/east/down, rad (tilts about N and E, heading about D).
+    pub sigma_att_ned_rad: Vector3<f64>,
+    /// Filter status.
+    pub status: Status,
+    /// Gyro bias estimate, rad/s.
+    pub gyro_bias_radps: Vector3<f64>,
+    /// Accelerometer bias estimate, m/s^2.
+    pub accel_bias_mps2: Vector3<f64>,
+    /// Gyro z-column estimate `[M(0,2), M(1,2), M(2,2)]`.
+    pub gyro_z_column: Vector3<f64>,
+    /// The other estimated parameters (lever arm, odometer scale, time offset).
+    pub aux: AuxSummary,
+}
+
+/// The scalar and vector parameter estimates of [`AuxParams`], copyable for solution rows.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct AuxSummary {
+    /// Antenna lever arm estimate, body, m.
+    pub lever_arm_b_m: Vector3<f64>,
+    /// Odometer scale-factor estimate (dimensionless).
+    pub odometer_scale: f64,
+    /// IMU time offset estimate, s.
+    pub time_offset_s: f64,
+}
+
+/// Running statistics of the IMU for the at-rest detector and levelling.
+#[derive(Clone, Debug, Default)]
+struct RestDetector {
+    window: VecDeque<(f64, Vector3<f64>, Vector3<f64>)>,
+    span_s: f64,
+}
+
+impl RestDetector {
+    fn push(&mut self, dt_s: f64, w: Vector3<f64>, f: Vector3<f64>, window_s: f64) {
+        self.window.push_back((dt_s, w, f));
+        self.span_s += dt_s;
+        while self.span_s > window_s && self.window.len() > 1 {
+            if let Some((d, _, _)) = self.window.pop_front() {
+                self.span_s -= d;
+            }
+        }
+    }
+
+    fn mean_f(&self) -> Option<Vector3<f64>> {
+        let n = self.window.len();
+        (n > 0).then(|| self.window.iter().map(|x| x.2).sum::<Vector3<f64>>() / n as f64)
+    }
+
+    /// At rest: over a full window, the mean compensated rate and the spread of the specific force are
+    /// below the configured thresholds.
+    fn at_rest(&self, cfg: &NavConfig) -> bool {
+        if self.span_s < 0.8 * cfg.static_window_s {
+            return false;
+        }
+        let n = self.window.len() as f64;
+        let mw = self.window.iter().map(|x| x.1).sum::<Vector3<f64>>() / n;
+        let mf = self.mean_f().unwrap_or_default();
+        let var_f = self.window.iter().map(|x| (x.2 - mf).norm_squared()).sum::<f64>() / n;
+        mw.norm() < cfg.static_gyro_radps && var_f.sqrt() < cfg.static_accel_std_mps2
+    }
+}
+
+/// A pending double-difference interval: the clone and the carrier observations at its start.
+#[derive(Clone, Debug)]
+struct DdStart {
+    tag: u32,
+    nav: NavState,
+    obs: Arc<ObsEpoch>,
+}
+
+/// The state of the fix-fault handling: rejected fixes in a row, and the clone at the last rejected fix.
+#[derive(Clone, Debug, Default)]
+struct FaultState {
+    /// First rejected fix of the current run.
+    since: Option<GpsTime>,
+    /// Whether the run began with a jump of the fixes (the fix moved against the INS by far more than the
+    /// INS can drift in one interval): then the fixes are suspect and the run is bridged. Otherwise the INS
+    /// drifted off the fixes (an overconfident filter) and it is re-anchored after a few rejections.
+    jump: bool,
+    /// Rejected fixes in the current run.
+    count: u32,
+    /// Innovations (NED, m) of the rejected fixes of the current run.
+    innovations: Vec<Vector3<f64>>,
+    /// The previous rejected fix: its antenna position (ECEF) and NED sigmas, with the IMU position estimate
+    /// and attitude at that epoch (kept corrected like the clone).
+    clone: Option<(Vector3<f64>, Vector3<f64>, NavState)>,
+}
+
+/// How the navigator starts (or restarts) the filter.
+#[derive(Clone, Copy, Debug)]
+struct StartPoint {
+    euler: Euler,
+    /// 1-sigma of roll, pitch, heading, rad.
+    sigma_rph: Vector3<f64>,
+    vel_ned: Vector3<f64>,
+    vel_sigma_mps: f64,
+}
+
+/// The navigator.
+#[derive(Clone, Debug)]
+pub struct Navigator {
+    cfg: NavConfig,
+    status: Status,
+    mech: Option<Mechanizer>,
+    kf: Option<ErrorStateFilter>,
+    comp: ImuCompensation,
+    aux: AuxParams,
+    last_raw: Option<ImuSample>,
+    raw_w_b: Vector3<f64>,
+    raw_f_b: Vector3<f64>,
+    rest: RestDetector,
+    heading_known: bool,
+    /// |INS heading - GNSS track| of the latest moving epochs (the validation window).
+    track_diff: VecDeque<f64>,
+    nis_hist: VecDeque<f64>,
+    dd_start: Option<DdStart>,
+    dd_tag: u32,
+    fault: FaultState,
+    /// The previous fix (time, antenna ECEF, NED sigmas) for the track between fixes.
+    prev_fix: Option<(GpsTime, Vector3<f64>, Vector3<f64>)>,
+    /// Estimated scale of the fixes' variances (>= 1).
+    fix_variance_scale: f64,
+    /// The state before an IMU gap too long to bridge, to restart from.
+    resume: Option<NavState>,
+    /// The innovation (NED, m) of the last fix used.
+    last_innovation_ned: Option<Vector3<f64>>,
+    /// The latest GNSS horizontal speed (receiver or between fixes), m/s: a ZUPT needs it slow too.
+    last_gnss_speed_mps: Option<f64>,
+    /// NIS per degree of freedom of the latest fixes (used and rejected), for the fading test.
+    fix_nis_window: VecDeque<f64>,
+    pending: Vec<Observation>,
+    last_report: EpochReport,
+    counters: NavCounters,
+    first_motion: Option<GpsTime>,
+}
+
+impl Navigator {
+    /// A navigator waiting for its first IMU samples and GNSS fix. The configuration is checked
+    /// ([`NavConfig::validate`]).
+    pub fn new(cfg: NavConfig) -> Result<Self, NavError> {
+        cfg.validate()?;
+        if cfg.gyro_matrix_state.is_some() && cfg.state_set == StateSet::ZColumn18 {
+            return Err(NavError::Config {
+                field: "gyro_matrix_state",
+                value: 18.0,
+                reason: "the full gyro matrix includes the 18-state z column: use the 15-state set with it",
+            });
+        }
+        let mut comp = ImuCompensation::default();
+        comp.gyro_bias_radps = cfg.initial.gyro_bias_radps;
+        comp.accel_bias_mps2 = cfg.initial.accel_bias_mps2;
+        comp.refresh()?;
+        let aux = AuxParams { lever_arm_b_m: cfg.antenna_lever_b_m, ..AuxParams::default() };
+        Ok(Self {
+            cfg,
+            status: Status::Initializing,
+            mech: None,
+            kf: None,
+            comp,
+            aux,
+            last_raw: None,
+            raw_w_b: Vector3::zeros(),
+            raw_f_b: Vector3::zeros(),
+            rest: RestDetector::default(),
+            heading_known: false,
+            track_diff: VecDeque::new(),
+            nis_hist: VecDeque::new(),
+            dd_start: None,
+            dd_tag: 0,
+            fault: FaultState::default(),
+            prev_fix: None,
+            fix_variance_scale: 1.0,
+            resume: None,
+            last_innovation_ned: None,
+            last_gnss_speed_mps: None,
+            fix_nis_window: VecDeque::new(),
+            pending: Vec::new(),
+            last_report: EpochReport::default(),
+            counters: NavCounters::default(),
+            first_motion: None,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &NavConfig {
+        &self.cfg
+    }
+
+    /// Alignment status.
+    pub fn status(&self) -> Status {
+        self.status
+    }
+
+    /// Counters.
+    pub fn counters(&self) -> &NavCounters {
+        &self.counters
+    }
+
+    /// The report of the last epoch ended.
+    pub fn last_report(&self) -> &EpochReport {
+        &self.last_report
+    }
+
+    /// The first epoch the navigator saw the vehicle move (GNSS speed above the track threshold).
+    pub fn first_motion(&self) -> Option<GpsTime> {
+        self.first_motion
+    }
+
+    /// The INS state, once initialised.
+    pub fn state(&self) -> Option<&NavState> {
+        self.mech.as_ref().map(|m| m.state())
+    }
+
+    /// The filter, once initialised.
+    pub fn filter(&self) -> Option<&ErrorStateFilter> {
+        self.kf.as_ref()
+    }
+
+    /// The IMU compensation currently applied.
+    pub fn compensation(&self) -> &ImuCompensation {
+        &self.comp
+    }
+
+    /// The other estimated parameters (antenna lever arm, odometer scale, time offset, user blocks).
+    pub fn aux(&self) -> &AuxParams {
+        &self.aux
+    }
+
+    /// The scale the navigator applies to the fixes' reported variances, estimated from the innovations
+    /// (1 when the sigmas are honest or the estimate is off).
+    pub fn fix_variance_scale(&self) -> f64 {
+        self.fix_variance_scale
+    }
+
+    /// The compensated body angular rate of the latest IMU sample, rad/s (body FRD).
+    pub fn body_rate_radps(&self) -> Vector3<f64> {
+        self.comp.rate_radps(&self.raw_w_b)
+    }
+
+    /// Time of the latest IMU sample seen.
+    pub fn imu_time(&self) -> Option<GpsTime> {
+        self.last_raw.map(|s| s.t_end)
+    }
+
+    /// Where the antenna is according to the INS, ECEF m.
+    pub fn antenna_position_e_m(&self) -> Option<Vector3<f64>> {
+        self.state().map(|s| s.pos_e_m + s.att_be * self.aux.lever_arm_b_m)
+    }
+
+    /// Integrate one raw IMU sample (body frame, before compensation). Observations pushed for the current
+    /// epoch are applied first ([`Navigator::end_epoch`]). Duplicate and backwards time stamps are errors
+    /// naming the sample; gaps up to `max_gap_s` are bridged by holding the previous rates; a longer gap
+    /// re-initialises the navigator from the next fix (counted; the attitude and IMU calibration are kept).
+    pub fn imu(&mut self, raw: &ImuSample) -> Result<(), NavError> {
+        raw.validate()?;
+        if let Some(prev) = self.last_raw {
+            if raw.t_end <= prev.t_end {
+                return Err(NavError::ImuTimeOrder { t_end: raw.t_end, previous: prev.t_end });
+            }
+        }
+        if !self.pending.is_empty() {
+            self.end_epoch()?;
+        }
+        let comp = self.comp.apply(raw);
+        self.raw_w_b = raw.dtheta_rad / raw.dt_s;
+        self.raw_f_b = raw.dv_mps / raw.dt_s;
+        let w_b = comp.dtheta_rad / raw.dt_s;
+        self.rest.push(raw.dt_s, w_b, comp.dv_mps / raw.dt_s, self.cfg.static_window_s);
+        let gap_s = self.mech.as_ref().map(|m| raw.t_start().seconds_since(m.state().time));
+        if let Some(gap_s) = gap_s {
+            if gap_s > ins_core::continuity_tolerance_s(raw.dt_s) {
+                if gap_s > self.cfg.max_gap_s {
+                    self.reinitialise_after_gap();
+                } else if let (Some(mech), kf) = (self.mech.as_mut(), self.kf.as_mut()) {
+                    // Bridge: hold the current sample's rates over the gap.
+                    let bridge = ImuSample::from_rates(raw.t_start(), gap_s, w_b, comp.dv_mps / raw.dt_s)?;
+                    if let Some(kf) = kf {
+                        kf.accumulate(mech.state(), &bridge)?;
+                    }
+                    mech.step(&bridge)?;
+                    self.counters.imu_gaps_bridged += 1;
+                }
+            }
+        }
+        if let Some(mech) = self.mech.as_mut() {
+            if let Some(kf) = self.kf.as_mut() {
+                kf.accumulate(mech.state(), &comp)?;
+            }
+            mech.step(&comp)?;
+            self.counters.imu_samples += 1;
+        }
+        self.last_raw = Some(*raw);
+        Ok(())
+    }
+
+    /// Drop the filter after a gap too long to bridge; the next fix restarts it from the state before the
+    /// gap (attitude and velocity, with wide sigmas).
+    fn reinitialise_after_gap(&mut self) {
+        if let Some(m) = self.mech.take() {
+            self.resume = self.heading_known.then(|| *m.state());
+        }
+        self.kf = None;
+        self.dd_start = None;
+        self.fault = FaultState::default();
+        self.prev_fix = None;
+        self.status = Status::Initializing;
+        self.track_diff.clear();
+        self.nis_hist.clear();
+        self.rest = RestDetector::default();
+        self.counters.imu_gaps_reinitialised += 1;
+    }
+
+    /// Queue an observation for the current epoch. It must be at the INS time (the end of the last IMU
+    /// sample); values are checked now (an error names the field), the update happens at
+    /// [`Navigator::end_epoch`].
+    pub fn push(&mut self, obs: Observation) -> Result<(), NavError> {
+        let kind = obs.kind();
+        self.counters.bump(kind).offered += 1;
+        let checked = self.check_observation(&obs);
+        if checked.is_err() {
+            self.counters.bump(kind).refused += 1;
+        }
+        checked?;
+        self.pending.push(obs);
+        Ok(())
+    }
+
+    fn check_observation(&self, obs: &Observation) -> Result<(), NavError> {
+        let time = obs.time();
+        match obs {
+            Observation::Position(fix) => check_fix(fix)?,
+            Observation::Velocity { vel_ned_mps, sigma_ned_mps, .. } => {
+                let bad = |field: &'static str, value: f64, reason: &'static str| NavError::BadMeasurement {
+                    what: "GNSS velocity",
+                    time,
+                    field,
+                    value,
+                    reason,
+                };
+                for v in vel_ned_mps.iter() {
+                    if !v.is_finite() || v.abs() > MAX_GNSS_SPEED_MPS {
+                        return Err(bad("velocity", *v, "not finite or faster than 2 km/s"));
+                    }
+                }
+                for v in sigma_ned_mps.iter() {
+                    if !v.is_finite() || *v <= 0.0 {
+                        return Err(bad("sigma", *v, "a velocity sigma must be finite and positive"));
+                    }
+                }
+            }
+            Observation::Wheel(w) => {
+                if !w.speed_mps.is_finite() || w.speed_mps.abs() > 200.0 {
+                    return Err(NavError::BadMeasurement {
+                        what: "wheel speed",
+                        time,
+                        field: "speed",
+                        value: w.speed_mps,
+                        reason: "not finite or beyond 200 m/s",
+                    });
+                }
+            }
+            Observation::Carrier { .. } | Observation::Model { .. } | Observation::Nhc { .. } => {}
+        }
+        // Before the first fix only a fix at the end of an IMU sample can start the navigator; anything else
+        // is not used (not an error).
+        let ins_time = match &self.mech {
+            Some(m) => m.state().time,
+            None => return Ok(()),
+        };
+        if ins_time != time {
+            return Err(NavError::NotAtEpoch {
+                what: obs.kind().as_str(),
+                time,
+                ins_time,
+                late_s: ins_time.seconds_since(time),
+            });
+        }
+        Ok(())
+    }
+
+    /// Apply the observations pushed for this epoch, in the canonical order (position, velocity, carrier,
+    /// wheel, user models, NHC; ZUPT after a position while at rest), and say what became of each.
+    pub fn end_epoch(&mut self) -> Result<EpochReport, NavError> {
+        let mut obs = std::mem::take(&mut self.pending);
+        obs.sort_by_key(Observation::rank);
+        let mut report = EpochReport::default();
+        let has_velocity = obs.iter().any(|o| matches!(o, Observation::Velocity { .. }));
+        for o in obs {
+            let kind = o.kind();
+            let outcome = match o {
+                Observation::Position(fix) => {
+                    let prev = self.prev_fix;
+                    let out = self.apply_position(&fix)?;
+                    if out.used() && self.cfg.zupt_sigma_mps.is_some() {
+                        let z = self.zupt_if_at_rest()?;
+                        if let Some(z) = z {
+                            report.outcomes.push((MeasurementKind::Zupt, z));
+                        }
+                    }
+                    if !has_velocity {
+                        self.track_from_fixes(&fix, prev)?;
+                    }
+                    out
+                }
+                Observation::Velocity { time, vel_ned_mps, sigma_ned_mps } => {
+                    self.apply_velocity(time, &vel_ned_mps, &sigma_ned_mps, true)?
+                }
+                Observation::Carrier { obs, select } => self.apply_carrier(obs, select.as_deref())?,
+                Observation::Wheel(w) => self.apply_wheel(&w)?,
+                Observation::Model { model, .. } => {
+                    if self.moving_or_aligned() {
+                        self.update(kind, model.as_ref(), self.cfg.robust.gate())?
+                    } else {
+                        Outcome::NotUsed
+                    }
+                }
+                Observation::Nhc { .. } => self.apply_nhc()?,
+            };
+            if outcome == Outcome::NotUsed {
+                self.counters.bump(kind).not_used += 1;
+            }
+            report.outcomes.push((kind, outcome));
+        }
+        self.maybe_validate()?;
+        self.last_report = report.clone();
+        Ok(report)
+    }
+
+    fn moving_or_aligned(&self) -> bool {
+        matches!(self.status, Status::Aligning | Status::Navigating)
+    }
+
+    /// The context a model is evaluated in.
+    fn measurement_of(&self, model: &dyn MeasurementModel) -> Option<Result<Measurement, gnss_obs::Error>> {
+        let (kf, mech) = (self.kf.as_ref()?, self.mech.as_ref()?);
+        let ctx = ModelContext {
+            nav: mech.state(),
+            compensation: &self.comp,
+            raw_omega_ib_b_radps: self.raw_w_b,
+            raw_f_ib_b_mps2: self.raw_f_b,
+            aux: &self.aux,
+            layout: kf.layout(),
+        };
+        Some(model.measurement(&ctx))
+    }
+
+    /// The one measurement path: form the model's measurement, update with the gate, count, close the loop.
+    fn update(&mut self, kind: MeasurementKind, model: &dyn MeasurementModel, gate: Gate) -> Result<Outcome, NavError> {
+        match self.measurement_of(model) {
+            None => Ok(Outcome::NotUsed),
+            Some(Err(e)) => {
+                self.counters.bump(kind).refused += 1;
+                Ok(Outcome::Refused(e.to_string()))
+            }
+            Some(Ok(m)) => self.apply_measurement(kind, &m, gate),
+        }
+    }
+
+    /// Update with a formed measurement, count it, close the loop if it was used.
+    fn apply_measurement(&mut self, kind: MeasurementKind, m: &Measurement, gate: Gate) -> Result<Outcome, NavError> {
+        let Some(kf) = self.kf.as_mut() else { return Ok(Outcome::NotUsed) };
+        let rep = kf.update(m, gate)?;
+        let c = self.counters.bump(kind);
+        let outcome = if rep.rejected {
+            c.rejected += 1;
+            Outcome::Rejected { nis: rep.nis }
+        } else if gate == Gate::None {
+            c.ungated += 1;
+            Outcome::Ungated
+        } else {
+            if rep.weight < 1.0 {
+                c.downweighted += 1;
+            } else {
+                c.applied += 1;
+            }
+            Outcome::Applied { weight: rep.weight, nis: rep.nis }
+        };
+        if outcome.used() {
+            self.close_loop()?;
+        }
+        Ok(outcome)
+    }
+
+    /// Levelled roll and pitch from the mean specific force at rest, or level if the vehicle moves.
+    fn levelled(&self) -> (f64, f64, bool) {
+        if self.rest.at_rest(&self.cfg) {
+            if let Some(f) = self.rest.mean_f() {
+                // f_b = -C_n^b g_n: roll = atan2(-f_y, -f_z), pitch = atan2(f_x, sqrt(f_y^2 + f_z^2)).
+                return ((-f.y).atan2(-f.z), f.x.atan2((f.y * f.y + f.z * f.z).sqrt()), true);
+            }
+        }
+        (0.0, 0.0, false)
+    }
+
+    /// The layout settings. With `consider_biases` (the 9-state phase, where the biases are not estimated)
+    /// the attitude and velocity noise also cover the unestimated turn-on biases: a constant bias `b` grows
+    /// the error by `b t`, which a random walk of PSD `b^2 * 1 s` matches over the 1 s filter interval.
+    /// Without it a 10 mg accelerometer bias drives the 9-state filter off the fixes.
+    fn layout_config(&self, pos_sigma_m: f64, vel_sigma_mps: f64, consider_biases: bool) -> LayoutConfig {
+        let imu = &self.cfg.imu;
+        let (ga, va) =
+            if consider_biases { (imu.gyro_bias.sigma.powi(2), imu.accel_bias.sigma.powi(2)) } else { (0.0, 0.0) };
+        LayoutConfig {
+            position_sigma_m: pos_sigma_m,
+            velocity_sigma_mps: vel_sigma_mps,
+            attitude_sigma_rad: Vector3::repeat(0.01),
+            arw_psd_rad2ps: imu.gyro_arw_rad_per_sqrt_s.powi(2) + ga,
+            vrw_psd_m2ps3: imu.accel_vrw_mps_per_sqrt_s.powi(2) + va,
+            gyro_bias: imu.gyro_bias,
+            accel_bias: imu.accel_bias,
+            gyro_z_column: imu.gyro_z_column,
+            gyro_scale: imu.gyro_scale,
+            accel_scale: imu.accel_scale,
+        }
+    }
+
+    fn extra_blocks(&self) -> Result<Vec<Arc<dyn StateBlock>>, NavError> {
+        let mut v: Vec<Arc<dyn StateBlock>> = Vec::new();
+        if let Some(m) = self.cfg.odometer_scale {
+            v.push(Arc::new(ParamBlock::odometer_scale(m)?));
+        }
+        if let Some(m) = self.cfg.lever_arm_state {
+            v.push(Arc::new(ParamBlock::lever_arm(m)?));
+        }
+        let all = [[true; 3]; 3];
+        if let Some(m) = self.cfg.gyro_matrix_state {
+            v.push(Arc::new(MatrixBlock::new(BlockId::GyroMatrix, Sensor::Gyro, all, m)?));
+        }
+        if let Some(m) = self.cfg.accel_matrix_state {
+            v.push(Arc::new(MatrixBlock::new(BlockId::AccelMatrix, Sensor::Accel, all, m)?));
+        }
+        Ok(v)
+    }
+
+    /// (Re)start the filter at an antenna fix with the given attitude and velocity.
+    fn start(
+        &mut self,
+        time: GpsTime,
+        antenna: &Geodetic,
+        sigma_ned_m: &Vector3<f64>,
+        sp: StartPoint,
+    ) -> Result<(), NavError> {
+        let mut nav = NavState::from_geodetic(time, antenna, &sp.vel_ned, &sp.euler);
+        nav.pos_e_m -= nav.att_be * self.aux.lever_arm_b_m;
+        // Attitude sigma in NED rotated to ECEF (correlated there: ECEF axes mix tilt and heading).
+        let c_ne = earth::c_ne(antenna.lat_rad, antenna.lon_rad);
+        let p_e = c_ne * Matrix3::from_diagonal(&sp.sigma_rph.component_mul(&sp.sigma_rph)) * c_ne.transpose();
+        let pos_sigma = sigma_ned_m.max().max(self.cfg.position_sigma_floor_m) * self.cfg.position_sigma_scale.max(1.0);
+        let set = match self.cfg.alignment {
+            AlignmentMode::NineFirst => StateSet::Nav9,
+            AlignmentMode::AllStates => self.cfg.state_set,
+        };
+        let lc = self.layout_config(pos_sigma, sp.vel_sigma_mps, set == StateSet::Nav9);
+        let mut blocks = lc.blocks(set)?;
+        if set != StateSet::Nav9 {
+            blocks.extend(self.extra_blocks()?);
+        }
+        let mut kf = ErrorStateFilter::new(StateLayout::new(blocks)?, self.cfg.filter)?;
+        let (o, _) =
+            kf.layout().range(BlockId::Attitude).ok_or(ins_kf::Error::UnknownBlock { block: BlockId::Attitude })?;
+        let mut p = kf.covariance().clone();
+        p.view_mut((o, o), (3, 3)).copy_from(&p_e);
+        kf.set_covariance(p)?;
+        self.mech = Some(Mechanizer::new(nav)?);
+        self.kf = Some(kf);
+        self.dd_start = None;
+        self.fault = FaultState::default();
+        self.last_innovation_ned = None;
+        self.fix_nis_window.clear();
+        self.status = if !self.heading_known {
+            // Without a heading the navigator holds position only; it still counts as initialising.
+            Status::Initializing
+        } else if set == StateSet::Nav9 {
+            Status::Aligning
+        } else {
+            Status::Navigating
+        };
+        Ok(())
+    }
+
+    /// The start point at the first fix (or after a long IMU gap).
+    fn first_start_point(&mut self) -> StartPoint {
+        let d = std::f64::consts::PI / 180.0;
+        if let Some(prev) = self.resume.take() {
+            // After a gap too long to bridge: the attitude and velocity from before it, with sigmas wide enough
+            // for a second of unobserved turning and acceleration. Moving, the heading is taken from the track
+            // again at the next GNSS velocity (the turn during the gap is unknown); standing, it is kept.
+            self.heading_known = self.last_gnss_speed_mps.is_none_or(|v| v < self.cfg.track_min_speed_mps)
+                || !matches!(self.cfg.heading, HeadingInit::GnssVelocity { .. });
+            let g = prev.geodetic();
+            let vel_ned = earth::c_ne(g.lat_rad, g.lon_rad).transpose() * prev.vel_e_mps;
+            return StartPoint {
+                euler: prev.euler(),
+                sigma_rph: Vector3::new(2.0 * d, 2.0 * d, 30.0 * d),
+                vel_ned,
+                vel_sigma_mps: 5.0,
+            };
+        }
+        let (roll, pitch, levelled) = self.levelled();
+        let tilt = if levelled { 0.5 * d } else { 5.0 * d };
+        let (vel_ned, vel_sigma_mps) = self.cfg.initial.velocity_ned_mps.unwrap_or((Vector3::zeros(), 0.5));
+        if let Some((e, s)) = self.cfg.initial.attitude {
+            self.heading_known = true;
+            return StartPoint { euler: e, sigma_rph: s, vel_ned, vel_sigma_mps };
+        }
+        let (heading, heading_sigma) = match self.cfg.heading {
+            HeadingInit::Given { heading_rad, sigma_rad } => {
+                self.heading_known = true;
+                (heading_rad, sigma_rad)
+            }
+            HeadingInit::GnssVelocity { .. } => (0.0, std::f64::consts::PI),
+        };
+        StartPoint {
+            euler: Euler::new(roll, pitch, heading),
+            sigma_rph: Vector3::new(tilt, tilt, heading_sigma),
+            vel_ned,
+            vel_sigma_mps,
+        }
+    }
+
+    /// A GNSS position fix: initialises the navigator at the first fix; afterwards a robustly weighted
+    /// update, with the fault bridge and re-anchoring (module docs).
+    fn apply_position(&mut self, fix: &GnssFix) -> Result<Outcome, NavError> {
+        let kind = MeasurementKind::Position;
+        if self.mech.is_none() {
+            let Some(last) = self.last_raw else { return Ok(Outcome::NotUsed) };
+            if last.t_end != fix.time {
+                // The navigator starts at an IMU sample end; the fix must be at that time.
+                self.counters.bump(kind).refused += 1;
+                return Ok(Outcome::Refused(format!(
+                    "first fix at {} is not at the end of an IMU sample ({})",
+                    fix.time, last.t_end
+                )));
+            }
+            let sp = self.first_start_point();
+            self.start(fix.time, &fix.position, &fix.sigma_ned_m, sp)?;
+            self.counters.bump(kind).ungated += 1;
+            self.prev_fix = Some((fix.time, fix.position.to_ecef(), fix.sigma_ned_m));
+            return Ok(Outcome::Ungated);
+        }
+        let sigma = (fix.sigma_ned_m * self.cfg.position_sigma_scale * self.fix_variance_scale.sqrt())
+            .map(|s| s.max(self.cfg.position_sigma_floor_m));
+        let model = GnssPosition::new(FixPosition::Geodetic(fix.position), sigma, self.aux.lever_arm_b_m)?;
+        let m = match self.measurement_of(&model) {
+            None => return Ok(Outcome::NotUsed),
+            Some(Err(e)) => {
+                self.counters.bump(kind).refused += 1;
+                return Ok(Outcome::Refused(e.to_string()));
+            }
+            Some(Ok(m)) => m,
+        };
+        // While the heading is unknown, hold the solution to the fixes without a gate, within reach (10 km):
+        // a wrong fix that far off is refused whatever the filter thinks.
+        let within_reach = m.innovation.amax() < MAX_UNGATED_INNOVATION_M;
+        let gate =
+            if self.status == Status::Initializing && within_reach { Gate::None } else { self.cfg.robust.gate() };
+        if self.cfg.robust.adapt_noise && gate != Gate::None {
+            self.fade_if_overconfident()?;
+        }
+        let mut outcome = self.apply_measurement(kind, &m, gate)?;
+        // Rejected fixes count too: a filter so overconfident that it rejects everything is the case fading
+        // is for. (The price: with adaptation on, a long run of faulty fixes also opens the covariance; the
+        // fault handling alone is the default.)
+        if let Outcome::Applied { nis, .. } | Outcome::Rejected { nis } = outcome {
+            self.fix_nis_window.push_back(nis / 3.0);
+            while self.fix_nis_window.len() > FADING_WINDOW {
+                self.fix_nis_window.pop_front();
+            }
+        }
+        let r_fix = fix.position.to_ecef();
+        match &outcome {
+            Outcome::Rejected { .. } => {
+                self.push_nis(f64::INFINITY);
+                let c_en = earth::c_ne(fix.position.lat_rad, fix.position.lon_rad).transpose();
+                let dz_ned = c_en * Vector3::new(m.innovation[0], m.innovation[1], m.innovation[2]);
+                if self.fault.since.is_none() {
+                    // The onset: a jump if the innovation changed by more than 5 sigma of a fix difference
+                    // since the last fix used.
+                    let jump_m = self.last_innovation_ned.map_or(0.0, |l| (dz_ned - l).norm());
+                    self.fault.jump = jump_m > 5.0 * std::f64::consts::SQRT_2 * sigma.norm();
+                    self.fault.since = Some(fix.time);
+                }
+                self.fault.count += 1;
+                self.fault.innovations.push(dz_ned);
+                let since = self.fault.since.unwrap_or(fix.time);
+                let reanchor = if self.fault.jump {
+                    self.bridge_rejected_fix(r_fix, &sigma)?;
+                    fix.time.seconds_since(since) >= self.cfg.robust.fault_window_s
+                        && consistent_offset(&self.fault.innovations, &sigma)
+                } else {
+                    // The INS drifted off (its covariance was too small): once three fixes in a row agree on
+                    // the offset (multipath scatters, a drift does not), open the position covariance to it.
+                    self.fault.count >= 3 && consistent_offset(&self.fault.innovations, &sigma)
+                };
+                if reanchor && within_reach {
+                    outcome = self.reanchor(&m, &c_en.transpose(), &sigma)?;
+                    self.last_innovation_ned = None;
+                }
+            }
+            Outcome::Applied { weight, nis } => {
+                self.push_nis(nis / 3.0);
+                self.end_fault()?;
+                let c_en = earth::c_ne(fix.position.lat_rad, fix.position.lon_rad).transpose();
+                self.last_innovation_ned = Some(c_en * Vector3::new(m.innovation[0], m.innovation[1], m.innovation[2]));
+                if self.cfg.robust.adapt_noise && self.status != Status::Initializing && *weight > 0.0 {
+                    // Variance-component estimate of the fixes' sigma scale: a slow multiplicative update
+                    // towards the scale that makes the median NIS per degree of freedom that of a consistent
+                    // 3-row measurement, never below the reported sigmas.
+                    let ratio = (nis / 3.0 / MEDIAN_NIS_PER_DOF_3).clamp(0.5, 2.0);
+                    self.fix_variance_scale = (self.fix_variance_scale * ratio.powf(0.05)).clamp(1.0, 100.0);
+                }
+            }
+            Outcome::Ungated => self.end_fault()?,
+            _ => {}
+        }
+        self.prev_fix = Some((fix.time, r_fix, fix.sigma_ned_m));
+        Ok(outcome)
+    }
+
+    /// Fading memory when the filter is overconfident: if the median NIS per degree of freedom of the last
+    /// fixes is more than three times what a consistent filter gives, the covariance is scaled up (by
+    /// at most 2 per epoch) before the next update. An IMU noise model that is too optimistic makes the covariance
+    /// collapse and the gate starve the filter; this lets the fixes back in. A consistent filter (median
+    /// near 0.79) is left alone, so a tuned run is unchanged.
+    fn fade_if_overconfident(&mut self) -> Result<(), NavError> {
+        if self.fix_nis_window.len() < FADING_WINDOW / 2 {
+            return Ok(());
+        }
+        let ratio = median(&self.fix_nis_window) / MEDIAN_NIS_PER_DOF_3;
+        if ratio <= FADING_RATIO {
+            return Ok(());
+        }
+        let Some(kf) = self.kf.as_mut() else { return Ok(()) };
+        let lambda = (ratio / FADING_RATIO).min(2.0);
+        let p = kf.covariance() * lambda;
+        kf.set_covariance(p)?;
+        self.counters.fadings += 1;
+        // The window describes the old covariance: start it again.
+        self.fix_nis_window.clear();
+        Ok(())
+    }
+
+    /// A rejected fix: the change since the previous rejected fix (antenna, ECEF) measures the position
+    /// change, since a constant fault cancels in it; then a clone for the next one.
+    fn bridge_rejected_fix(&mut self, r_fix_e: Vector3<f64>, sigma_ned_m: &Vector3<f64>) -> Result<(), NavError> {
+        let Some(nav) = self.state().copied() else { return Ok(()) };
+        let lever = self.aux.lever_arm_b_m;
+        if let Some((r_prev, sig_prev, nav_prev)) = self.fault.clone.take() {
+            if self.kf.as_ref().is_some_and(|k| k.layout().contains(BlockId::PositionClone(FIX_CLONE_TAG))) {
+                let predicted = (nav.pos_e_m + nav.att_be * lever) - (nav_prev.pos_e_m + nav_prev.att_be * lever);
+                let dz = predicted - (r_fix_e - r_prev);
+                let g = nav.geodetic();
+                let c = earth::c_ne(g.lat_rad, g.lon_rad);
+                let var = sigma_ned_m.component_mul(sigma_ned_m) + sig_prev.component_mul(&sig_prev);
+                let r = c * Matrix3::from_diagonal(&var) * c.transpose();
+                let m = Measurement {
+                    label: "fix-displacement",
+                    innovation: DVector::from_column_slice(dz.as_slice()),
+                    jacobian: vec![
+                        (BlockId::Position, DMatrix::identity(3, 3)),
+                        (BlockId::PositionClone(FIX_CLONE_TAG), -DMatrix::identity(3, 3)),
+                    ],
+                    noise_cov: DMatrix::from_fn(3, 3, |i, j| r[(i, j)]),
+                };
+                // The clone's correction is fed back in close_loop, through `fault.clone` (restored first).
+                self.fault.clone = Some((r_prev, sig_prev, nav_prev));
+                self.counters.bump(MeasurementKind::FixDisplacement).offered += 1;
+                self.apply_measurement(MeasurementKind::FixDisplacement, &m, self.cfg.robust.gate())?;
+                self.fault.clone = None;
+            }
+        }
+        self.drop_clone(FIX_CLONE_TAG)?;
+        if let Some(kf) = self.kf.as_mut() {
+            kf.clone_position(FIX_CLONE_TAG)?;
+        }
+        let nav = self.state().copied().unwrap_or(nav);
+        self.fault.clone = Some((r_fix_e, *sigma_ned_m, nav));
+        Ok(())
+    }
+
+    fn end_fault(&mut self) -> Result<(), NavError> {
+        if self.fault.since.is_some() || self.fault.clone.is_some() {
+            self.fault = FaultState::default();
+            self.drop_clone(FIX_CLONE_TAG)?;
+        }
+        Ok(())
+    }
+
+    /// A persistent, consistent offset: the fixes have moved for good (a receiver re-converging). The
+    /// position covariance is opened to the offset and the fix applied without the gate.
+    fn reanchor(
+        &mut self,
+        m: &Measurement,
+        c_ne: &Matrix3<f64>,
+        sigma_ned_m: &Vector3<f64>,
+    ) -> Result<Outcome, NavError> {
+        let Some(kf) = self.kf.as_mut() else { return Ok(Outcome::NotUsed) };
+        let (o, _) =
+            kf.layout().range(BlockId::Position).ok_or(ins_kf::Error::UnknownBlock { block: BlockId::Position })?;
+        let dz_ned = c_ne.transpose() * Vector3::new(m.innovation[0], m.innovation[1], m.innovation[2]);
+        let var = dz_ned.component_mul(&dz_ned) + sigma_ned_m.component_mul(sigma_ned_m);
+        let pe = c_ne * Matrix3::from_diagonal(&var) * c_ne.transpose();
+        let mut p = kf.covariance().clone();
+        for i in 0..p.nrows() {
+            for k in o..o + 3 {
+                p[(i, k)] = 0.0;
+                p[(k, i)] = 0.0;
+            }
+        }
+        p.view_mut((o, o), (3, 3)).copy_from(&pe);
+        kf.set_covariance(p)?;
+        self.end_fault()?;
+        self.counters.reanchors += 1;
+        self.apply_measurement(MeasurementKind::Position, m, Gate::None)
+    }
+
+    fn drop_clone(&mut self, tag: u32) -> Result<(), NavError> {
+        if let Some(kf) = self.kf.as_mut() {
+            let id = BlockId::PositionClone(tag);
+            if kf.layout().contains(id) {
+                kf.drop_block(id)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Without a receiver velocity: the velocity between this fix and the previous one (antenna, NED, at the
+    /// interval's midpoint) for first motion, heading initialisation and validation. Never an update: it
+    /// comes from the same fixes.
+    fn track_from_fixes(
+        &mut self,
+        fix: &GnssFix,
+        prev: Option<(GpsTime, Vector3<f64>, Vector3<f64>)>,
+    ) -> Result<(), NavError> {
+        let Some((t0, r0, s0)) = prev else { return Ok(()) };
+        let dt = fix.time.seconds_since(t0);
+        if !(dt > 0.0 && dt <= 2.5) {
+            return Ok(());
+        }
+        let c_en = earth::c_ne(fix.position.lat_rad, fix.position.lon_rad).transpose();
+        let v = c_en * (fix.position.to_ecef() - r0) / dt;
+        let s = (s0.component_mul(&s0) + fix.sigma_ned_m.component_mul(&fix.sigma_ned_m)).map(f64::sqrt) / dt;
+        if v.iter().any(|x| !x.is_finite() || x.abs() > MAX_GNSS_SPEED_MPS) {
+            return Ok(());
+        }
+        self.apply_velocity(fix.time, &v, &s, false).map(|_| ())
+    }
+
+    fn push_nis(&mut self, nis_per_dof: f64) {
+        self.nis_hist.push_back(nis_per_dof);
+        while self.nis_hist.len() > self.cfg.validation_epochs.max(1) {
+            self.nis_hist.pop_front();
+        }
+    }
+
+    /// Subtract the estimated errors from the INS, the IMU compensation and the parameters; reset.
+    fn close_loop(&mut self) -> Result<(), NavError> {
+        let (Some(kf), Some(mech)) = (self.kf.as_mut(), self.mech.as_mut()) else { return Ok(()) };
+        // Pending clones hold the INS position at their epochs: their estimated errors are fed back into the
+        // stored positions before the reset zeroes them.
+        let dx = kf.error_state();
+        let clone_dx = |tag: u32| {
+            kf.layout().range(BlockId::PositionClone(tag)).map(|(o, _)| Vector3::new(dx[o], dx[o + 1], dx[o + 2]))
+        };
+        if let Some(start) = self.dd_start.as_mut() {
+            if let Some(d) = clone_dx(start.tag) {
+                start.nav.pos_e_m -= d;
+            }
+        }
+        if let Some((_, _, nav_prev)) = self.fault.clone.as_mut() {
+            if let Some(d) = clone_dx(FIX_CLONE_TAG) {
+                nav_prev.pos_e_m -= d;
+            }
+        }
+        let mut nav = *mech.state();
+        kf.apply_correction(&mut nav, &mut self.comp, &mut self.aux)?;
+        mech.correct(nav)?;
+        Ok(())
+    }
+
+    fn zupt_if_at_rest(&mut self) -> Result<Option<Outcome>, NavError> {
+        let Some(sigma) = self.cfg.zupt_sigma_mps else { return Ok(None) };
+        // The IMU detector alone cannot tell rest from a smooth constant acceleration: the GNSS speed, where
+        // there is one, must say slow too (0.3 m/s: a walking pace, far above a static receiver's noise).
+        if !self.rest.at_rest(&self.cfg) || self.last_gnss_speed_mps.is_some_and(|v| v > 0.3) {
+            return Ok(None);
+        }
+        self.counters.bump(MeasurementKind::Zupt).offered += 1;
+        let out = self.update(MeasurementKind::Zupt, &Zupt::new(sigma)?, self.cfg.robust.gate())?;
+        Ok(Some(out))
+    }
+
+    fn track_heading_sigma(&self) -> f64 {
+        match self.cfg.heading {
+            HeadingInit::GnssVelocity { sigma_rad, .. } => sigma_rad,
+            HeadingInit::Given { .. } => TRACK_HEADING_SIGMA_RAD,
+        }
+    }
+
+    /// A GNSS velocity (`as_update`: the receiver's; otherwise derived from the fixes): first motion,
+    /// heading initialisation and validation; an update too if `use_gnss_velocity` and from the receiver.
+    fn apply_velocity(
+        &mut self,
+        time: GpsTime,
+        vel_ned_mps: &Vector3<f64>,
+        sigma_ned_mps: &Vector3<f64>,
+        as_update: bool,
+    ) -> Result<Outcome, NavError> {
+        if self.mech.is_none() {
+            return Ok(Outcome::NotUsed);
+        }
+        let speed = vel_ned_mps.xy().norm();
+        let track = vel_ned_mps.y.atan2(vel_ned_mps.x);
+        self.last_gnss_speed_mps = Some(speed);
+        if speed >= self.cfg.track_min_speed_mps && self.first_motion.is_none() {
+            self.first_motion = Some(time);
+        }
+        if !self.heading_known {
+            if let HeadingInit::GnssVelocity { min_speed_mps, sigma_rad } = self.cfg.heading {
+                if speed >= min_speed_mps {
+                    let Some(nav) = self.state().copied() else { return Ok(Outcome::NotUsed) };
+                    let antenna = earth::ecef_to_geodetic(&(nav.pos_e_m + nav.att_be * self.aux.lever_arm_b_m));
+                    let sig =
+                        self.kf.as_ref().and_then(|k| k.block_sigma(BlockId::Position).ok()).unwrap_or(vec![1.0; 3]);
+                    self.heading_known = true;
+                    // Roll and pitch: keep what the INS has (levelled at rest and held by ZUPTs).
+                    let e = nav.euler();
+                    self.rest = RestDetector::default();
+                    let d = std::f64::consts::PI / 180.0;
+                    let tilt = if self.levelled().2 { 0.5 * d } else { 5.0 * d };
+                    let sp = StartPoint {
+                        euler: Euler::new(e.roll_rad, e.pitch_rad, track),
+                        sigma_rph: Vector3::new(tilt, tilt, sigma_rad),
+                        vel_ned: *vel_ned_mps,
+                        vel_sigma_mps: 0.5,
+                    };
+                    self.start(time, &antenna, &Vector3::new(sig[0], sig[1], sig[2]), sp)?;
+                    if as_update {
+                        self.counters.bump(MeasurementKind::Velocity).ungated += 1;
+                    }
+                    return Ok(Outcome::Ungated);
+                }
+            }
+            return Ok(Outcome::NotUsed);
+        }
+        if speed >= self.cfg.track_min_speed_mps {
+            let h = self.state().map(|s| s.euler().heading_rad).unwrap_or(0.0);
+            self.track_diff.push_back(wrap_pi(h - track).abs());
+            while self.track_diff.len() > self.cfg.validation_epochs.max(1) {
+                self.track_diff.pop_front();
+            }
+            // Still aligning and the heading has wandered off the track for the whole window (an unestimated
+            // gyro bias of hundreds of deg/h does that in seconds; a given heading may simply be wrong): seed
+            // it again from the track.
+            if self.status == Status::Aligning
+                && self.track_diff.len() >= self.cfg.validation_epochs.max(1)
+                && median(&self.track_diff) > self.cfg.reseed_heading_rad
+            {
+                self.reseed_heading(track)?;
+            }
+        }
+        if as_update && self.cfg.use_gnss_velocity && self.moving_or_aligned() {
+            let Some(nav) = self.state().copied() else { return Ok(Outcome::NotUsed) };
+            let sigma = sigma_ned_mps.map(|s| s.max(self.cfg.velocity_sigma_floor_mps));
+            let model =
+                GnssVelocity::from_ned(*vel_ned_mps, &nav.geodetic(), sigma, self.aux.lever_arm_b_m, Vector3::zeros())?;
+            return self.update(MeasurementKind::Velocity, &model, self.cfg.robust.gate());
+        }
+        Ok(Outcome::NotUsed)
+    }
+
+    /// Set the heading to `heading_rad`, keeping roll, pitch, position and velocity, with the heading
+    /// variance of a track-derived heading and its correlations cleared.
+    fn reseed_heading(&mut self, heading_rad: f64) -> Result<(), NavError> {
+        let sigma_rad = self.track_heading_sigma();
+        let (Some(mech), Some(kf)) = (self.mech.as_mut(), self.kf.as_mut()) else { return Ok(()) };
+        let mut nav = *mech.state();
+        let e = nav.euler();
+        let q_ne = nav.q_ne();
+        nav.att_be = q_ne * Euler::new(e.roll_rad, e.pitch_rad, heading_rad).to_quaternion();
+        mech.correct(nav)?;
+        // Attitude covariance: the tilt part kept, heading (about local down) replaced.
+        let (o, _) =
+            kf.layout().range(BlockId::Attitude).ok_or(ins_kf::Error::UnknownBlock { block: BlockId::Attitude })?;
+        let c_ne = q_ne.to_rotation_matrix().into_inner();
+        let mut p = kf.covariance().clone();
+        let pa = c_ne.transpose() * p.fixed_view::<3, 3>(o, o) * c_ne;
+        let pn =
+            Matrix3::new(pa[(0, 0)], pa[(0, 1)], 0.0, pa[(1, 0)], pa[(1, 1)], 0.0, 0.0, 0.0, sigma_rad * sigma_rad);
+        for i in 0..p.nrows() {
+            for k in 0..3 {
+                if !(o..o + 3).contains(&i) {
+                    p[(i, o + k)] = 0.0;
+                    p[(o + k, i)] = 0.0;
+                }
+            }
+        }
+        p.fixed_view_mut::<3, 3>(o, o).copy_from(&(c_ne * pn * c_ne.transpose()));
+        kf.set_covariance(p)?;
+        self.track_diff.clear();
+        self.counters.heading_reseeds += 1;
+        Ok(())
+    }
+
+    fn maybe_validate(&mut self) -> Result<(), NavError> {
+        if self.status != Status::Aligning || self.cfg.alignment != AlignmentMode::NineFirst {
+            return Ok(());
+        }
+        let n = self.cfg.validation_epochs.max(1);
+        let consistent = self.nis_hist.len() >= n && self.nis_hist.iter().sum::<f64>() / (n as f64) < 3.0;
+        // Heading agreement over the window: the median, so that the sideslip of a tight turn or a noisy
+        // low-speed track does not hold validation back indefinitely.
+        let agree = self.track_diff.len() >= n && median(&self.track_diff) <= self.cfg.heading_tolerance_rad;
+        if consistent && agree {
+            // The full layout with the ordinary noise (no bias consideration any more), the 9 states'
+            // covariance kept and the new blocks' priors.
+            let lc = self.layout_config(1.0, 1.0, false);
+            let mut all = lc.blocks(self.cfg.state_set)?;
+            all.extend(self.extra_blocks()?);
+            if let Some(kf) = self.kf.as_mut() {
+                let mut grown = kf.clone();
+                grown.expand(all[3..].to_vec())?;
+                // Clones (drift, double differences, fix bridge) stay where they are: rebuild the layout
+                // with the new navigation noise, the clones after the new blocks.
+                let mut blocks = all;
+                for s in grown.layout().slots() {
+                    if matches!(s.block.id(), BlockId::PositionClone(_)) {
+                        blocks.push(s.block.clone());
+                    }
+                }
+                let order: Vec<BlockId> = blocks.iter().map(|b| b.id()).collect();
+                let p = reorder(&grown, &order)?;
+                let mut full = ErrorStateFilter::new(StateLayout::new(blocks)?, self.cfg.filter)?;
+                full.set_covariance(p)?;
+                *kf = full;
+            }
+            self.status = Status::Navigating;
+        }
+        Ok(())
+    }
+
+    fn apply_wheel(&mut self, w: &OdometerSpeed) -> Result<Outcome, NavError> {
+        if !self.moving_or_aligned() {
+            return Ok(Outcome::NotUsed);
+        }
+        let model = WheelSpeed::new(w.speed_mps, self.cfg.wheel_sigma_mps, self.cfg.wheel_lever_b_m, Vector3::zeros())?;
+        self.update(MeasurementKind::Wheel, &model, self.cfg.robust.gate())
+    }
+
+    fn apply_nhc(&mut self) -> Result<Outcome, NavError> {
+        if !self.moving_or_aligned() {
+            return Ok(Outcome::NotUsed);
+        }
+        if self.state().is_none_or(|n| n.vel_e_mps.norm() < 1.0) {
+            return Ok(Outcome::NotUsed);
+        }
+        let s = self.cfg.nhc_sigma_mps;
+        let model = Nhc::new(s, s, self.cfg.wheel_lever_b_m, Vector3::zeros())?;
+        self.update(MeasurementKind::Nhc, &model, self.cfg.robust.gate())
+    }
+
+    /// A carrier-phase epoch: a double-difference update against the previous epoch's clone (if any), then
+    /// a new clone for the next interval.
+    fn apply_carrier(&mut self, obs: Arc<ObsEpoch>, select: Option<&[SvId]>) -> Result<Outcome, NavError> {
+        let kind = MeasurementKind::DoubleDifference;
+        if !self.moving_or_aligned() {
+            self.end_carrier()?;
+            return Ok(Outcome::NotUsed);
+        }
+        let Some(nav) = self.state().copied() else { return Ok(Outcome::NotUsed) };
+        let mut outcome = Outcome::NotUsed;
+        if let Some(start) = self.dd_start.clone() {
+            let dt = obs.time.seconds_since(start.nav.time);
+            if dt > 0.0 && dt <= self.cfg.dd_max_interval_s {
+                let mut cfg = self.cfg.dd.clone();
+                cfg.clone_id = start.tag;
+                cfg.selected = select.map(|s| s.to_vec());
+                outcome =
+                    match tdcp::double_differences(&start.obs, &obs, &start.nav, &nav, &self.aux.lever_arm_b_m, &cfg) {
+                        Ok(dd) => self.apply_measurement(kind, &dd.measurement, self.cfg.robust.gate())?,
+                        Err(e) => {
+                            self.counters.bump(kind).refused += 1;
+                            Outcome::Refused(e.to_string())
+                        }
+                    };
+            }
+        }
+        self.end_carrier()?;
+        self.dd_tag = (self.dd_tag + 1) % FIX_CLONE_TAG;
+        let tag = self.dd_tag;
+        if let Some(kf) = self.kf.as_mut() {
+            kf.clone_position(tag)?;
+        }
+        let nav = self.state().copied().unwrap_or(nav);
+        self.dd_start = Some(DdStart { tag, nav, obs });
+        Ok(outcome)
+    }
+
+    /// Start measuring the position change from now: a position clone with the reserved tag
+    /// [`DRIFT_CLONE_TAG`], so that [`Navigator::drift_sigma_ned_m`] can give the 1-sigma of
+    /// `r(later) - r(now)` from the filter's own covariance (the outage sweep's drift sigma).
+    pub fn start_drift_clone(&mut self) -> Result<(), NavError> {
+        self.drop_clone(DRIFT_CLONE_TAG)?;
+        if let Some(kf) = self.kf.as_mut() {
+            kf.clone_position(DRIFT_CLONE_TAG)?;
+        }
+        Ok(())
+    }
+
+    /// 1-sigma north/east/down of the position change since [`Navigator::start_drift_clone`], m:
+    /// `sqrt(diag(C (P_rr + P_cc - P_rc - P_cr) C^T))` with the clone `c`.
+    pub fn drift_sigma_ned_m(&self) -> Option<Vector3<f64>> {
+        let kf = self.kf.as_ref()?;
+        let (r, _) = kf.layout().range(BlockId::Position)?;
+        let (c, _) = kf.layout().range(BlockId::PositionClone(DRIFT_CLONE_TAG))?;
+        let p = kf.covariance();
+        let d = p.fixed_view::<3, 3>(r, r) + p.fixed_view::<3, 3>(c, c)
+            - p.fixed_view::<3, 3>(r, c)
+            - p.fixed_view::<3, 3>(c, r);
+        let g = self.state()?.geodetic();
+        let c_en = earth::c_ne(g.lat_rad, g.lon_rad).transpose();
+        let n = c_en * d * c_en.transpose();
+        Some(Vector3::new(n[(0, 0)].max(0.0).sqrt(), n[(1, 1)].max(0.0).sqrt(), n[(2, 2)].max(0.0).sqrt()))
+    }
+
+    /// Forget any pending double-difference interval (its clone is dropped).
+    pub fn end_carrier(&mut self) -> Result<(), NavError> {
+        if let Some(start) = self.dd_start.take() {
+            self.drop_clone(start.tag)?;
+        }
+        Ok(())
+    }
+
+    /// The current solution with its sigmas (None before initialisation). Observations pushed but not yet
+    /// applied ([`Navigator::end_epoch`]) are not in it.
+    pub fn solution(&self) -> Option<Solution> {
+        let mech = self.mech.as_ref()?;
+        let kf = self.kf.as_ref()?;
+        let nav = *mech.state();
+        let g = nav.geodetic();
+        let c_en = earth::c_ne(g.lat_rad, g.lon_rad).transpose();
+        let p = kf.covariance();
+        let ned_sig = |id: BlockId| -> Vector3<f64> {
+            kf.layout()
+                .range(id)
+                .map(|(o, _)| {
+                    let b = p.fixed_view::<3, 3>(o, o).into_owned();
+                    let n = c_en * b * c_en.transpose();
+                    Vector3::new(n[(0, 0)].max(0.0).sqrt(), n[(1, 1)].max(0.0).sqrt(), n[(2, 2)].max(0.0).sqrt())
+                })
+                .unwrap_or_default()
+        };
+        let m = &self.comp.gyro_matrix;
+        Some(Solution {
+            nav,
+            sigma_pos_ned_m: ned_sig(BlockId::Position),
+            sigma_vel_ned_mps: ned_sig(BlockId::Velocity),
+            sigma_att_ned_rad: ned_sig(BlockId::Attitude),
+            status: self.status,
+            gyro_bias_radps: self.comp.gyro_bias_radps,
+            accel_bias_mps2: self.comp.accel_bias_mps2,
+            gyro_z_column: Vector3::new(m[(0, 2)], m[(1, 2)], m[(2, 2)]),
+            aux: AuxSummary {
+                lever_arm_b_m: self.aux.lever_arm_b_m,
+                odometer_scale: self.aux.odometer_scale,
+                time_offset_s: self.aux.time_offset_s,
+            },
+        })
+    }
+
+    /// 1-sigma north/east/down of the IMU position, m.
+    pub fn position_sigma_ned_m(&self) -> Option<Vector3<f64>> {
+        self.solution().map(|s| s.sigma_pos_ned_m)
+    }
+
+    /// Push one observation and end the epoch at once (for callers with one observation per epoch); returns
+    /// whether it was used.
+    fn push_alone(&mut self, obs: Observation) -> Result<bool, NavError> {
+        let kind = obs.kind();
+        self.push(obs)?;
+        Ok(self.end_epoch()?.used(kind))
+    }
+
+    /// A GNSS position fix alone at this epoch ([`Navigator::push`] + [`Navigator::end_epoch`]).
+    pub fn gnss_position(&mut self, fix: &GnssFix) -> Result<bool, NavError> {
+        self.push_alone(Observation::Position(*fix))
+    }
+
+    /// A GNSS velocity alone at this epoch.
+    pub fn gnss_velocity(
+        &mut self,
+        time: GpsTime,
+        vel_ned_mps: &Vector3<f64>,
+        sigma_ned_mps: &Vector3<f64>,
+    ) -> Result<bool, NavError> {
+        self.push_alone(Observation::Velocity { time, vel_ned_mps: *vel_ned_mps, sigma_ned_mps: *sigma_ned_mps })
+    }
+
+    /// A wheel speed alone at this epoch.
+    pub fn wheel_speed(&mut self, w: &OdometerSpeed) -> Result<bool, NavError> {
+        self.push_alone(Observation::Wheel(*w))
+    }
+
+    /// The non-holonomic constraint alone at this epoch.
+    pub fn nhc(&mut self) -> Result<bool, NavError> {
+        let Some(time) = self.state().map(|s| s.time) else { return Ok(false) };
+        self.push_alone(Observation::Nhc { time })
+    }
+
+    /// A carrier-phase epoch alone at this epoch.
+    pub fn carrier_epoch(&mut self, obs: Arc<ObsEpoch>, select: Option<&[SvId]>) -> Result<bool, NavError> {
+        self.push_alone(Observation::Carrier { obs, select: select.map(<[SvId]>::to_vec) })
+    }
+}
+
+/// Check a fix's values: finite, a latitude within +-90 deg, a height between -10 km and 10 000 km,
+/// positive sigmas.
+fn check_fix(fix: &GnssFix) -> Result<(), NavError> {
+    let bad = |field: &'static str, value: f64, reason: &'static str| NavError::BadMeasurement {
+        what: "GNSS position",
+        time: fix.time,
+        field,
+        value,
+        reason,
+    };
+    for (field, v) in
+        [("latitude", fix.position.lat_rad), ("longitude", fix.position.lon_rad), ("height", fix.position.height_m)]
+    {
+        if !v.is_finite() {
+            return Err(bad(field, v, "not finite"));
+        }
+    }
+    if fix.position.lat_rad.abs() > std::f64::consts::FRAC_PI_2 {
+        return Err(bad("latitude", fix.position.lat_rad, "beyond +-90 deg"));
+    }
+    if fix.position.lon_rad.abs() > 2.0 * std::f64::consts::PI {
+        return Err(bad("longitude", fix.position.lon_rad, "beyond +-360 deg"));
+    }
+    if !(-1.0e4..=1.0e7).contains(&fix.position.height_m) {
+        return Err(bad("height", fix.position.height_m, "not between -10 km and 10 000 km"));
+    }
+    for v in fix.sigma_ned_m.iter() {
+        if !v.is_finite() || *v <= 0.0 {
+            return Err(bad("sigma", *v, "a position sigma must be finite and positive"));
+        }
+    }
+    Ok(())
+}
+
+/// Whether the innovations of a run of rejected fixes (NED, m) are one offset rather than noise: each
+/// component's spread about the mean is within three sigmas of the fix, or a quarter of the offset.
+fn consistent_offset(innovations: &[Vector3<f64>], sigma_ned_m: &Vector3<f64>) -> bool {
+    let n = innovations.len();
+    if n < 3 {
+        return false;
+    }
+    let mean = innovations.iter().sum::<Vector3<f64>>() / n as f64;
+    (0..3).all(|k| {
+        let var = innovations.iter().map(|v| (v[k] - mean[k]).powi(2)).sum::<f64>() / (n - 1) as f64;
+        var.sqrt() <= (3.0 * sigma_ned_m[k]).max(0.25 * mean.norm())
+    })
+}
+
+/// The covariance of a filter with its blocks in a new order (every id of `order` must be in the layout).
+fn reorder(kf: &ErrorStateFilter, order: &[BlockId]) -> Result<DMatrix<f64>, NavError> {
+    let mut idx = Vec::with_capacity(kf.dim());
+    for id in order {
+        let (o, d) = kf.layout().range(*id).ok_or(ins_kf::Error::UnknownBlock { block: *id })?;
+        idx.extend(o..o + d);
+    }
+    let p = kf.covariance();
+    Ok(DMatrix::from_fn(idx.len(), idx.len(), |i, j| p[(idx[i], idx[j])]))
+}
