@@ -11,28 +11,31 @@ use nalgebra::{DMatrix, DVector};
 use crate::{CheckPoint, Error};
 
 /// `cbrt(f64::EPSILON)`: the central-difference step, relative to the scale of the perturbed quantity,
-/// that balances truncation (`~h^2`) against rounding (`~eps / h`).
+/// that balances truncation (`~h^2`) against rounding (`~eps / h`) when the computed values are of that
+/// scale too (the block dynamics check: compensated rates and specific forces).
 pub const CBRT_EPS: f64 = 6.055_454_452_393_343e-6;
 
 /// The default finite-difference step for state `index` of block `id`, in the state's unit.
 ///
 /// The central difference `(dz(+h) - dz(-h)) / 2h` has truncation error `h^2 |dz'''| / 6` and rounding error
-/// `eps |z| / h`, where `|z|` is the size of the *values* the model computes (an ECEF position, up to
-/// 7.4e6 m at 1000 km height: `eps |z|` = 1.6e-9 m) and `1/|dz'''|` is set by the length `L` over which the
-/// model bends. The best step is `h ~ cbrt(3 eps |z| L^2)`, i.e. `cbrt(eps)` times the state's scale where
-/// values and bending are of the same size. Per state kind:
+/// `eps |z| / h`, where `|z|` is the size of the *values* the model computes and `1/|dz'''|` is set by the
+/// length `L` over which the model bends. Any state may reach a row whose values are ECEF coordinates (a
+/// position fix reaches the gyro bias through its time-offset term), so the steps are chosen for
+/// `|z|` = 7.4e6 m (1000 km height: `eps |z|` = 1.6e-9 m). The best step is then `h ~ cbrt(3 eps |z| L^2)`:
+/// about 1e-3 times the state's scale for a state whose model bends over its own unit (the `cbrt(eps)` rule
+/// with the ECEF magnitude folded in). Per state kind:
 ///
-/// | state | step | rounding (rel.) | truncation (rel.) | reasoning |
+/// | state | step | rounding (abs.) | truncation (rel.) | reasoning |
 /// |---|---|---|---|---|
-/// | position, clones | 0.1 m | 1.6e-8 | 1e-8 | ECEF-valued rows; nothing a navigator measures bends over less than `L` = 1 km |
-/// | velocity | 1e-3 m/s | 1.6e-6 | 1e-6 | rows may be ECEF-valued (a time-offset term); heading-like models bend over 1 m/s |
-/// | attitude | 1e-3 rad | 1.6e-6 | 1e-6 | `C l` against ECEF-valued rows, `H ~ |l|` ~ 1 m; rotations bend over 1 rad |
-/// | lever arm | 1e-3 m | 1.6e-6 | 1e-6 | as the attitude: ECEF rows, models may bend over `|l|` ~ 1 m |
-/// | time offset | 1e-3 s | 1.6e-7 | 1e-6 | ECEF rows, `H ~ |v|`; motion bends over 1 s |
-/// | gyro bias | `cbrt(eps)` * 1 rad/s | 4e-11 | 4e-11 | values and bending at the rate scale |
-/// | accelerometer bias | `cbrt(eps)` * 10 m/s^2 | 4e-11 | 4e-11 | values and bending at the scale of `g` |
-/// | gyro z column, matrices, odometer scale | `cbrt(eps)` * 1 | 4e-11 | 4e-11 | dimensionless, scale 1 |
-/// | user blocks | `cbrt(eps)` * prior sigma | | | the block's own declared scale |
+/// | position, clones | 0.1 m | 1.6e-8 | 1e-8 | nothing a navigator measures bends over less than `L` = 1 km |
+/// | velocity | 1e-3 m/s | 1.6e-6 | 1e-6 | heading-like models bend over 1 m/s |
+/// | attitude | 1e-3 rad | 1.6e-6 | 1e-6 | rotations bend over 1 rad |
+/// | lever arm | 1e-3 m | 1.6e-6 | 1e-6 | models may bend over `|l|` ~ 1 m |
+/// | time offset | 1e-3 s | 1.6e-6 | 1e-6 | motion bends over 1 s |
+/// | gyro bias | 1e-3 rad/s | 1.6e-6 | 1e-6 | rate terms bend over 1 rad/s |
+/// | accelerometer bias | 1e-2 m/s^2 | 1.6e-7 | 1e-6 | specific-force terms bend over `g` |
+/// | gyro z column, scale factors, matrices, odometer scale | 1e-3 | 1.6e-6 | 1e-6 | dimensionless, bend over 1 |
+/// | user blocks | 1e-3 * prior sigma | | | the block's own declared scale |
 ///
 /// The default [`Tolerance`] (1e-5 absolute plus 1e-5 relative) is five times the worst of these, for every
 /// state kind; give a block its own with [`JacobianChecker::with_block_tolerance`]. Override a step with
@@ -40,13 +43,19 @@ pub const CBRT_EPS: f64 = 6.055_454_452_393_343e-6;
 pub fn default_step(layout: &StateLayout, id: BlockId, index: usize) -> f64 {
     match id {
         BlockId::Position | BlockId::PositionClone(_) => 0.1,
-        BlockId::Velocity | BlockId::Attitude | BlockId::LeverArm | BlockId::TimeOffset => 1e-3,
-        BlockId::GyroBias => CBRT_EPS,
-        BlockId::AccelBias => CBRT_EPS * 10.0,
-        BlockId::GyroZColumn | BlockId::GyroMatrix | BlockId::AccelMatrix | BlockId::OdometerScale => CBRT_EPS,
+        BlockId::AccelBias => 1e-2,
+        BlockId::Velocity
+        | BlockId::Attitude
+        | BlockId::LeverArm
+        | BlockId::TimeOffset
+        | BlockId::GyroBias
+        | BlockId::GyroZColumn
+        | BlockId::GyroMatrix
+        | BlockId::AccelMatrix
+        | BlockId::OdometerScale => 1e-3,
         _ => {
             let sigma = layout.slot(id).and_then(|s| s.block.prior_sigma().get(index).copied()).unwrap_or(1.0);
-            CBRT_EPS * sigma
+            1e-3 * sigma
         }
     }
 }
