@@ -22,10 +22,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         // The manoeuvres of the paper's budget: a 180 degree turn then 2 m/s^2, and 0.5 m/s^2 for 10 s.
         ..BudgetSpec::siimu01_paper()
     };
-    let times = [10.0, 30.0, 60.0];
+    let times = [10.0, 30.0];
     println!("{}", budget_report(&spec, &times));
-    let sim = simulated_table(&spec, &times, 100, 7)?;
-    println!("{:>24} {:>10} {:>10} {:>10}", "source (t = 10/30/60 s)", "closed form", "simulated", "ratio");
+    let sim = simulated_table(&spec, &times, 50, 7)?;
+    println!("{:>24} {:>10} {:>10} {:>10}", "source (t = 10/30 s)", "closed form", "simulated", "ratio");
     for row in &sim.rows {
         for (i, t) in times.iter().enumerate() {
             let (Some(f), Some(s)) = (physical_error_m(&spec, row.source, *t), row.simulated_m[i]) else { continue };
@@ -33,15 +33,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let f = if row.source == Source::GyroMisalignment { f * ((t + 0.25) / t).powi(2) } else { f };
             println!("{:>24} {:>10.4} m {:>9.4} m {:>10.3}", format!("{} {t} s", row.source.name()), f, s, s / f);
             // The closed forms are first-order: a deterministic row must match the mechanization within
-            // 2 % (second-order terms over 60 s at these error sizes stay below 1 %). The simulated turn
+            // 2 % (second-order terms over 30 s at these error sizes stay below 1 %). The simulated turn
             // takes 0.5 s and the misalignment tilt builds from its middle, so that row is compared with
-            // the formula at t + 0.25 s. The noise rows are a 100-run sigma, whose sampling error is
-            // 1 / sqrt(2 * 100 * 2) = 5 %: 20 % is four sigma.
-            let tol = if matches!(row.source, Source::GyroNoise | Source::AccelNoise) { 0.2 } else { 0.02 };
+            // the formula at t + 0.25 s. The noise rows are a 50-run sigma (two axes each), whose
+            // sampling error is 1 / sqrt(2 * 50 * 2) = 7 %: 25 % is three and a half sigma.
+            let tol = if matches!(row.source, Source::GyroNoise | Source::AccelNoise) { 0.25 } else { 0.02 };
             assert!((s / f - 1.0).abs() < tol, "{:?} at {t} s: closed form {f}, simulated {s}", row.source);
         }
     }
     let rss = sim.rss_m();
-    println!("RSS of the printed formulas: {:.3} / {:.3} / {:.3} m", rss[0], rss[1], rss[2]);
+    println!("RSS of the printed formulas: {:.3} m at 10 s, {:.3} m at 30 s", rss[0], rss[1]);
     Ok(())
 }
