@@ -63,6 +63,27 @@ pub enum Error {
         /// Observation epoch, seconds of week.
         obs_sow_s: f64,
     },
+    /// No broadcast ephemeris can be used for a satellite at a time (none, none covering the time with its
+    /// fit interval, or only unhealthy ones).
+    #[error("no usable ephemeris for GPS PRN {prn} at {time}: {reason}")]
+    NoEphemeris {
+        /// The satellite's PRN.
+        prn: u8,
+        /// The time asked for (GPS week:seconds).
+        time: ins_core::GpsTime,
+        /// Why none qualifies.
+        reason: &'static str,
+    },
+    /// Kepler's equation did not converge (an eccentricity or mean anomaly no real orbit has).
+    #[error("Kepler's equation did not converge for PRN {prn} (e = {eccentricity}, M = {mean_anomaly_rad} rad)")]
+    KeplerNotConverged {
+        /// The satellite's PRN.
+        prn: u8,
+        /// Eccentricity.
+        eccentricity: f64,
+        /// Mean anomaly, rad.
+        mean_anomaly_rad: f64,
+    },
 }
 
 pub(crate) fn finite(quantity: &'static str, value: f64) -> Result<f64, Error> {

@@ -30,6 +30,9 @@
 //! - [`WheelSpeed`] (odometer along-track speed), [`Nhc`], [`Zupt`], [`Zaru`].
 //! - [`tdcp`]: time-differenced carrier-phase double differences, cycle-slip screening and satellite
 //!   selection.
+//! - [`GpsEphemeris`], [`EphemerisSet`]: GPS broadcast (LNAV) satellite position, velocity and clock at a
+//!   transmit time (IS-GPS-200), ephemeris selection, the transmit time of a pseudorange; the state it
+//!   gives is [`SatStateEpoch::TransmitTimeTransmitFrame`].
 //!
 //! ## Example
 //! A GNSS fix 1 m north of where the INS thinks its antenna is:
@@ -55,6 +58,7 @@
 
 mod blocks;
 pub mod displacement;
+mod ephemeris;
 mod error;
 mod gnss;
 mod model;
@@ -65,6 +69,10 @@ pub use blocks::{GyroBlocks, LeverArmBlock};
 pub use displacement::{
     Displacement, DisplacementOptions, chained_displacement, chained_displacement_with, displacement,
     displacement_with, with_consistent_satellite_clocks,
+};
+pub use ephemeris::{
+    EphemerisSet, F_REL_S_PER_SQRTM, GM_GPS_M3PS2, GpsEphemeris, GroupDelay, OMEGA_E_DOT_GPS_RADPS, SatState,
+    week_crossover_s,
 };
 pub use error::Error;
 pub use gnss::{FixPosition, GnssPosition, GnssVelocity};
