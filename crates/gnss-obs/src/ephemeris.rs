@@ -151,6 +151,9 @@ pub struct SatState {
     pub clock_drift_sps: f64,
     /// IODE of the ephemeris used.
     pub iode: u32,
+    /// `toe` of the ephemeris used: where it changes, the modelled orbit and clock jump (by decimetres),
+    /// which a time difference across the change would take for motion.
+    pub toe: GpsTime,
 }
 
 impl GpsEphemeris {
@@ -290,6 +293,7 @@ impl GpsEphemeris {
             clock_s,
             clock_drift_sps,
             iode: self.iode,
+            toe: self.toe,
         };
         for v in state.pos_e_m.iter().chain(state.vel_e_mps.iter()).chain([clock_s, clock_drift_sps].iter()) {
             finite("satellite state from the ephemeris", *v)?;
