@@ -25,11 +25,11 @@
 
 use std::collections::BTreeMap;
 
-use gnss_obs::{EphemerisSet, GroupDelay, ObsEpoch, PhaseSign, SatObs, SatStateEpoch, SvId, TdcpConfig};
+use gnss_obs::{EphemerisSet, GnssSystem, GroupDelay, ObsEpoch, PhaseSign, SatObs, SatStateEpoch, SvId, TdcpConfig};
 use ins_core::GpsTime;
 
 use crate::error::Error;
-use crate::obs::{EpochFlag, ObsFile, ObsValue, Sat};
+use crate::obs::{EpochFlag, ObsFile, ObsValue};
 
 const C: f64 = gnss_obs::SPEED_OF_LIGHT_MPS;
 /// GPS carrier frequencies, Hz.
@@ -50,8 +50,8 @@ pub struct SecondFrequency {
 /// Which signal becomes the [`ObsEpoch`]s.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SignalChoice {
-    /// System letter. Only `G` has satellite states (GPS broadcast ephemeris).
-    pub system: char,
+    /// The system. Only GPS has satellite states (GPS broadcast ephemeris).
+    pub system: GnssSystem,
     /// Phase observation codes, first found in the header wins (`L1C`, `L1`).
     pub phase: Vec<String>,
     /// Pseudorange codes (`C1C`, `C1`).
@@ -91,7 +91,7 @@ impl SignalChoice {
     pub fn gps_l1ca() -> Self {
         let v = |s: &[&str]| s.iter().map(|x| x.to_string()).collect();
         Self {
-            system: 'G',
+            system: GnssSystem::Gps,
             phase: v(&["L1C", "L1"]),
             code: v(&["C1C", "C1"]),
             snr: v(&["S1C", "S1"]),
@@ -222,9 +222,9 @@ pub struct Conversion {
     /// Epochs in time order (an epoch with no usable satellite is kept, empty).
     pub epochs: Vec<SignalEpoch>,
     /// Arcs and slips per satellite.
-    pub slips: BTreeMap<Sat, SlipCount>,
+    pub slips: BTreeMap<SvId, SlipCount>,
     /// Observations left out per satellite.
-    pub rejected: BTreeMap<Sat, Rejected>,
+    pub rejected: BTreeMap<SvId, Rejected>,
 }
 
 impl Conversion {
@@ -250,11 +250,6 @@ fn strs(v: &[String]) -> Vec<&str> {
     v.iter().map(String::as_str).collect()
 }
 
-/// The models' identifier of a GPS satellite.
-pub fn sv_id(sat: Sat) -> SvId {
-    SvId(sat.number as u16)
-}
-
 struct Track {
     last_time: GpsTime,
     last_epoch: usize,
@@ -275,7 +270,7 @@ pub fn to_obs_epochs(
     choice: &SignalChoice,
     slip: &SlipOptions,
 ) -> Result<Conversion, Error> {
-    if choice.system != 'G' {
+    if choice.system != GnssSystem::Gps {
         return Err(Error::Unsupported {
             file: obs.file.clone(),
             line: 0,
@@ -327,15 +322,15 @@ pub fn to_obs_epochs(
         _ => 1.0,
     };
 
-    let mut tracks: BTreeMap<Sat, Track> = BTreeMap::new();
-    let mut slips: BTreeMap<Sat, SlipCount> = BTreeMap::new();
-    let mut rejected: BTreeMap<Sat, Rejected> = BTreeMap::new();
+    let mut tracks: BTreeMap<SvId, Track> = BTreeMap::new();
+    let mut slips: BTreeMap<SvId, SlipCount> = BTreeMap::new();
+    let mut rejected: BTreeMap<SvId, Rejected> = BTreeMap::new();
     let mut epochs = Vec::with_capacity(obs.epochs.len());
     for (k, rec) in obs.epochs.iter().enumerate() {
         let t = rec.time;
         let mut sats = Vec::new();
         let mut prs = Vec::new();
-        for s in rec.sats.iter().filter(|s| s.sat.system == sys) {
+        for s in rec.sats.iter().filter(|s| s.sat.system() == sys) {
             let get = |i: usize| -> Option<ObsValue> { s.values.get(i).copied().flatten() };
             let (Some(phase), Some(code)) = (get(i_phase), get(i_code)) else { continue };
             let (phase_cycles, code_m) = match (choice.combination, &second) {
@@ -347,7 +342,7 @@ pub fn to_obs_epochs(
                 }
                 _ => (phase.value, code.value),
             };
-            let state = match nav.transmit_state(s.sat.number, t, code_m, choice.group_delay) {
+            let state = match nav.transmit_state(s.sat.prn(), t, code_m, choice.group_delay) {
                 Ok(st) => st,
                 Err(gnss_obs::Error::NoEphemeris { .. }) => {
                     rejected.entry(s.sat).or_default().no_ephemeris += 1;
@@ -456,7 +451,7 @@ pub fn to_obs_epochs(
                 .or(if phase.ssi > 0 { Some(6.0 * phase.ssi as f64 + 3.0) } else { None })
                 .unwrap_or(0.0);
             sats.push(SatObs {
-                sv: sv_id(s.sat),
+                sv: s.sat,
                 phase_cycles,
                 phase_sigma_cycles: choice.phase_sigma_cycles * sigma_scale,
                 wavelength_m: lam1,

@@ -88,8 +88,8 @@ pub enum Error {
     MissingSignal {
         /// The file.
         file: String,
-        /// The system letter.
-        system: char,
+        /// The system.
+        system: gnss_obs::GnssSystem,
         /// The observation codes that would do.
         wanted: String,
         /// The codes the header declares for the system.

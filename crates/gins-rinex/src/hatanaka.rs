@@ -114,8 +114,8 @@ pub(crate) enum CrxRecord {
     /// An observation epoch: the RINEX epoch line as rebuilt (satellite list included), the clock offset
     /// (integer in units of the last decimal) and the satellites.
     Epoch { line: usize, epoch_line: String, clock: Option<i64>, sats: Vec<CrxSat> },
-    /// An event (flag 2-5) with its special records, unchanged.
-    Event { line: usize, epoch_line: String, records: usize },
+    /// An event (flag 2-5); its special records are skipped.
+    Event { line: usize },
 }
 
 struct SatState {
@@ -166,7 +166,7 @@ impl CrxDecoder {
                 for _ in 0..n {
                     lines.next().ok_or_else(|| src.truncated(lno, "the special records of an event"))?;
                 }
-                return Ok(Some(CrxRecord::Event { line: lno, epoch_line: rebuilt, records: n }));
+                return Ok(Some(CrxRecord::Event { line: lno }));
             }
             self.epoch_line.clear();
         } else if self.epoch_line.is_empty() {
@@ -256,7 +256,7 @@ mod tests {
         let mut old = b"> 2024  5  3  0  0  0.0000000  0 36".to_vec();
         repair(&mut old, b"                   3");
         assert_eq!(&old[..], b"> 2024  5  3  0  0 30.0000000  0 36");
-        repair(&mut old, b"                                  &&");
+        repair(&mut old, &[b" ".repeat(33), b"&&".to_vec()].concat());
         assert_eq!(&old[..], b"> 2024  5  3  0  0 30.0000000  0   ");
     }
 }

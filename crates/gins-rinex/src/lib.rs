@@ -93,10 +93,10 @@ mod troposphere;
 
 pub use epochs::{
     Combination, Conversion, Rejected, SecondFrequency, SignalChoice, SignalEpoch, SlipCount, SlipKind, SlipOptions,
-    sv_id, tdcp_config, to_obs_epochs,
+    tdcp_config, to_obs_epochs,
 };
 pub use error::Error;
 pub use hatanaka::CrxVersion;
 pub use nav::{NavFile, parse_nav, read_nav};
-pub use obs::{EpochFlag, ObsFile, ObsHeader, ObsRecord, ObsValue, Sat, SatRecord, parse_obs, read_obs};
+pub use obs::{EpochFlag, ObsFile, ObsHeader, ObsRecord, ObsValue, SatRecord, parse_obs, read_obs};
 pub use troposphere::{remove_troposphere, standard_troposphere_m};

@@ -7,6 +7,7 @@
 
 use std::path::Path;
 
+use gnss_obs::{GnssSystem, SvId};
 use ins_core::GpsTime;
 use nalgebra::Vector3;
 
@@ -14,38 +15,18 @@ use crate::error::Error;
 use crate::hatanaka::{CrxDecoder, CrxRecord, CrxVersion};
 use crate::text::{CalendarTime, Src, full_year, label, read_text};
 
-/// A satellite as RINEX names it: system letter and number (`G05`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct Sat {
-    /// RINEX system letter (`G` GPS, `R` GLONASS, `E` Galileo, `C` BeiDou, `J` QZSS, `S` SBAS, `I` NavIC).
-    pub system: char,
-    /// Satellite number within the system (PRN for GPS).
-    pub number: u8,
-}
-
-impl core::fmt::Display for Sat {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(f, "{}{:02}", self.system, self.number)
-    }
-}
-
-const SYSTEMS: &str = "GRECJSI";
-
-fn parse_sat(src: &Src, s: &str, line: usize) -> Result<Sat, Error> {
+fn parse_sat(src: &Src, s: &str, line: usize) -> Result<SvId, Error> {
     let b = s.as_bytes();
     if b.len() != 3 {
         return Err(src.field(line, "satellite", s, "three characters: system letter and two digits"));
     }
-    let system = if b[0] == b' ' { 'G' } else { b[0] as char };
-    if !SYSTEMS.contains(system) {
-        return Err(src.field(line, "satellite", s, "unknown system letter (G R E C J S I)"));
-    }
-    let num = s[1..].trim();
-    let number: u8 = num.parse().map_err(|_| src.field(line, "satellite", s, "satellite number not an integer"))?;
-    if number == 0 {
-        return Err(src.field(line, "satellite", s, "satellite number 0"));
-    }
-    Ok(Sat { system, number })
+    // RINEX 2: a blank system letter is GPS
+    let letter = if b[0] == b' ' { 'G' } else { b[0] as char };
+    let system = GnssSystem::from_letter(letter)
+        .ok_or_else(|| src.field(line, "satellite", s, "unknown system letter (G R E C J S I)"))?;
+    let number: u8 =
+        s[1..].trim().parse().map_err(|_| src.field(line, "satellite", s, "satellite number not an integer"))?;
+    SvId::new(system, number).map_err(|_| src.field(line, "satellite", s, "satellite number 1-99"))
 }
 
 /// One observation: value (unit by type: m for `C`, cycles for `L`, Hz for `D`, dB-Hz for `S` in
@@ -66,7 +47,7 @@ pub struct ObsValue {
 #[derive(Clone, Debug, PartialEq)]
 pub struct SatRecord {
     /// The satellite.
-    pub sat: Sat,
+    pub sat: SvId,
     /// One entry per observation type of the system (`None`: not observed).
     pub values: Vec<Option<ObsValue>>,
 }
@@ -118,19 +99,19 @@ pub struct ObsHeader {
     pub time_of_first_obs: Option<GpsTime>,
     /// Observation types per system letter (RINEX 2: the one list under every system letter), e.g.
     /// `C1C L1C D1C S1C` (RINEX 3) or `C1 L1 L2 P2` (RINEX 2).
-    pub obs_types: Vec<(char, Vec<String>)>,
+    pub obs_types: Vec<(GnssSystem, Vec<String>)>,
     /// Every other header line, with its line number.
     pub other: Vec<(usize, String)>,
 }
 
 impl ObsHeader {
     /// The observation types of a system (empty if the file has none for it).
-    pub fn types(&self, system: char) -> &[String] {
+    pub fn types(&self, system: GnssSystem) -> &[String] {
         self.obs_types.iter().find(|(s, _)| *s == system).map_or(&[], |(_, t)| t.as_slice())
     }
 
     /// The index of the first of `codes` the file declares for `system`, with the code.
-    pub fn find_type(&self, system: char, codes: &[&str]) -> Option<(usize, String)> {
+    pub fn find_type(&self, system: GnssSystem, codes: &[&str]) -> Option<(usize, String)> {
         let types = self.types(system);
         codes.iter().find_map(|c| types.iter().position(|t| t == c).map(|i| (i, c.to_string())))
     }
@@ -227,7 +208,7 @@ fn parse_header<'a>(
     let mut v2_types: Vec<String> = Vec::new();
     let mut v2_expected = 0usize;
     // RINEX 3 types: the system being continued and how many are still expected
-    let mut v3_cont: Option<(char, usize)> = None;
+    let mut v3_cont: Option<(GnssSystem, usize)> = None;
     let mut last = l0;
     loop {
         let (ln, t) = lines.next().ok_or_else(|| src.truncated(last, "END OF HEADER"))?;
@@ -286,10 +267,10 @@ fn parse_header<'a>(
                         )
                     })?
                 } else {
-                    let c = s.chars().next().unwrap_or(' ');
-                    if !SYSTEMS.contains(c) {
-                        return Err(src.field(ln, "SYS / # / OBS TYPES system (column 1)", s, "G R E C J S I"));
-                    }
+                    let c =
+                        s.chars().next().and_then(GnssSystem::from_letter).ok_or_else(|| {
+                            src.field(ln, "SYS / # / OBS TYPES system (column 1)", s, "G R E C J S I")
+                        })?;
                     if h.obs_types.iter().any(|(x, _)| *x == c) {
                         return Err(src.field(ln, "SYS / # / OBS TYPES system (column 1)", s, "system declared twice"));
                     }
@@ -334,13 +315,13 @@ fn parse_header<'a>(
         if v2_types.len() != v2_expected || v2_types.is_empty() {
             return Err(Error::MissingHeader { file: src.file.clone(), record: "# / TYPES OF OBSERV" });
         }
-        h.obs_types = SYSTEMS.chars().map(|c| (c, v2_types.clone())).collect();
+        h.obs_types = GnssSystem::ALL.iter().map(|c| (*c, v2_types.clone())).collect();
     } else {
         if let Some((sys, n)) = v3_cont {
             return Err(src.field(
                 last,
                 "SYS / # / OBS TYPES",
-                &format!("{sys}: {n} more"),
+                &format!("{}: {n} more", sys.letter()),
                 "the header ends before every declared type is listed",
             ));
         }
@@ -439,7 +420,7 @@ fn check_epoch(src: &Src, out: &ObsFile, e: &EpochLine, ln: usize) -> Result<Gps
     Ok(time)
 }
 
-fn check_duplicate(src: &Src, sats: &[SatRecord], sat: Sat, ln: usize, time: GpsTime) -> Result<(), Error> {
+fn check_duplicate(src: &Src, sats: &[SatRecord], sat: SvId, ln: usize, time: GpsTime) -> Result<(), Error> {
     if sats.iter().any(|s| s.sat == sat) {
         return Err(Error::DuplicateSatellite { file: src.file.clone(), line: ln, sv: sat.to_string(), time });
     }
@@ -487,7 +468,7 @@ fn body_v3<'a>(src: &Src, lines: &mut impl Iterator<Item = (usize, &'a str)>, ou
             }
             let sat = parse_sat(src, src.cols(d, dl, 0, 3)?, dl)?;
             check_duplicate(src, &sats, sat, dl, time)?;
-            let n = out.header.types(sat.system).len();
+            let n = out.header.types(sat.system()).len();
             if n == 0 {
                 return Err(src.field(dl, "satellite", &sat.to_string(), "a system without observation types"));
             }
@@ -503,7 +484,7 @@ fn body_v3<'a>(src: &Src, lines: &mut impl Iterator<Item = (usize, &'a str)>, ou
 }
 
 fn body_v2<'a>(src: &Src, lines: &mut impl Iterator<Item = (usize, &'a str)>, out: &mut ObsFile) -> Result<(), Error> {
-    let n = out.header.types('G').len();
+    let n = out.header.types(GnssSystem::Gps).len();
     let per_line = 5;
     while let Some((ln, t)) = lines.next() {
         if t.trim().is_empty() {
@@ -555,7 +536,7 @@ fn body_crx<'a>(
     out: &mut ObsFile,
     version: CrxVersion,
 ) -> Result<(), Error> {
-    let counts: Vec<(u8, usize)> = out.header.obs_types.iter().map(|(s, t)| (*s as u8, t.len())).collect();
+    let counts: Vec<(u8, usize)> = out.header.obs_types.iter().map(|(s, t)| (s.letter() as u8, t.len())).collect();
     let ntypes = |s: u8| counts.iter().find(|(c, _)| *c == s).map(|(_, n)| *n);
     let mut dec = CrxDecoder::new(version);
     let clock_unit = if version == CrxVersion::V3 { 1e-12 } else { 1e-9 };

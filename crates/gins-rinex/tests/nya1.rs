@@ -13,7 +13,7 @@ use gins_rinex::{
     Conversion, ObsFile, SignalChoice, SlipOptions, read_nav, read_obs, remove_troposphere, tdcp_config, to_obs_epochs,
 };
 use gnss_obs::tdcp::{elevation_rad, geometric_range};
-use gnss_obs::{EphemerisSet, GroupDelay, ObsEpoch, SatStateEpoch, displacement};
+use gnss_obs::{EphemerisSet, GnssSystem, GroupDelay, ObsEpoch, SatStateEpoch, displacement};
 use ins_core::earth;
 use nalgebra::Vector3;
 
@@ -73,8 +73,8 @@ fn reading_speed_and_content() {
     // the file's own description: 30 s over one day, 00:00:00 to 23:59:30 GPS time
     assert_eq!(obs.epochs.len(), 2880);
     assert!(obs.epochs.windows(2).all(|w| (w[1].time - w[0].time - 30.0).abs() < 1e-9));
-    assert_eq!(obs.header.types('G').len(), 16);
-    assert_eq!(obs.header.types('R').len(), 20);
+    assert_eq!(obs.header.types(GnssSystem::Gps).len(), 16);
+    assert_eq!(obs.header.types(GnssSystem::Glonass).len(), 20);
     assert_eq!(obs.header.marker_name, "NYA1");
     // 2024-05-03 00:00 GPST is Friday of GPS week 2312
     assert_eq!(obs.epochs[0].time.week(), 2312);
@@ -151,15 +151,15 @@ fn ionosphere_free_code_closes_to_a_metre() {
     let g = earth::ecef_to_geodetic(&d.station);
     let (f1, f2) = (1575.42e6f64, 1227.60e6f64);
     let h = &d.obs.header;
-    let (i1, _) = h.find_type('G', &["C1W", "C1C"]).expect("L1 code");
-    let (i2, _) = h.find_type('G', &["C2W"]).expect("L2 P(Y) code");
+    let (i1, _) = h.find_type(GnssSystem::Gps, &["C1W", "C1C"]).expect("L1 code");
+    let (i2, _) = h.find_type(GnssSystem::Gps, &["C2W"]).expect("L2 P(Y) code");
     let mut res = Vec::new();
     for rec in &d.obs.epochs {
         let mut v = Vec::new();
-        for s in rec.sats.iter().filter(|s| s.sat.system == 'G') {
+        for s in rec.sats.iter().filter(|s| s.sat.system() == GnssSystem::Gps) {
             let (Some(p1), Some(p2)) = (s.values[i1], s.values[i2]) else { continue };
             let p = (f1 * f1 * p1.value - f2 * f2 * p2.value) / (f1 * f1 - f2 * f2);
-            let Ok(st) = d.set.transmit_state(s.sat.number, rec.time, p, GroupDelay::IonosphereFree) else { continue };
+            let Ok(st) = d.set.transmit_state(s.sat.prn(), rec.time, p, GroupDelay::IonosphereFree) else { continue };
             let r = geometric_range(&st.pos_e_m, &st.vel_e_mps, &d.station, SatStateEpoch::TransmitTimeTransmitFrame);
             let el = elevation_rad(&d.station, &r.sat_e_m);
             if el > 20f64.to_radians() {

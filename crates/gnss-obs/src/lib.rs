@@ -29,7 +29,9 @@
 //! - [`GnssPosition`], [`GnssVelocity`] (with the lever-arm rotation term).
 //! - [`WheelSpeed`] (odometer along-track speed), [`Nhc`], [`Zupt`], [`Zaru`].
 //! - [`tdcp`]: time-differenced carrier-phase double differences, cycle-slip screening and satellite
-//!   selection.
+//!   selection; [`displacement`]: the receiver displacement from the same observations.
+//! - Satellites: [`SvId`] (system and number, `G05`), [`GnssSystem`], [`Exclusion`], and the shared
+//!   geometry [`geometric_range`], [`elevation_rad`], [`lock_continuous`].
 //! - [`GpsEphemeris`], [`EphemerisSet`]: GPS broadcast (LNAV) satellite position, velocity and clock at a
 //!   transmit time (IS-GPS-200), ephemeris selection, the transmit time of a pseudorange; the state it
 //!   gives is [`SatStateEpoch::TransmitTimeTransmitFrame`].
@@ -62,6 +64,7 @@ mod ephemeris;
 mod error;
 mod gnss;
 mod model;
+mod sat;
 pub mod tdcp;
 mod vehicle;
 
@@ -77,9 +80,11 @@ pub use ephemeris::{
 pub use error::Error;
 pub use gnss::{FixPosition, GnssPosition, GnssVelocity};
 pub use model::{MeasurementModel, ModelContext};
+pub use sat::{
+    Exclusion, ExclusionReason, GnssSystem, Range, SatStateEpoch, SvId, elevation_rad, geometric_range, lock_continuous,
+};
 pub use tdcp::{
-    DoubleDifferences, Exclusion, ExclusionReason, ObsEpoch, PhaseSign, SatObs, SatStateEpoch, SvId, TdcpConfig,
-    double_differences, select_satellites,
+    DoubleDifferences, ObsEpoch, PhaseSign, SatObs, SystemMixing, TdcpConfig, double_differences, select_satellites,
 };
 pub use vehicle::{Nhc, OdometerScaleBlock, WheelSpeed, Zaru, Zupt};
 
