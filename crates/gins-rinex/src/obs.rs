@@ -215,6 +215,16 @@ fn parse_header<'a>(
         last = ln;
         let lab = label(t);
         let cols = |a, b| src.cols(t, ln, a, b);
+        if let Some((sys, n)) = v3_cont {
+            if lab != "SYS / # / OBS TYPES" {
+                return Err(src.field(
+                    ln,
+                    "SYS / # / OBS TYPES",
+                    &format!("{}: {n} more", sys.letter()),
+                    "the declared observation types continue on the next line",
+                ));
+            }
+        }
         match lab {
             "END OF HEADER" => break,
             "MARKER NAME" => h.marker_name = cols(0, 60)?.trim().to_string(),
