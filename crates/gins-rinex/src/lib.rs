@@ -2,7 +2,7 @@
 //!
 //! Strict readers of the standard GNSS exchange formats, so the carrier-phase models of [`gnss_obs`]
 //! (time-differenced double differences, [`gnss_obs::tdcp`]; the displacement solve,
-//! [`gnss_obs::displacement`]) run from any receiver's files:
+//! [`gnss_obs::displacement()`]) run from any receiver's files:
 //! - observations: RINEX 3.0x and 2.11, Compact RINEX (Hatanaka) CRX 3.0 and 1.0, plain or gzip
 //!   ([`read_obs`], [`ObsFile`]);
 //! - GPS navigation: RINEX 3.x (`G` and mixed files) and 2.x ([`read_nav`], [`NavFile`]) into
