@@ -367,3 +367,68 @@ proptest::proptest! {
         }
     }
 }
+
+#[test]
+fn compact_rinex1_decodes_to_the_same_records() {
+    // RINEX 2.11 with four types, two epochs, plain and as CRX 1.0 (epoch line with every satellite on
+    // one line, `&` in column 1 starting it afresh)
+    let mut head = String::new();
+    head += &label("     2.11           OBSERVATION DATA    G (GPS)", "RINEX VERSION / TYPE");
+    head += &label("     4    C1    L1    D1    S1", "# / TYPES OF OBSERV");
+    head += &label("", "END OF HEADER");
+    let mut plain = head.clone();
+    plain += " 24  5  3  2  0  0.0000000  0  2G15G08\n";
+    plain += &format!(
+        "{}{}{}{}\n",
+        field(Some(21068631.766), ' ', ' '),
+        field(Some(110716535.460), ' ', '8'),
+        field(Some(-1342.074), ' ', ' '),
+        field(Some(50.0), ' ', ' ')
+    );
+    plain += &format!(
+        "{}{}{}{}\n",
+        field(Some(23084797.812), ' ', ' '),
+        field(Some(121311450.938), ' ', '8'),
+        field(None, ' ', ' '),
+        field(Some(42.7), ' ', ' ')
+    );
+    plain += " 24  5  3  2  0 30.0000000  0  1G15\n";
+    plain += &format!(
+        "{}{}{}{}\n",
+        field(Some(21076355.562), ' ', ' '),
+        field(Some(110757123.450), '1', '8'),
+        field(Some(-1363.773), ' ', ' '),
+        field(Some(49.9), ' ', ' ')
+    );
+    let mut crx = label("1.0                 COMPACT RINEX FORMAT", "CRINEX VERS   / TYPE");
+    crx += &label("RNX2CRX ver.4.1.0                       04-May-24 07:48", "CRINEX PROG / DATE");
+    crx += &head;
+    crx += "&24  5  3  2  0  0.0000000  0  2G15G08\n\n";
+    crx += "3&21068631766 3&110716535460 3&-1342074 3&50000    8\n";
+    crx += "3&23084797812 3&121311450938  3&42700    8\n";
+    crx += &format!("{:16}3{:14}1{:3}&&&\n\n", "", "", "");
+    crx += "7723796 40587990 -21699 -100   1\n";
+    let a = parse_obs(&plain, "p.11o").unwrap();
+    let b = parse_obs(&crx, "p.11d").unwrap();
+    assert_eq!(b.header.compact, Some(gins_rinex::CrxVersion::V1));
+    assert_eq!(a.epochs.len(), 2);
+    assert_eq!(a.epochs.len(), b.epochs.len());
+    for (x, y) in a.epochs.iter().zip(&b.epochs) {
+        assert_eq!(x.time, y.time);
+        assert_eq!(x.sats.len(), y.sats.len());
+        for (s, t) in x.sats.iter().zip(&y.sats) {
+            assert_eq!(s.sat, t.sat);
+            for (u, v) in s.values.iter().zip(&t.values) {
+                match (u, v) {
+                    (Some(u), Some(v)) => {
+                        assert!((u.value - v.value).abs() < 1e-6);
+                        assert_eq!((u.lli, u.ssi), (v.lli, v.ssi));
+                    }
+                    (None, None) => {}
+                    _ => panic!("{}: {u:?} vs {v:?}", s.sat),
+                }
+            }
+        }
+    }
+    assert_eq!(b.epochs[1].sats[0].values[1].unwrap().lli, 1);
+}
