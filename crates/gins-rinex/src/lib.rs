@@ -28,10 +28,11 @@
 //!   other systems' navigation records and observations without an ephemeris are listed or counted.
 //!
 //! ## Why a reader of our own
-//! The `rinex` crate (georust / nav-solutions, 0.24) reads the day file of the tests correctly in 1.2 s
-//! (this reader: 0.5 s), but with 97 dependencies for observations alone and about 240 with navigation
-//! (`anise`, a second `nalgebra`), and it is lenient: a non-numeric observation field is dropped without
-//! an error and no error carries a line number. That is the silent failure the project rules out, so the
+//! The `rinex` crate (georust / nav-solutions, 0.24) reads the day file of the tests (one day at 30 s,
+//! Compact RINEX 3 + gzip, 2880 epochs) in 1.2 s where this reader takes 0.13-0.3 s on the same loaded
+//! machine, but it brings 97 crates for observations alone and about 240 with navigation (`anise`, a
+//! second `nalgebra`), and it is lenient: a non-numeric observation field is dropped without an error,
+//! and no error carries a line number. That is the silent failure the project rules out, so the
 //! readers here are strict fixed-column parsers, and the Hatanaka decompressor (no maintained crate does
 //! only that) is written from the format description (module `hatanaka`). `flate2` does gzip.
 //!

@@ -183,6 +183,46 @@ fn ionosphere_free_code_closes_to_a_metre() {
     assert!(r < 1.4, "ionosphere-free RMS {r} m");
 }
 
+#[test]
+fn broadcast_velocities_close_the_dopplers() {
+    // The satellite velocity from the ephemeris against the L1 Doppler: range rate measured `-lambda D`
+    // minus modelled `u . (R3(w tau) v_sat) + c (drift_r - drift_s)`, one receiver clock drift per epoch.
+    let Some(d) = day() else { return };
+    let h = &d.obs.header;
+    let (ic, _) = h.find_type(GnssSystem::Gps, &["C1C"]).expect("C1C");
+    let (id, _) = h.find_type(GnssSystem::Gps, &["D1C"]).expect("D1C");
+    let lambda = C / 1575.42e6;
+    let w = ins_core::earth::OMEGA_IE_RADPS;
+    let mut res = Vec::new();
+    for rec in &d.obs.epochs {
+        let mut v = Vec::new();
+        for s in rec.sats.iter().filter(|s| s.sat.system() == GnssSystem::Gps) {
+            let (Some(p), Some(dop)) = (s.values[ic], s.values[id]) else { continue };
+            let Ok(st) = d.set.transmit_state(s.sat.prn(), rec.time, p.value, GroupDelay::L1) else { continue };
+            let r = geometric_range(&st.pos_e_m, &st.vel_e_mps, &d.station, SatStateEpoch::TransmitTimeTransmitFrame);
+            if elevation_rad(&d.station, &r.sat_e_m) < 20f64.to_radians() {
+                continue;
+            }
+            let rot = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), -w * r.light_time_s);
+            let rate = r.los_e.dot(&(rot * st.vel_e_mps)) - C * st.clock_drift_sps;
+            v.push(-lambda * dop.value - rate);
+        }
+        if v.len() >= 5 {
+            let drift = v.iter().sum::<f64>() / v.len() as f64;
+            res.extend(v.iter().map(|x| x - drift));
+        }
+    }
+    let r = rms(&res);
+    println!("L1 Doppler range-rate residuals (20 deg mask): RMS {:.1} mm/s over {} residuals", r * 1e3, res.len());
+    // Bound: Doppler noise (a few mm/s for a geodetic receiver), the ionosphere and troposphere rates
+    // (mm/s), the broadcast orbit and clock rate errors (tenths of mm/s). The Earth-rotation term of
+    // the velocity alone is 1.9 km/s at GPS altitude, and a velocity off by the satellite's 3.9 km/s
+    // in time, by 0.3 m/s per second of time-tag error: a wrong derivative cannot hide under this.
+    // Measured 6.4 mm/s.
+    assert!(res.len() > 2880 * 5);
+    assert!(r < 0.010, "Doppler RMS {r} m/s");
+}
+
 struct Stats {
     ned_mm: Vec<Vector3<f64>>,
     tried: usize,
