@@ -9,7 +9,8 @@
 //!   [`gnss_obs::GpsEphemeris`];
 //! - one signal of the observations as [`gnss_obs::ObsEpoch`]s with satellite positions, velocities and
 //!   clocks at the transmit time and lock times from cycle-slip detection, slips counted per satellite
-//!   ([`to_obs_epochs`], [`Conversion`]).
+//!   ([`to_obs_epochs`], [`Conversion`]);
+//! - u-blox UBX NAV-PVT and RXM-RAWX from a byte stream, RAWX into the same epochs ([`ubx`]).
 //!
 //! ## Conventions (identical in every gins crate)
 //! - **Units**: SI inside; a bare `f64` in a public signature carries its unit in its name. RINEX values
@@ -91,6 +92,7 @@ mod nav;
 mod obs;
 mod text;
 mod troposphere;
+pub mod ubx;
 
 pub use epochs::{
     Combination, Conversion, Rejected, SecondFrequency, SignalChoice, SignalEpoch, SlipCount, SlipKind, SlipOptions,
