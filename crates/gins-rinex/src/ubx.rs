@@ -1,6 +1,6 @@
 //! u-blox UBX: NAV-PVT (the receiver's fix, velocity and accuracies) and RXM-RAWX (raw pseudorange,
 //! carrier phase, Doppler, lock time, C/N0), decoded from a byte stream, and RAWX epochs into the
-//! carrier-phase models' [`ObsEpoch`](gnss_obs::ObsEpoch)s.
+//! carrier-phase models' [`ObsEpoch`]s.
 //!
 //! Written from the u-blox protocol description (u-blox 8 / M8 and F9 HPG interface descriptions,
 //! sections "UBX Frame Structure", "UBX-NAV-PVT", "UBX-RXM-RAWX") rather than with the `ublox` crate,
