@@ -95,6 +95,16 @@ pub enum Error {
         /// The codes the header declares for the system.
         available: Vec<String>,
     },
+    /// A UBX frame or field is invalid (bad checksum, length, or a field out of its range).
+    #[error("UBX: {field}: {reason} (found {value})")]
+    Ubx {
+        /// The message and field.
+        field: &'static str,
+        /// The value found.
+        value: String,
+        /// What was expected.
+        reason: &'static str,
+    },
     /// A model computation (ephemeris, geometry) failed.
     #[error(transparent)]
     Model(#[from] gnss_obs::Error),

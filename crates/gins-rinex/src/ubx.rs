@@ -167,7 +167,7 @@ pub fn encode_frame(class: u8, id: u8, payload: &[u8]) -> Vec<u8> {
 }
 
 fn bad(what: &'static str, value: String) -> Error {
-    Error::Field { file: "UBX stream".into(), line: 0, field: what, value, reason: "not a valid UBX field" }
+    Error::Ubx { field: what, value, reason: "outside what the protocol allows" }
 }
 
 fn sv_of(gnss_id: u8, sv_id: u8) -> Option<SvId> {
@@ -200,17 +200,22 @@ pub fn decode_nav_pvt(p: &[u8]) -> Result<NavPvt, Error> {
     // the GPS week is the one that puts iTOW within half a week of the UTC date (leap seconds are
     // seconds, a week is 604800 s)
     let src = crate::text::Src::new("UBX NAV-PVT");
-    let utc = src.gps_time(
-        crate::text::CalendarTime {
-            year: year as i64,
-            month: month as i64,
-            day: day as i64,
-            hour: hour as i64,
-            minute: minute as i64,
-            second_ns: second as i64 * 1_000_000_000,
-        },
-        0,
-    )?;
+    let utc = src
+        .gps_time(
+            crate::text::CalendarTime {
+                year: year as i64,
+                month: month as i64,
+                day: day as i64,
+                hour: hour as i64,
+                minute: minute as i64,
+                second_ns: second as i64 * 1_000_000_000,
+            },
+            0,
+        )
+        .map_err(|_| bad("NAV-PVT date", format!("{year}-{month}-{day} {hour}:{minute}:{second}")))?;
+    if itow_ms >= 604_800_000 {
+        return Err(bad("NAV-PVT iTOW (ms)", itow_ms.to_string()));
+    }
     let tow_ns = itow_ms as i64 * 1_000_000;
     let week = ((utc.as_nanos() - tow_ns) as f64 / ins_core::NS_PER_WEEK as f64).round() as i64;
     let time = GpsTime::from_nanos(week * ins_core::NS_PER_WEEK + tow_ns);
@@ -317,9 +322,7 @@ impl UbxDecoder {
             let frame = &self.buf[i..i + 8 + len];
             let (a, b) = checksum(&frame[2..6 + len]);
             if (a, b) != (frame[6 + len], frame[7 + len]) {
-                out.push(Err(Error::Field {
-                    file: "UBX stream".into(),
-                    line: 0,
+                out.push(Err(Error::Ubx {
                     field: "UBX checksum",
                     value: format!("{:02x}{:02x}, computed {a:02x}{b:02x}", frame[6 + len], frame[7 + len]),
                     reason: "checksum mismatch",

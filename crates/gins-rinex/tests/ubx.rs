@@ -93,7 +93,7 @@ fn rawx_fields_and_resync_after_corruption() {
     let out = decode_all(&stream, 7);
     let oks: Vec<&UbxMessage> = out.iter().filter_map(|r| r.as_ref().ok()).collect();
     assert_eq!(oks.len(), 2, "{out:?}");
-    assert!(out.iter().any(|r| matches!(r, Err(Error::Field { field: "UBX checksum", .. }))));
+    assert!(out.iter().any(|r| matches!(r, Err(Error::Ubx { field: "UBX checksum", .. }))));
     let UbxMessage::RxmRawx(e) = oks[1] else { panic!() };
     assert_eq!(e.meas.len(), 2);
     let m = e.meas[0];
