@@ -304,6 +304,9 @@ fn load_run(cfg: &RunConfig, all_inputs: bool) -> Result<LoadedRun, String> {
     for (t, len) in &run.imu_gaps {
         eprintln!("IMU gap of {len:.3} s at {t}");
     }
+    if let Some(c) = &run.capture {
+        eprintln!("SiIMU01 capture: {c:?}");
+    }
     Ok(run)
 }
 

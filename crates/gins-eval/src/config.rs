@@ -918,19 +918,26 @@ impl RunConfig {
 
     /// Read the IMU input.
     pub fn read_imu(&self) -> Result<io::ImuData, Error> {
+        self.read_imu_with_stats().map(|(d, _)| d)
+    }
+
+    /// Read the IMU input, with the decoder's statistics when it is a SiIMU01 capture (frames, repeats,
+    /// late and BIT-fail frames dropped, errors).
+    pub fn read_imu_with_stats(&self) -> Result<(io::ImuData, Option<io::CaptureStats>), Error> {
         let f = &self.inputs.imu;
         let o = self.imu_read_options();
+        let plain = |d: Result<io::ImuData, Error>| d.map(|d| (d, None));
         match f.format {
-            ImuFormat::KingstonCsv => io::kingston::read_imu(&f.path, &o),
-            ImuFormat::Drive0708Gpst => io::rtklib::read_drive0708_imu_gpst(&f.path, &o),
+            ImuFormat::KingstonCsv => plain(io::kingston::read_imu(&f.path, &o)),
+            ImuFormat::Drive0708Gpst => plain(io::rtklib::read_drive0708_imu_gpst(&f.path, &o)),
             ImuFormat::Drive0708Raw => {
                 let tag = f.time_tag.as_deref().ok_or_else(|| self.bad("no `inputs.imu.time_tag`".into()))?;
-                io::rtklib::read_drive0708_imu_raw(&f.path, tag, &o)
+                plain(io::rtklib::read_drive0708_imu_raw(&f.path, tag, &o))
             }
-            ImuFormat::KfGins => io::kfgins::read_imu(&f.path, &o),
+            ImuFormat::KfGins => plain(io::kfgins::read_imu(&f.path, &o)),
             ImuFormat::Siimu01Capture => {
                 let tag = f.time_tag.as_deref().ok_or_else(|| self.bad("no `inputs.imu.time_tag`".into()))?;
-                io::siimu01::read_capture(&f.path, tag, &o).map(|c| c.imu)
+                io::siimu01::read_capture(&f.path, tag, &o).map(|c| (c.imu, Some(c.stats)))
             }
         }
     }

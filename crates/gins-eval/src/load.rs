@@ -31,6 +31,8 @@ pub struct LoadedRun {
     pub policy: Policy,
     /// IMU gaps the reader found (start time, length s).
     pub imu_gaps: Vec<(GpsTime, f64)>,
+    /// A SiIMU01 capture's decoder statistics (what was dropped and why).
+    pub capture: Option<io::CaptureStats>,
 }
 
 /// The navigator settings a configuration describes. Every value comes from the configuration (or its
@@ -201,7 +203,7 @@ impl LoadOptions {
 
 /// Read the inputs of a configuration.
 pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
-    let imu = c.read_imu()?;
+    let (imu, capture) = c.read_imu_with_stats()?;
     let fixes = c.read_gnss()?;
     let velocities = c.read_gnss_velocity()?.unwrap_or_default();
     let reference = c.read_reference()?.unwrap_or_default();
@@ -255,5 +257,6 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
         nav: nav_config(c)?,
         policy,
         imu_gaps,
+        capture,
     })
 }
