@@ -304,6 +304,9 @@ fn load_run(cfg: &RunConfig, all_inputs: bool) -> Result<LoadedRun, String> {
     for (t, len) in &run.imu_gaps {
         eprintln!("IMU gap of {len:.3} s at {t}");
     }
+    if let Some(c) = &run.capture {
+        eprintln!("SiIMU01 capture: {c:?}");
+    }
     Ok(run)
 }
 
@@ -346,34 +349,41 @@ fn cmd_run(a: &RunArgs) -> Result<(), String> {
         dt,
         run.recording.imu.len() as f64 / dt / 1e6
     );
+    println!("{}", out.counters);
+    if out.measurement_errors.0 > 0 {
+        println!("measurement errors: {} (first: {:?})", out.measurement_errors.0, out.measurement_errors.1);
+    }
+    // A run that cannot be trusted writes nothing: the previous solution stays as it was.
+    out.check().map_err(|e| format!("{e}; no solution written (the previous {} is untouched)", out_path.display()))?;
+    if out.full_from.is_none() {
+        return Err(format!(
+            "the navigator never reached its full state set in {} epochs: no solution written",
+            out.rows.len()
+        ));
+    }
     if let Some(dir) = out_path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
     gins::io::solution::write_solution(&out_path, &out.rows).map_err(|e| e.to_string())?;
-    println!("solution: {} ({} epochs)", out_path.display(), out.rows.len());
-    println!("counters: {:?}", out.counters);
-    if out.measurement_errors.0 > 0 {
-        println!("measurement errors: {} (first: {:?})", out.measurement_errors.0, out.measurement_errors.1);
-    }
+    let navigating = out.rows.iter().filter(|r| r.status == gins::io::FilterStatus::Full).count();
+    println!(
+        "solution: {} ({} epochs, {} with the full state set{})",
+        out_path.display(),
+        out.rows.len(),
+        navigating,
+        if navigating < out.rows.len() { "; the others are marked by their status column" } else { "" }
+    );
     let tol = run.nav.heading_tolerance_rad;
-    match (out.first_motion, out.ttss_s(tol, run.nav.track_min_speed_mps)) {
-        (Some(m), Some(t)) => println!("first motion {m}; time to steady state {t:.0} s"),
-        (Some(m), None) => println!("first motion {m}; steady state not reached"),
+    let v = run.nav.track_min_speed_mps;
+    match (out.first_motion, out.ttss_s(tol, v)) {
+        (Some(m), Some(t)) => println!(
+            "first motion {m}; time to steady state {t:.0} s (paper: heading within 2 deg of the antenna's GNSS track for 10 epochs)"
+        ),
+        (Some(m), None) => println!("first motion {m}; steady state (paper's definition) not reached"),
         _ => println!("no motion seen"),
     }
-    let c = &out.counters;
-    if out.full_from.is_none() {
-        return Err(format!(
-            "the navigator never reached its full state set ({} epochs written to {}): no trustworthy solution",
-            out.rows.len(),
-            out_path.display()
-        ));
-    }
-    if c.position_rejected > c.position_updates {
-        return Err(format!(
-            "the navigator rejected {} GNSS fixes and used only {}: check the fix sigmas, lever arm and time offsets",
-            c.position_rejected, c.position_updates
-        ));
+    if let Some(t) = out.ttss_imu_track_s(tol, v) {
+        println!("time to steady state against the IMU point's track (lever arm x yaw rate removed): {t:.0} s");
     }
     let from = out.steady_from(tol, run.nav.track_min_speed_mps).unwrap_or_default();
     println!("compared from {from} (steady state)");

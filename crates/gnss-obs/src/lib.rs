@@ -44,6 +44,9 @@
 //!   selection; [`mod@displacement`]: the receiver displacement from the same observations.
 //! - Satellites: [`SvId`] (system and number, `G05`), [`GnssSystem`], [`Exclusion`], and the shared
 //!   geometry [`geometric_range`], [`elevation_rad`], [`lock_continuous`].
+//! - [`GpsEphemeris`], [`EphemerisSet`]: GPS broadcast (LNAV) satellite position, velocity and clock at a
+//!   transmit time (IS-GPS-200), ephemeris selection, the transmit time of a pseudorange; the state it
+//!   gives is [`SatStateEpoch::TransmitTimeTransmitFrame`].
 //!
 //! `cargo run -p gnss-obs --example position_update`: a 15-state GNSS position update with a lever arm.
 //!
@@ -71,6 +74,7 @@
 
 mod blocks;
 pub mod displacement;
+mod ephemeris;
 mod error;
 mod gnss;
 mod model;
@@ -82,6 +86,10 @@ pub use blocks::{GyroBlocks, LeverArmBlock};
 pub use displacement::{
     Displacement, DisplacementOptions, chained_displacement, chained_displacement_with, displacement,
     displacement_with, with_consistent_satellite_clocks,
+};
+pub use ephemeris::{
+    EphemerisSet, F_REL_S_PER_SQRTM, GM_GPS_M3PS2, GpsEphemeris, GroupDelay, OMEGA_E_DOT_GPS_RADPS, SatState,
+    week_crossover_s,
 };
 pub use error::Error;
 pub use gnss::{FixPosition, GnssPosition, GnssVelocity};
