@@ -68,13 +68,13 @@
 //! property-tested and Monte Carlo-tested). Benchmarks: `cargo bench -p ins-testkit --bench kit`.
 //!
 //! ## Cost (measured)
-//! `cargo bench -p ins-testkit --bench kit`, wall time on the shared 2-core development machine at load 8-10
-//! (so upper bounds):
+//! `cargo bench -p ins-testkit --bench kit`, wall time on the shared 2-core development machine at load
+//! 8-14 (so upper bounds; two runs, before and after the GNSS models gained their time-offset terms):
 //!
 //! | operation | time |
 //! |---|---|
-//! | Jacobian check of GNSS position + velocity on the 18-state layout (36 columns) | 157 us (4.4 us a column) |
-//! | consistency harness, 50 runs x 60 s (15 states, 100 Hz IMU, 1 Hz fixes, NEES every epoch) | 451 ms (9 ms a run) |
+//! | Jacobian check of GNSS position + velocity on the 18-state layout (36 columns) | 157-205 us (4-6 us a column) |
+//! | consistency harness, 50 runs x 60 s (15 states, 100 Hz IMU, 1 Hz fixes, NEES every epoch) | 421-451 ms (9 ms a run) |
 //!
 //! A proptest of 64 points over a 22-state layout is therefore a few tens of milliseconds, and a 50-run NEES
 //! test a fraction of a second in an optimised test profile.
