@@ -1020,7 +1020,7 @@ mod tests {
             sats: sats
                 .iter()
                 .map(|&(sv, cn0_dbhz, lock_time_s)| SatObs {
-                    sv: SvId(sv),
+                    sv: SvId::gps(sv as u8).expect("PRN 1 to 7"),
                     phase_cycles: 0.0,
                     phase_sigma_cycles: 0.01,
                     wavelength_m: 0.19,
