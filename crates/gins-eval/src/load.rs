@@ -31,6 +31,8 @@ pub struct LoadedRun {
     pub policy: Policy,
     /// IMU gaps the reader found (start time, length s).
     pub imu_gaps: Vec<(GpsTime, f64)>,
+    /// A SiIMU01 capture's decoder statistics (what was dropped and why).
+    pub capture: Option<io::CaptureStats>,
 }
 
 /// The navigator settings a configuration describes. Every value comes from the configuration (or its
@@ -111,7 +113,7 @@ pub fn nav_config(c: &RunConfig) -> Result<NavConfig, Error> {
         n.robust.downweight_from = r.downweight_from_sigma.unwrap_or(n.robust.downweight_from);
         n.robust.reject_from = r.reject_from_sigma.unwrap_or(n.robust.reject_from);
         n.robust.fault_window_s = r.fault_window_s.unwrap_or(n.robust.fault_window_s);
-        n.robust.adapt_fix_sigma = r.adapt_fix_sigma.unwrap_or(n.robust.adapt_fix_sigma);
+        n.robust.adapt_noise = r.adapt_noise.unwrap_or(n.robust.adapt_noise);
     }
     n.position_sigma_floor_m = c.gnss.min_position_sigma_m.max(1e-3);
     n.position_sigma_scale = c.gnss.position_sigma_scale;
@@ -201,7 +203,7 @@ impl LoadOptions {
 
 /// Read the inputs of a configuration.
 pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
-    let imu = c.read_imu()?;
+    let (imu, capture) = c.read_imu_with_stats()?;
     let fixes = c.read_gnss()?;
     let velocities = c.read_gnss_velocity()?.unwrap_or_default();
     let reference = c.read_reference()?.unwrap_or_default();
@@ -255,5 +257,6 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
         nav: nav_config(c)?,
         policy,
         imu_gaps,
+        capture,
     })
 }

@@ -14,7 +14,8 @@
 //! parameters a recording does not come with (time offset, lever arm, mounting, odometer scale and latency,
 //! scale factors) and measures how well it recovers them.
 //!
-//! Examples: `cargo run -p ins-sim --example budget [-- --simulate]`, `--example lincov`, `--example drive`.
+//! Examples: `cargo run -p ins-sim --example budget [-- --simulate]`, `--example lincov`, `--example drive`,
+//! `--example my_imu_budget` (the budget for your own IMU's datasheet numbers, each row checked by simulation).
 //!
 //! ## Conventions (identical in every gins crate)
 //! - **Units**: SI inside; a bare `f64` in a public signature carries its unit in its name (`dt_s`,

@@ -60,16 +60,17 @@ fn config(imu: ImuSpec) -> SelfCalConfig {
     let rw = |turn_on: f64, instability: f64, tau_s: f64| {
         ErrorModel::random_walk(turn_on, 2.0 * instability * instability / tau_s)
     };
+    // Per-axis figures enter as their largest, as in the navigator.
     let blocks: Vec<Arc<dyn StateBlock>> = vec![
         Arc::new(NavBlock::position(Vector3::repeat(0.1)).unwrap()),
-        Arc::new(NavBlock::velocity(Vector3::repeat(0.05), a.vrw_mps_per_rts.powi(2)).unwrap()),
-        Arc::new(NavBlock::attitude(Vector3::repeat(0.2 * DEG), g.arw_rad_per_rts.powi(2)).unwrap()),
+        Arc::new(NavBlock::velocity(Vector3::repeat(0.05), a.vrw_mps_per_rts.max().powi(2)).unwrap()),
+        Arc::new(NavBlock::attitude(Vector3::repeat(0.2 * DEG), g.arw_rad_per_rts.max().powi(2)).unwrap()),
         Arc::new(
-            BiasBlock::new(Sensor::Gyro, rw(g.turn_on_bias_radps, g.bias_instability_radps, g.bias_corr_time_s))
+            BiasBlock::new(Sensor::Gyro, rw(g.turn_on_bias_radps, g.bias_instability_radps.max(), g.bias_corr_time_s))
                 .unwrap(),
         ),
         Arc::new(
-            BiasBlock::new(Sensor::Accel, rw(a.turn_on_bias_mps2, a.bias_instability_mps2, a.bias_corr_time_s))
+            BiasBlock::new(Sensor::Accel, rw(a.turn_on_bias_mps2, a.bias_instability_mps2.max(), a.bias_corr_time_s))
                 .unwrap(),
         ),
         Arc::new(MatrixBlock::gyro_scale(rc(2000e-6)).unwrap()),
@@ -196,10 +197,11 @@ fn recovery(imu: ImuSpec, gyro_z_ppm: Option<f64>, accel_xy_ppm: Option<f64>, ac
 
 /// The paper's MEMS IMU: every installation parameter to the task's bounds. Its velocity random walk
 /// (1 m/s/sqrt(h)) leaves the scale factors at tens (gyro z) to hundreds (accelerometer x, y) of ppm:
-/// reported. The accelerometer-scale NEES is not asserted with this IMU: the z scale factor ends
-/// 2.2 to 3 sigma high in every seed, with the velocity random walk alone as the IMU's noise and not
-/// without it (measured; not explained yet: the z scale and bias are nearly collinear under constant
-/// gravity, and only their sum is well observed).
+/// reported. The accelerometer-scale NEES is not asserted with this IMU: the z scale factor and the z bias
+/// end 2.2 to 3 sigma high together in every seed, along the direction gravity cannot separate. Cause
+/// (measured): the filter builds the scale columns of its transition from the measured increments, whose
+/// white noise also drives the velocity error (errors in the regressor); the velocity random walk alone
+/// produces it, and building the transition from the noise-free increments removes it (-0.1 to -1 sigma).
 #[test]
 fn the_siimu01_recovers_the_installation() {
     recovery(ImuSpec::siimu01(), None, None, false);
