@@ -130,7 +130,7 @@ struct SweepArgs {
     /// has the data for)
     #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_variant)]
     variants: Vec<Variant>,
-    /// State sets, comma-separated: 9, 15, 18
+    /// State sets, comma-separated: 9, 15, 18, 21 (15 plus gyro and accelerometer scale factors)
     #[arg(long, value_name = "LIST", value_delimiter = ',', default_value = "15,18", value_parser = parse_states)]
     states: Vec<u32>,
     /// Outage length, s, in (0, 3600]
@@ -216,7 +216,8 @@ fn parse_states(s: &str) -> Result<u32, String> {
         "9" => Ok(9),
         "15" => Ok(15),
         "18" => Ok(18),
-        _ => Err(format!("`{s}` is not 9, 15 or 18")),
+        "21" => Ok(21),
+        _ => Err(format!("`{s}` is not 9, 15, 18 or 21")),
     }
 }
 
@@ -488,7 +489,8 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), String> {
         nav_cfg.state_set = match n {
             9 => ins_kf::StateSet::Nav9,
             15 => ins_kf::StateSet::Bias15,
-            _ => ins_kf::StateSet::ZColumn18,
+            18 => ins_kf::StateSet::ZColumn18,
+            _ => ins_kf::StateSet::Scale21,
         };
         let nav = Navigator::new(nav_cfg).map_err(|e| e.to_string())?;
         let mut last = 0;
