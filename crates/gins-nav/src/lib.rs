@@ -84,6 +84,9 @@
 //! runs, compares and sweeps them.
 #![deny(missing_docs)]
 
+/// nalgebra, as every public signature uses it (re-exported from ins-core).
+pub use ins_core::nalgebra;
+
 mod config;
 mod counters;
 mod input;

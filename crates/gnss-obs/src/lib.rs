@@ -72,6 +72,9 @@
 //! ```
 #![deny(missing_docs)]
 
+/// nalgebra, as every public signature uses it (re-exported from ins-core).
+pub use ins_core::nalgebra;
+
 mod blocks;
 pub mod displacement;
 mod ephemeris;

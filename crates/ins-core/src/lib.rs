@@ -79,6 +79,10 @@ pub mod earth;
 pub mod frames;
 pub mod truth;
 
+/// The linear-algebra crate every public signature of the workspace uses (nalgebra 0.35), re-exported so
+/// that a user's `Vector3` is the same type as ours without pinning the version twice.
+pub use nalgebra;
+
 pub use attitude::{Euler, skew};
 pub use earth::Geodetic;
 pub use error::Error;

@@ -190,6 +190,9 @@
 //! nalgebra, so faer would add conversions both ways and a large dependency for that 3 %.
 #![deny(missing_docs)]
 
+/// nalgebra, as every public signature uses it (re-exported from ins-core).
+pub use ins_core::nalgebra;
+
 mod blocks;
 mod chi2;
 mod error;
