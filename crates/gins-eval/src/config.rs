@@ -822,16 +822,16 @@ impl RunConfig {
             ("filter.robust.reject_from_sigma", robust.reject_from_sigma, 1000.0),
             ("filter.robust.fault_window_s", robust.fault_window_s, 3600.0),
         ] {
-            if let Some(v) = o {
-                if !(v.is_finite() && v > 0.0 && v <= max) {
-                    return Err(self.bad(format!("`{k}` = {v}: must be a number in (0, {max}]")));
-                }
+            if let Some(v) = o
+                && !(v.is_finite() && v > 0.0 && v <= max)
+            {
+                return Err(self.bad(format!("`{k}` = {v}: must be a number in (0, {max}]")));
             }
         }
-        if let Some(s) = self.initial.attitude_sigma_deg {
-            if s.iter().any(|x| !(x.is_finite() && *x > 0.0 && *x <= 180.0)) {
-                return Err(self.bad(format!("`initial.attitude_sigma_deg` = {s:?}: each must be in (0, 180]")));
-            }
+        if let Some(s) = self.initial.attitude_sigma_deg
+            && s.iter().any(|x| !(x.is_finite() && *x > 0.0 && *x <= 180.0))
+        {
+            return Err(self.bad(format!("`initial.attitude_sigma_deg` = {s:?}: each must be in (0, 180]")));
         }
         if self.initial.attitude_deg.is_some() != self.initial.attitude_sigma_deg.is_some() {
             return Err(self.bad("`initial.attitude_deg` and `initial.attitude_sigma_deg` go together".into()));

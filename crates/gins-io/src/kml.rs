@@ -117,13 +117,13 @@ fn sigma_text(v: f64, scale: f64, prec: usize) -> String {
 
 /// Write the KML of `rows` to `out` (`file` names it in errors).
 pub fn write_kml_to(out: &mut impl Write, file: &Path, rows: &[SolutionRow], opts: &KmlOptions) -> Result<(), Error> {
-    if let KmlAltitude::Absolute { undulation_m } = opts.altitude {
-        if !(undulation_m.is_finite() && undulation_m.abs() <= 200.0) {
-            return Err(Error::Format {
-                file: file.to_path_buf(),
-                reason: format!("geoid undulation {undulation_m} m is not within +-200 m"),
-            });
-        }
+    if let KmlAltitude::Absolute { undulation_m } = opts.altitude
+        && !(undulation_m.is_finite() && undulation_m.abs() <= 200.0)
+    {
+        return Err(Error::Format {
+            file: file.to_path_buf(),
+            reason: format!("geoid undulation {undulation_m} m is not within +-200 m"),
+        });
     }
     for (k, r) in rows.iter().enumerate() {
         check_position(file, k, r)?;

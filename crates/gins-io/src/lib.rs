@@ -301,10 +301,10 @@ pub(crate) fn check_options(file: &Path, opts: &ImuReadOptions) -> Result<(), Er
     if !(opts.time_offset_s.is_finite() && opts.time_offset_s.abs() <= MAX_TIME_OFFSET_S) {
         return bad(format!("time offset {} s is not finite or over a day", opts.time_offset_s));
     }
-    if let Some(d) = opts.nominal_dt_s {
-        if !(d.is_finite() && d > 0.0 && d <= ins_core::MAX_SAMPLE_INTERVAL_S) {
-            return bad(format!("nominal sample interval {d} s is not in (0, 1] s"));
-        }
+    if let Some(d) = opts.nominal_dt_s
+        && !(d.is_finite() && d > 0.0 && d <= ins_core::MAX_SAMPLE_INTERVAL_S)
+    {
+        return bad(format!("nominal sample interval {d} s is not in (0, 1] s"));
     }
     if opts.gps_week > MAX_GPS_WEEK {
         return bad(format!("GPS week {} is beyond {MAX_GPS_WEEK}", opts.gps_week));
@@ -786,19 +786,19 @@ pub(crate) fn check_increasing(
 ) -> Result<(), Error> {
     let mut prev: Option<(usize, GpsTime)> = None;
     for (line, t) in times {
-        if let Some((pl, pt)) = prev {
-            if t <= pt {
-                let order = if t == pt { TimeOrder::Duplicate } else { TimeOrder::Backwards };
-                return Err(Error::TimeOrder {
-                    file: file.to_path_buf(),
-                    line,
-                    field,
-                    order,
-                    time: t,
-                    previous: pt,
-                    previous_line: pl,
-                });
-            }
+        if let Some((pl, pt)) = prev
+            && t <= pt
+        {
+            let order = if t == pt { TimeOrder::Duplicate } else { TimeOrder::Backwards };
+            return Err(Error::TimeOrder {
+                file: file.to_path_buf(),
+                line,
+                field,
+                order,
+                time: t,
+                previous: pt,
+                previous_line: pl,
+            });
         }
         prev = Some((line, t));
     }

@@ -113,13 +113,13 @@ impl PosQuality {
 
     fn check(&self, file: &Path) -> Result<(), Error> {
         for (name, q) in [("aligning", self.aligning), ("9-state", self.nine_state), ("full", self.full)] {
-            if let Some(q) = q {
-                if !(1..=6).contains(&q) {
-                    return Err(Error::Format {
-                        file: file.to_path_buf(),
-                        reason: format!("RTKLIB quality {q} for `{name}` rows is not one of 1-6"),
-                    });
-                }
+            if let Some(q) = q
+                && !(1..=6).contains(&q)
+            {
+                return Err(Error::Format {
+                    file: file.to_path_buf(),
+                    reason: format!("RTKLIB quality {q} for `{name}` rows is not one of 1-6"),
+                });
             }
         }
         Ok(())
@@ -255,18 +255,18 @@ pub fn write_pos_to(out: &mut impl Write, file: &Path, rows: &[SolutionRow], opt
     for (k, r) in rows.iter().enumerate() {
         if let Some(qv) = q.for_status(r.status) {
             let ms = r.time.as_nanos().saturating_add(500_000).div_euclid(1_000_000);
-            if let Some((j, prev)) = last_ms {
-                if ms <= prev {
-                    return Err(bad_row(
-                        file,
-                        k,
-                        r,
-                        &format!(
-                            "its time prints as the same or an earlier millisecond than row {j}'s (the format \
+            if let Some((j, prev)) = last_ms
+                && ms <= prev
+            {
+                return Err(bad_row(
+                    file,
+                    k,
+                    r,
+                    &format!(
+                        "its time prints as the same or an earlier millisecond than row {j}'s (the format \
                              has 1 ms; decimate the solution)"
-                        ),
-                    ));
-                }
+                    ),
+                ));
             }
             last_ms = Some((k, ms));
             line(&mut s, file, k, r, qv, opts.velocity)?;

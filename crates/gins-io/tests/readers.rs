@@ -560,7 +560,7 @@ fn sample_row(k: usize) -> SolutionRow {
         time: GpsTime::from_week_sow(1485, 152200.0 + k as f64 * 0.25).unwrap(),
         position: Geodetic::from_degrees(44.2324913, -76.4664945, 39.94 + k as f64),
         vel_ned_mps: Vector3::new(1.25, -2.5, 0.125),
-        euler: Euler::from_degrees(0.5, -1.25, if k % 2 == 0 { 199.7 } else { -10.0 }),
+        euler: Euler::from_degrees(0.5, -1.25, if k.is_multiple_of(2) { 199.7 } else { -10.0 }),
         sigma_pos_ned_m: Vector3::new(0.5, 0.6, 1.1),
         sigma_vel_ned_mps: Vector3::repeat(0.05),
         sigma_euler_rad: Vector3::repeat(0.1f64.to_radians()),

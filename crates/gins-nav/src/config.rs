@@ -270,10 +270,10 @@ impl NavConfig {
                 return bad(field, v, "must be finite and positive");
             }
         }
-        if let Some(z) = self.zupt_sigma_mps {
-            if !z.is_finite() || z <= 0.0 {
-                return bad("zupt_sigma_mps", z, "must be finite and positive");
-            }
+        if let Some(z) = self.zupt_sigma_mps
+            && (!z.is_finite() || z <= 0.0)
+        {
+            return bad("zupt_sigma_mps", z, "must be finite and positive");
         }
         if !self.max_gap_s.is_finite() || self.max_gap_s < 0.0 || self.max_gap_s > ins_core::MAX_SAMPLE_INTERVAL_S {
             return bad("max_gap_s", self.max_gap_s, "must be between 0 and 1 s (longer gaps re-initialise)");
@@ -315,10 +315,10 @@ impl NavConfig {
                 "heading (or speed threshold) and its sigma must be finite, the sigma positive",
             );
         }
-        if let HeadingInit::GnssVelocity { min_speed_mps, .. } = self.heading {
-            if min_speed_mps <= 0.0 {
-                return bad("heading.min_speed_mps", min_speed_mps, "must be positive");
-            }
+        if let HeadingInit::GnssVelocity { min_speed_mps, .. } = self.heading
+            && min_speed_mps <= 0.0
+        {
+            return bad("heading.min_speed_mps", min_speed_mps, "must be positive");
         }
         let i = &self.initial;
         for v in i.gyro_bias_radps.iter() {

@@ -563,10 +563,10 @@ impl Navigator {
     /// re-initialises the navigator from the next fix (counted; the attitude and IMU calibration are kept).
     pub fn imu(&mut self, raw: &ImuSample) -> Result<(), NavError> {
         raw.validate()?;
-        if let Some(prev) = self.last_raw {
-            if raw.t_end <= prev.t_end {
-                return Err(NavError::ImuTimeOrder { t_end: raw.t_end, previous: prev.t_end });
-            }
+        if let Some(prev) = self.last_raw
+            && raw.t_end <= prev.t_end
+        {
+            return Err(NavError::ImuTimeOrder { t_end: raw.t_end, previous: prev.t_end });
         }
         if !self.pending.is_empty() {
             self.end_epoch()?;
@@ -577,19 +577,19 @@ impl Navigator {
         let w_b = comp.dtheta_rad / raw.dt_s;
         self.rest.push(raw.dt_s, w_b, comp.dv_mps / raw.dt_s, self.cfg.static_window_s);
         let gap_s = self.mech.as_ref().map(|m| raw.t_start().seconds_since(m.state().time));
-        if let Some(gap_s) = gap_s {
-            if gap_s > ins_core::continuity_tolerance_s(raw.dt_s) {
-                if gap_s > self.cfg.max_gap_s {
-                    self.reinitialise_after_gap();
-                } else if let (Some(mech), kf) = (self.mech.as_mut(), self.kf.as_mut()) {
-                    // Bridge: hold the current sample's rates over the gap.
-                    let bridge = ImuSample::from_rates(raw.t_start(), gap_s, w_b, comp.dv_mps / raw.dt_s)?;
-                    if let Some(kf) = kf {
-                        kf.accumulate(mech.state(), &bridge)?;
-                    }
-                    mech.step(&bridge)?;
-                    self.counters.imu_gaps_bridged += 1;
+        if let Some(gap_s) = gap_s
+            && gap_s > ins_core::continuity_tolerance_s(raw.dt_s)
+        {
+            if gap_s > self.cfg.max_gap_s {
+                self.reinitialise_after_gap();
+            } else if let (Some(mech), kf) = (self.mech.as_mut(), self.kf.as_mut()) {
+                // Bridge: hold the current sample's rates over the gap.
+                let bridge = ImuSample::from_rates(raw.t_start(), gap_s, w_b, comp.dv_mps / raw.dt_s)?;
+                if let Some(kf) = kf {
+                    kf.accumulate(mech.state(), &bridge)?;
                 }
+                mech.step(&bridge)?;
+                self.counters.imu_gaps_bridged += 1;
             }
         }
         if let Some(mech) = self.mech.as_mut() {
@@ -793,11 +793,11 @@ impl Navigator {
 
     /// Levelled roll and pitch from the mean specific force at rest, or level if the vehicle moves.
     fn levelled(&self) -> (f64, f64, bool) {
-        if self.rest.at_rest(&self.cfg) {
-            if let Some(f) = self.rest.mean_f() {
-                // f_b = -C_n^b g_n: roll = atan2(-f_y, -f_z), pitch = atan2(f_x, sqrt(f_y^2 + f_z^2)).
-                return ((-f.y).atan2(-f.z), f.x.atan2((f.y * f.y + f.z * f.z).sqrt()), true);
-            }
+        if self.rest.at_rest(&self.cfg)
+            && let Some(f) = self.rest.mean_f()
+        {
+            // f_b = -C_n^b g_n: roll = atan2(-f_y, -f_z), pitch = atan2(f_x, sqrt(f_y^2 + f_z^2)).
+            return ((-f.y).atan2(-f.z), f.x.atan2((f.y * f.y + f.z * f.z).sqrt()), true);
         }
         (0.0, 0.0, false)
     }
@@ -1055,29 +1055,29 @@ impl Navigator {
     fn bridge_rejected_fix(&mut self, r_fix_e: Vector3<f64>, sigma_ned_m: &Vector3<f64>) -> Result<(), NavError> {
         let Some(nav) = self.state().copied() else { return Ok(()) };
         let lever = self.aux.lever_arm_b_m;
-        if let Some((r_prev, sig_prev, nav_prev)) = self.fault.clone.take() {
-            if self.kf.as_ref().is_some_and(|k| k.layout().contains(BlockId::PositionClone(FIX_CLONE_TAG))) {
-                let predicted = (nav.pos_e_m + nav.att_be * lever) - (nav_prev.pos_e_m + nav_prev.att_be * lever);
-                let dz = predicted - (r_fix_e - r_prev);
-                let g = nav.geodetic();
-                let c = earth::c_ne(g.lat_rad, g.lon_rad);
-                let var = sigma_ned_m.component_mul(sigma_ned_m) + sig_prev.component_mul(&sig_prev);
-                let r = c * Matrix3::from_diagonal(&var) * c.transpose();
-                let m = Measurement {
-                    label: "fix-displacement",
-                    innovation: DVector::from_column_slice(dz.as_slice()),
-                    jacobian: vec![
-                        (BlockId::Position, DMatrix::identity(3, 3)),
-                        (BlockId::PositionClone(FIX_CLONE_TAG), -DMatrix::identity(3, 3)),
-                    ],
-                    noise_cov: DMatrix::from_fn(3, 3, |i, j| r[(i, j)]),
-                };
-                // The clone's correction is fed back in close_loop, through `fault.clone` (restored first).
-                self.fault.clone = Some((r_prev, sig_prev, nav_prev));
-                self.counters.bump(MeasurementKind::FixDisplacement).offered += 1;
-                self.apply_measurement(MeasurementKind::FixDisplacement, &m, self.cfg.robust.gate())?;
-                self.fault.clone = None;
-            }
+        if let Some((r_prev, sig_prev, nav_prev)) = self.fault.clone.take()
+            && self.kf.as_ref().is_some_and(|k| k.layout().contains(BlockId::PositionClone(FIX_CLONE_TAG)))
+        {
+            let predicted = (nav.pos_e_m + nav.att_be * lever) - (nav_prev.pos_e_m + nav_prev.att_be * lever);
+            let dz = predicted - (r_fix_e - r_prev);
+            let g = nav.geodetic();
+            let c = earth::c_ne(g.lat_rad, g.lon_rad);
+            let var = sigma_ned_m.component_mul(sigma_ned_m) + sig_prev.component_mul(&sig_prev);
+            let r = c * Matrix3::from_diagonal(&var) * c.transpose();
+            let m = Measurement {
+                label: "fix-displacement",
+                innovation: DVector::from_column_slice(dz.as_slice()),
+                jacobian: vec![
+                    (BlockId::Position, DMatrix::identity(3, 3)),
+                    (BlockId::PositionClone(FIX_CLONE_TAG), -DMatrix::identity(3, 3)),
+                ],
+                noise_cov: DMatrix::from_fn(3, 3, |i, j| r[(i, j)]),
+            };
+            // The clone's correction is fed back in close_loop, through `fault.clone` (restored first).
+            self.fault.clone = Some((r_prev, sig_prev, nav_prev));
+            self.counters.bump(MeasurementKind::FixDisplacement).offered += 1;
+            self.apply_measurement(MeasurementKind::FixDisplacement, &m, self.cfg.robust.gate())?;
+            self.fault.clone = None;
         }
         self.drop_clone(FIX_CLONE_TAG)?;
         if let Some(kf) = self.kf.as_mut() {
@@ -1172,15 +1172,15 @@ impl Navigator {
         let clone_dx = |tag: u32| {
             kf.layout().range(BlockId::PositionClone(tag)).map(|(o, _)| Vector3::new(dx[o], dx[o + 1], dx[o + 2]))
         };
-        if let Some(start) = self.dd_start.as_mut() {
-            if let Some(d) = clone_dx(start.tag) {
-                start.nav.pos_e_m -= d;
-            }
+        if let Some(start) = self.dd_start.as_mut()
+            && let Some(d) = clone_dx(start.tag)
+        {
+            start.nav.pos_e_m -= d;
         }
-        if let Some((_, _, nav_prev)) = self.fault.clone.as_mut() {
-            if let Some(d) = clone_dx(FIX_CLONE_TAG) {
-                nav_prev.pos_e_m -= d;
-            }
+        if let Some((_, _, nav_prev)) = self.fault.clone.as_mut()
+            && let Some(d) = clone_dx(FIX_CLONE_TAG)
+        {
+            nav_prev.pos_e_m -= d;
         }
         let mut nav = *mech.state();
         kf.apply_correction(&mut nav, &mut self.comp, &mut self.aux)?;
@@ -1226,30 +1226,29 @@ impl Navigator {
             self.first_motion = Some(time);
         }
         if !self.heading_known {
-            if let HeadingInit::GnssVelocity { min_speed_mps, sigma_rad } = self.cfg.heading {
-                if speed >= min_speed_mps {
-                    let Some(nav) = self.state().copied() else { return Ok(Outcome::NotUsed) };
-                    let antenna = earth::ecef_to_geodetic(&(nav.pos_e_m + nav.att_be * self.aux.lever_arm_b_m));
-                    let sig =
-                        self.kf.as_ref().and_then(|k| k.block_sigma(BlockId::Position).ok()).unwrap_or(vec![1.0; 3]);
-                    self.heading_known = true;
-                    // Roll and pitch: keep what the INS has (levelled at rest and held by ZUPTs).
-                    let e = nav.euler();
-                    self.rest = RestDetector::default();
-                    let d = std::f64::consts::PI / 180.0;
-                    let tilt = if self.levelled().2 { 0.5 * d } else { 5.0 * d };
-                    let sp = StartPoint {
-                        euler: Euler::new(e.roll_rad, e.pitch_rad, track),
-                        sigma_rph: Vector3::new(tilt, tilt, sigma_rad),
-                        vel_ned: *vel_ned_mps,
-                        vel_sigma_mps: 0.5,
-                    };
-                    self.start(time, &antenna, &Vector3::new(sig[0], sig[1], sig[2]), sp)?;
-                    if as_update {
-                        self.counters.bump(MeasurementKind::Velocity).ungated += 1;
-                    }
-                    return Ok(Outcome::Ungated);
+            if let HeadingInit::GnssVelocity { min_speed_mps, sigma_rad } = self.cfg.heading
+                && speed >= min_speed_mps
+            {
+                let Some(nav) = self.state().copied() else { return Ok(Outcome::NotUsed) };
+                let antenna = earth::ecef_to_geodetic(&(nav.pos_e_m + nav.att_be * self.aux.lever_arm_b_m));
+                let sig = self.kf.as_ref().and_then(|k| k.block_sigma(BlockId::Position).ok()).unwrap_or(vec![1.0; 3]);
+                self.heading_known = true;
+                // Roll and pitch: keep what the INS has (levelled at rest and held by ZUPTs).
+                let e = nav.euler();
+                self.rest = RestDetector::default();
+                let d = std::f64::consts::PI / 180.0;
+                let tilt = if self.levelled().2 { 0.5 * d } else { 5.0 * d };
+                let sp = StartPoint {
+                    euler: Euler::new(e.roll_rad, e.pitch_rad, track),
+                    sigma_rph: Vector3::new(tilt, tilt, sigma_rad),
+                    vel_ned: *vel_ned_mps,
+                    vel_sigma_mps: 0.5,
+                };
+                self.start(time, &antenna, &Vector3::new(sig[0], sig[1], sig[2]), sp)?;
+                if as_update {
+                    self.counters.bump(MeasurementKind::Velocity).ungated += 1;
                 }
+                return Ok(Outcome::Ungated);
             }
             return Ok(Outcome::NotUsed);
         }

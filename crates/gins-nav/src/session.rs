@@ -236,10 +236,11 @@ impl Session {
                 if policy.positions && at_epoch {
                     obs.push(Observation::Position(*f));
                 }
-                if policy.velocities && at_epoch {
-                    if let (Some(v), Some(s)) = (f.vel_ned_mps, f.sigma_vel_ned_mps) {
-                        obs.push(Observation::Velocity { time: t, vel_ned_mps: v, sigma_ned_mps: s });
-                    }
+                if policy.velocities
+                    && at_epoch
+                    && let (Some(v), Some(s)) = (f.vel_ned_mps, f.sigma_vel_ned_mps)
+                {
+                    obs.push(Observation::Velocity { time: t, vel_ned_mps: v, sigma_ned_mps: s });
                 }
             }
             while let Some(v) = rec.velocities.get(self.vel_i).filter(|v| v.time == t) {

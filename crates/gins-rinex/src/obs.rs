@@ -215,15 +215,15 @@ fn parse_header<'a>(
         last = ln;
         let lab = label(t);
         let cols = |a, b| src.cols(t, ln, a, b);
-        if let Some((sys, n)) = v3_cont {
-            if lab != "SYS / # / OBS TYPES" {
-                return Err(src.field(
-                    ln,
-                    "SYS / # / OBS TYPES",
-                    &format!("{}: {n} more", sys.letter()),
-                    "the declared observation types continue on the next line",
-                ));
-            }
+        if let Some((sys, n)) = v3_cont
+            && lab != "SYS / # / OBS TYPES"
+        {
+            return Err(src.field(
+                ln,
+                "SYS / # / OBS TYPES",
+                &format!("{}: {n} more", sys.letter()),
+                "the declared observation types continue on the next line",
+            ));
         }
         match lab {
             "END OF HEADER" => break,
@@ -417,15 +417,10 @@ fn epoch_line_v2(src: &Src, t: &str, ln: usize, clock_cols: Option<(usize, usize
 /// Checks shared by every body format; returns the record's time for a data epoch.
 fn check_epoch(src: &Src, out: &ObsFile, e: &EpochLine, ln: usize) -> Result<GpsTime, Error> {
     let time = e.time.ok_or_else(|| src.field(ln, "epoch time", "", "blank epoch time on an observation epoch"))?;
-    if let Some(prev) = out.epochs.last() {
-        if time <= prev.time {
-            return Err(Error::EpochNotIncreasing {
-                file: src.file.clone(),
-                line: ln,
-                previous: prev.time,
-                this: time,
-            });
-        }
+    if let Some(prev) = out.epochs.last()
+        && time <= prev.time
+    {
+        return Err(Error::EpochNotIncreasing { file: src.file.clone(), line: ln, previous: prev.time, this: time });
     }
     Ok(time)
 }

@@ -360,11 +360,10 @@ proptest::proptest! {
         let text = String::from_utf8_lossy(&bytes);
         if which == 2 {
             let _ = parse_nav(&text, "p.nav");
-        } else if let Ok(f) = parse_obs(&text, "p.rnx") {
-            if let Ok(nav) = parse_nav(NAV3, "a.nav").and_then(|n| n.ephemeris_set()) {
+        } else if let Ok(f) = parse_obs(&text, "p.rnx")
+            && let Ok(nav) = parse_nav(NAV3, "a.nav").and_then(|n| n.ephemeris_set()) {
                 let _ = to_obs_epochs(&f, &nav, &SignalChoice::gps_l1ca(), &SlipOptions::default());
             }
-        }
     }
 }
 

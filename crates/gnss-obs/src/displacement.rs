@@ -222,13 +222,14 @@ pub fn displacement_with(
             })
             .max_by(|a, b| a.2.total_cmp(&b.2));
         // with 4 satellites (no redundancy) the residuals are zero and say nothing
-        if let Some((j, v, w, s_v)) = worst.filter(|_| sds.len() > 4) {
-            if w > opts.outlier_sigmas && v.abs() > opts.outlier_floor_m {
-                let threshold_m = (opts.outlier_sigmas * s_v).max(opts.outlier_floor_m);
-                let s = sds.remove(j);
-                excluded.push(Exclusion { sv: s.sv, reason: ExclusionReason::Residual { residual_m: v, threshold_m } });
-                continue;
-            }
+        if let Some((j, v, w, s_v)) = worst.filter(|_| sds.len() > 4)
+            && w > opts.outlier_sigmas
+            && v.abs() > opts.outlier_floor_m
+        {
+            let threshold_m = (opts.outlier_sigmas * s_v).max(opts.outlier_floor_m);
+            let s = sds.remove(j);
+            excluded.push(Exclusion { sv: s.sv, reason: ExclusionReason::Residual { residual_m: v, threshold_m } });
+            continue;
         }
         let n = sds.len();
         let residual_rms_m = (sol.v.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();

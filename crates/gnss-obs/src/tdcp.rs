@@ -348,11 +348,11 @@ pub(crate) fn screened_pairs<'a>(
             excluded.push(Exclusion { sv: o2.sv, reason: ExclusionReason::NotInBothEpochs });
             continue;
         };
-        if let Some(sel) = &cfg.selected {
-            if !sel.contains(&o2.sv) {
-                excluded.push(Exclusion { sv: o2.sv, reason: ExclusionReason::NotSelected });
-                continue;
-            }
+        if let Some(sel) = &cfg.selected
+            && !sel.contains(&o2.sv)
+        {
+            excluded.push(Exclusion { sv: o2.sv, reason: ExclusionReason::NotSelected });
+            continue;
         }
         if (o1.wavelength_m - o2.wavelength_m).abs() > 1e-12 * o2.wavelength_m {
             return Err(Error::OutOfRange {

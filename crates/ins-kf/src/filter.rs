@@ -951,10 +951,10 @@ fn column_ranges(h: &DMatrix<f64>) -> Vec<(usize, usize)> {
 fn decoupled_decay(layout: &StateLayout) -> Vec<(usize, f64)> {
     let mut out = Vec::new();
     for s in layout.slots() {
-        if s.block.coupling() == Coupling::None {
-            if let Some(tau) = s.block.correlation_time_s() {
-                out.extend((0..s.block.dim()).map(|k| (s.offset + k, 1.0 / tau)));
-            }
+        if s.block.coupling() == Coupling::None
+            && let Some(tau) = s.block.correlation_time_s()
+        {
+            out.extend((0..s.block.dim()).map(|k| (s.offset + k, 1.0 / tau)));
         }
     }
     out

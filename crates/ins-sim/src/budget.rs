@@ -396,19 +396,19 @@ impl BudgetTable {
             ));
         }
         let vrw = self.row(Source::AccelNoise);
-        if let (Some(f), Some(p)) = (vrw.formula_m[0], vrw.physical_m[0]) {
-            if (p / f - 1.0).abs() > 0.05 {
-                notes.push(format!(
-                    "accel noise: VRW t^(3/2)/sqrt(6) is sqrt(2) too small (the paper's printed figures do follow \
+        if let (Some(f), Some(p)) = (vrw.formula_m[0], vrw.physical_m[0])
+            && (p / f - 1.0).abs() > 0.05
+        {
+            notes.push(format!(
+                "accel noise: VRW t^(3/2)/sqrt(6) is sqrt(2) too small (the paper's printed figures do follow \
                      it): velocity error V W(t) integrated once has variance V^2 t^3 / 3, so the 1-sigma is \
                      V t^(3/2)/sqrt(3) ({}). Simulation agrees with sqrt(3).",
-                    vrw.physical_m
-                        .iter()
-                        .map(|v| format!("{:.2} m", v.unwrap_or(f64::NAN)))
-                        .collect::<Vec<_>>()
-                        .join(" / ")
-                ));
-            }
+                vrw.physical_m
+                    .iter()
+                    .map(|v| format!("{:.2} m", v.unwrap_or(f64::NAN)))
+                    .collect::<Vec<_>>()
+                    .join(" / ")
+            ));
         }
         if paper_spec {
             notes.push(

@@ -173,10 +173,10 @@ fn recovery(imu: ImuSpec, gyro_z_ppm: Option<f64>, accel_xy_ppm: Option<f64>, ac
             r.name,
             u = r.unit
         );
-        if let Some(b) = r.bound {
-            if worst.abs() > b {
-                failures.push(format!("{}: worst final error {worst:+.3} {} beyond +-{b}", r.name, r.unit));
-            }
+        if let Some(b) = r.bound
+            && worst.abs() > b
+        {
+            failures.push(format!("{}: worst final error {worst:+.3} {} beyond +-{b}", r.name, r.unit));
         }
     }
     // NEES over the seeds: the mean of n chi-square(d) variables lies in chi2(n d) / n at 99 %, two-sided.

@@ -476,7 +476,8 @@ impl ConsistencyHarness {
             };
             let mut updated = false;
             for (si, sensor) in self.sensors.iter().enumerate() {
-                let fires = (epoch + 1) % sensor.every == 0 && t_s >= sensor.window_s.0 && t_s <= sensor.window_s.1;
+                let fires =
+                    (epoch + 1).is_multiple_of(sensor.every) && t_s >= sensor.window_s.0 && t_s <= sensor.window_s.1;
                 if !fires {
                     continue;
                 }
