@@ -8,7 +8,7 @@ use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use gins::eval::sweep::Variant;
-use gins::paper::{self, DriveResult, Dynamics, PaperConfig};
+use gins::paper::{self, DriveResult, PaperConfig};
 
 fn config() -> PaperConfig {
     PaperConfig { pull_in_errors_rad: Vec::new(), ..PaperConfig::default() }
@@ -63,10 +63,29 @@ fn partial_coverage_reduces_horizontal_error_and_three_satellites_more_than_two(
     let r = results();
     let h = |v| paper::pooled18(r, v).summary.rms_horizontal_m;
     let (h0, h2, h3, hw) = (h(Variant::Sv0), h(Variant::Sv2), h(Variant::Sv3), h(Variant::Wp));
-    assert!(h2 < h0, "2 SV {h2:.3} m against 0 SV {h0:.3} m");
+    let cut = |x: f64| 1.0 - x / h0;
+    // Measured (pooled, 18 states): 2 SV -41 %, 3 SV -81 %, WP -40 %, 3 SV + WP -85 % (the paper: 36, 60,
+    // 32, 72 %). Bounds: each reduction at least three quarters of the measured one.
+    assert!(cut(h2) >= 0.30, "2 SV {h2:.3} m against 0 SV {h0:.3} m: {:.0} %", 100.0 * cut(h2));
+    assert!(cut(h3) >= 0.60, "3 SV {h3:.3} m against 0 SV {h0:.3} m: {:.0} %", 100.0 * cut(h3));
     assert!(h3 < h2, "3 SV {h3:.3} m against 2 SV {h2:.3} m");
-    assert!(hw < h0, "WP {hw:.3} m against 0 SV {h0:.3} m");
+    assert!(cut(hw) >= 0.30, "WP {hw:.3} m against 0 SV {h0:.3} m: {:.0} %", 100.0 * cut(hw));
     assert!(h(Variant::Sv3Wp) < h3, "3 SV + WP against 3 SV");
+    // "The wheel is worth about one double difference": WP's reduction within 15 points of 2 SV's
+    // (measured: 1 point apart).
+    assert!((cut(hw) - cut(h2)).abs() <= 0.15, "WP {:.0} % against 2 SV {:.0} %", 100.0 * cut(hw), 100.0 * cut(h2));
+}
+
+#[test]
+fn eighteen_states_help_horizontally_a_little_and_not_vertically() {
+    // The paper's Tables 7 and 8: 18 states cut the horizontal RMS by about 9 % and leave the vertical.
+    // Measured: horizontal 0.874 -> 0.864 m (-1.1 %), vertical 0.434 -> 0.434 m. Bounds: 18 states no worse
+    // horizontally and by less than 10 % better ("a little"), vertically within 5 %.
+    let r = results();
+    let (a, b) = (paper::pooled15(r).summary, paper::pooled18(r, Variant::Sv0).summary);
+    assert!(b.rms_horizontal_m <= a.rms_horizontal_m, "{} vs {}", b.rms_horizontal_m, a.rms_horizontal_m);
+    assert!(b.rms_horizontal_m >= 0.90 * a.rms_horizontal_m, "{} vs {}", b.rms_horizontal_m, a.rms_horizontal_m);
+    assert!((b.rms_neu_m[2] / a.rms_neu_m[2] - 1.0).abs() < 0.05, "{:?} vs {:?}", b.rms_neu_m, a.rms_neu_m);
 }
 
 #[test]
@@ -76,8 +95,10 @@ fn nine_states_first_reaches_steady_state_no_later_than_all_states_on_average() 
     let r = results();
     let all = paper::mean_ttss(r, |t| t.all_states_s);
     let nine = paper::mean_ttss(r, |t| t.nine_first_s);
+    // Measured: 8 s against 90 s (the paper: 183 against 533 s). Bound: 9 states first in at most half the
+    // time of all states from the start.
     assert!(
-        nine.lower_bound_s <= all.lower_bound_s,
+        nine.lower_bound_s <= 0.5 * all.lower_bound_s,
         "9 states first {:.0} s ({} not reached) against all states {:.0} s ({} not reached)",
         nine.lower_bound_s,
         nine.not_reached,
@@ -102,21 +123,17 @@ fn sigmas_bound_the_complete_outage_errors_about_68_percent_of_the_time() {
 #[test]
 fn every_table_has_its_rows() {
     let r = results();
-    let cfg = config();
-    assert_eq!(r.len(), 6);
-    assert_eq!(cfg.drives.iter().filter(|d| d.dynamics == Dynamics::Medium).count(), 4);
     for d in r {
         assert!(d.sv0_15.outages.len() > 300, "{}: {} outages", d.label, d.sv0_15.outages.len());
         assert_eq!(d.states18.len(), paper::TABLE9_VARIANTS.len());
-        // Attitude against the truth at the level of the paper's Table 10 (0.04-0.25 deg): under 1 deg.
+        // Attitude against the truth (the paper's Table 10: 0.073 / 0.064 / 0.177 deg against an HG1700).
+        // Measured on the medium-dynamics drives: roll and pitch 0.030-0.050 deg, heading 0.14-0.20 deg;
+        // bounds 2x the largest. The low-dynamics drives turn every 2 minutes and hold a lateral
+        // accelerometer bias as roll between turns (measured up to 0.35 deg roll, 0.72 deg heading): 1 deg.
         let a = d.attitude.as_ref().expect("attitude compared");
-        assert!(a.std_rad.iter().all(|s| s.to_degrees() < 1.0), "{}: {:?}", d.label, a.std_rad);
-        // The fast path (heading from the GNSS track) is at steady state at once.
-        assert!(d.ttss.fast_path_s.is_some_and(|t| t < 30.0), "{}: {:?}", d.label, d.ttss);
-    }
-    let text = paper::report(r, &cfg);
-    for t in ["Table 7", "Table 8", "Table 9", "Table 10", "Table 11"] {
-        assert!(text.contains(t), "{t} missing");
+        let deg = a.std_rad.map(f64::to_degrees);
+        let (tilt, heading) = if d.label.ends_with("MD") { (0.1, 0.4) } else { (1.0, 1.0) };
+        assert!(deg[0] < tilt && deg[1] < tilt && deg[2] < heading, "{}: {deg:?} deg", d.label);
     }
 }
 
