@@ -9,7 +9,12 @@
 //!   `${GINS_DATA}/...` (the `GINS_DATA` environment variable; a relative value is relative to the working
 //!   directory). Every input file must exist: a missing one is an error naming the key and the resolved path.
 //!
-//! `configs/kingston.toml` and `configs/drive_0708.toml` in the repository are complete, commented examples.
+//! - `[imu.inject]` (`preset = "siimu01"`, `seed = 1`) injects the errors of a worse IMU class into the
+//!   recorded samples at load time ([`InjectConfig`]): "a SiIMU01 on this drive". Pair it with the same
+//!   `imu.preset` so the navigator's noise model is that class's.
+//!
+//! `configs/kingston.toml` and `configs/drive_0708.toml` in the repository are complete, commented examples;
+//! `configs/kingston_siimu01.toml` is the Kingston drive with a SiIMU01 injected.
 //!
 //! ```
 //! use gins_eval::config::{RunConfig, AlignmentMode, ImuFormat};
@@ -255,6 +260,25 @@ pub struct ImuConfig {
     /// The noise and error model; every key optional with a preset, all required without one.
     #[serde(default)]
     pub noise: ImuNoise,
+    /// Errors of a worse IMU class injected into the recorded samples right after reading (`[imu.inject]`).
+    #[serde(default)]
+    pub inject: Option<InjectConfig>,
+}
+
+/// `[imu.inject]`: make a recording of a good IMU look like one of a worse class. After the IMU file is
+/// read (and rotated to the body frame), one seeded realisation of the preset's error model (ins-sim's
+/// `ImuSpec`: turn-on bias, Gauss-Markov bias instability, angle and velocity random walk, scale factor,
+/// misalignment, gyro g-sensitivity) is applied to every sample ([`crate::load::inject_imu`]). The recording's
+/// own errors stay in; the injected ones should be much larger (a SiIMU01 on an HG1700-class recording: about
+/// 100 times the gyro bias). The navigator's noise model is still `imu.preset` / `[imu.noise]`: set it to the
+/// injected class (`imu.preset = "siimu01"`), not to the recording's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InjectConfig {
+    /// The IMU class whose errors are injected.
+    pub preset: ImuPreset,
+    /// The seed of the realisation (the same seed and recording give the same samples bit for bit).
+    pub seed: u64,
 }
 
 /// IMU classes with their error figures.
@@ -270,6 +294,17 @@ pub enum ImuPreset {
 }
 
 impl ImuPreset {
+    /// The class's error model for injection (ins-sim's presets; the SiIMU01's assumes a 100 s bias
+    /// correlation time where [`ImuPreset::noise`] assumes 300 s: the paper gives none, and over a 10 s
+    /// outage the difference is below 1 % of the bias).
+    pub fn to_spec(self) -> ins_sim::ImuSpec {
+        match self {
+            ImuPreset::Siimu01 => ins_sim::ImuSpec::siimu01(),
+            ImuPreset::Hg1700 => ins_sim::ImuSpec::hg1700(),
+            ImuPreset::ConsumerMems => ins_sim::ImuSpec::consumer_mems(),
+        }
+    }
+
     /// The preset's figures in datasheet units. Sources: SiIMU01, the paper's Table 2 (100 deg/h and 10 mg
     /// turn-on, 5 deg/h and 0.5 mg instability, 1 m/s/sqrt(h)) and Table 5 (ARW 0.3 deg/sqrt(h) measured,
     /// 1500 ppm gyro scale); the paper gives no correlation time, 300 s is assumed. HG1700 and consumer MEMS:

@@ -5,8 +5,9 @@ use std::sync::Arc;
 
 use gnss_obs::PhaseSign;
 use gnss_obs::tdcp::{ObsEpoch, SatObs, SatStateEpoch};
-use ins_core::GpsTime;
+use ins_core::{GpsTime, ImuSample};
 use ins_kf::{ErrorModel, StateSet as KfStateSet};
+use ins_sim::inject::InjectionReport;
 
 use crate::config::{self, AlignmentMode as CfgAlign, ExtraState, RunConfig, StateSet};
 use gins_io::{self as io, Error};
@@ -31,6 +32,20 @@ pub struct LoadedRun {
     pub policy: Policy,
     /// IMU gaps the reader found (start time, length s).
     pub imu_gaps: Vec<(GpsTime, f64)>,
+    /// What `[imu.inject]` injected into the IMU samples (None without it).
+    pub injection: Option<InjectionReport>,
+}
+
+/// Apply the configuration's `[imu.inject]` to body-frame samples: the samples with the preset's errors
+/// (seeded) and what was injected; the samples unchanged and `None` without the table. An injected
+/// sample the mechanization would refuse is an error naming the key, the quantity and the value.
+pub fn inject_imu(c: &RunConfig, samples: Vec<ImuSample>) -> Result<(Vec<ImuSample>, Option<InjectionReport>), Error> {
+    let Some(inj) = c.imu.inject else { return Ok((samples, None)) };
+    let out = ins_sim::inject::inject(&samples, &inj.preset.to_spec(), inj.seed).map_err(|e| Error::Config {
+        file: c.source.clone(),
+        reason: format!("`imu.inject` (preset {:?}, seed {}): {e}", inj.preset, inj.seed),
+    })?;
+    Ok((out.samples, Some(out.report)))
 }
 
 /// The navigator settings a configuration describes. Every value comes from the configuration (or its
@@ -201,7 +216,9 @@ impl LoadOptions {
 
 /// Read the inputs of a configuration.
 pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
-    let imu = c.read_imu()?;
+    let mut imu = c.read_imu()?;
+    let (samples, injection) = inject_imu(c, std::mem::take(&mut imu.samples))?;
+    imu.samples = samples;
     let fixes = c.read_gnss()?;
     let velocities = c.read_gnss_velocity()?.unwrap_or_default();
     let reference = c.read_reference()?.unwrap_or_default();
@@ -255,5 +272,6 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
         nav: nav_config(c)?,
         policy,
         imu_gaps,
+        injection,
     })
 }

@@ -4,7 +4,8 @@
 //! with turns every 30 s, "medium dynamics", or every 2 minutes, "low dynamics") with exact truth, so the
 //! whole navigator can be run and judged on data whose truth is known: [`trajectory`] (routes, exact
 //! position / velocity / attitude at any time), [`imu`] (SiIMU01, HG1700-class and consumer-MEMS error models,
-//! Allan deviation), [`gnss`] (RTK fixes, a Kepler GPS constellation, carrier phases, wheel speed) and
+//! Allan deviation), [`inject`] (an IMU spec's errors applied to a recorded stream: "a SiIMU01 on a real
+//! drive"), [`gnss`] (RTK fixes, a Kepler GPS constellation, carrier phases, wheel speed) and
 //! [`drive`] (the bundle), [`adapt`] (the carrier phases as gnss-obs `ObsEpoch`s, the IMU samples as a
 //! SiIMU01 byte stream through the imu-siimu01 encoder). **The error budget**: [`budget`] reproduces the
 //! paper's INS ERROR ANALYSIS, Tables 3 to 6, in closed form beside the printed figures
@@ -59,6 +60,7 @@ pub mod budget_sim;
 pub mod drive;
 pub mod gnss;
 pub mod imu;
+pub mod inject;
 pub mod lincov;
 pub mod selfcal;
 pub mod trajectory;
