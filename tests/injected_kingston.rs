@@ -3,7 +3,7 @@
 //! tested on real satellites. Kingston's own IMU is tactical grade (0.5 m drift in 10 s), which hides the
 //! gain; `configs/kingston_siimu01.toml` injects a SiIMU01's errors into the recorded increments
 //! (`[imu.inject]`, ins-sim's `inject`) and runs the navigator with the SiIMU01 noise preset. The sweep is
-//! the one of `kingston_outage_sweep_drift` in `recordings.rs` (10 s outages every 5 s, drift against the
+//! the one of `kingston_outage_sweep_drift` in `recordings.rs` (10 s outages every 1 s, the protocol's step, drift against the
 //! all-satellite carrier-phase displacement), once per seed, seeds in parallel.
 //!
 //! `GINS_DATA=<data dir> cargo test --test injected_kingston -- --nocapture` runs 3 seeds (the CI test);
@@ -58,7 +58,7 @@ fn sweep_seed(cfg: &RunConfig, clean: &LoadedRun, seed: u64, variants: &[Variant
     rec.imu = imu;
     let nav = Navigator::new(clean.nav.clone()).unwrap();
     let t0 = rec.sweep_t0().unwrap();
-    let sc = SweepConfig { step_s: 5.0, drift_reference: DriftReference::CarrierPhase, ..SweepConfig::default() };
+    let sc = SweepConfig { drift_reference: DriftReference::CarrierPhase, ..SweepConfig::default() };
     let res = sweep::sweep_with_policy(&rec, nav, t0, variants, &sc, &clean.policy).expect("sweep");
     let b = report.errors.gyro_bias_radps / ins_sim::imu::DEG_PER_H;
     SeedResult {
@@ -166,9 +166,21 @@ fn injected_siimu01_kingston_partial_coverage() {
     let rms: Vec<f64> = p.iter().map(|x| x.pooled.rms_horizontal_m).collect();
     let red2 = 1.0 - rms[1] / rms[0];
     let red3 = 1.0 - rms[2] / rms[0];
-    assert!(p[0].pooled.count > 900, "outages {}", p[0].pooled.count);
-    // MEASURED: filled in below after the first run.
-    assert!(rms[0] > 0.0 && red2.is_finite() && red3.is_finite());
+    // Measured (seeds 1-3, 6148 common outages): 0 / 2 / 3 SV pooled RMS horizontal drift 1.271 / 0.977 /
+    // 0.722 m, reductions 23.1 % and 43.2 % (per seed 22-24 % and 41-46 %); within 1 sigma (N/E mean) 0.66 /
+    // 0.63 / 0.64. Ten seeds (the ignored test): 22.0 % and 40.4 %, per seed 18-25 % and 36-48 %. The paper
+    // claims 36 % and 60 % on its simulation; what carries over is the ordering and about two thirds of the
+    // size. Bounds: the 10-seed per-seed range widened by the spread of a 3-seed mean.
+    assert!(p[0].pooled.count > 5000, "outages {}", p[0].pooled.count);
+    // The injection shows: the recording's own IMU drifts 0.50 m (recordings.rs); a SiIMU01 about 2.5 times that.
+    assert!((0.9..1.8).contains(&rms[0]), "0 SV drift {} m", rms[0]);
+    assert!((0.15..0.32).contains(&red2), "2 SV reduction {red2}");
+    assert!((0.33..0.52).contains(&red3), "3 SV reduction {red3}");
+    // The navigator's drift sigma from the SiIMU01 preset is honest: 1-sigma shares near the Gaussian 68 %.
+    for x in &p {
+        let w = horizontal_within(&x.pooled);
+        assert!((0.5..0.85).contains(&w), "{}: within 1 sigma {w}", x.variant.label());
+    }
 }
 
 /// The README figure: 10 seeds, with the wheel pickoff variant.
