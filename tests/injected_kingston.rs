@@ -17,7 +17,11 @@ use gins::eval::config::RunConfig;
 use gins::eval::load::{self, LoadOptions, LoadedRun};
 use gins::eval::stats::{ErrorKind, OutageResult, SweepSummary};
 use gins::eval::sweep::{self, DriftReference, SweepConfig, Variant};
-use gins::nav::Navigator;
+use gins::gnss_obs::{self, SvId};
+use gins::ins_core::{GpsTime, earth};
+use gins::ins_sim;
+use gins::nav::{Navigator, Policy, Recording, Session};
+use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
 fn data_dir() -> Option<PathBuf> {
@@ -42,14 +46,102 @@ fn load_clean() -> Option<(RunConfig, LoadedRun)> {
     Some((cfg, run))
 }
 
-/// One seed's sweep: the per-variant outages and the injection's turn-on gyro bias (for the report).
+/// One seed's sweep: the per-variant outages (by label) and the injection's turn-on gyro bias.
 struct SeedResult {
     seed: u64,
-    variants: Vec<(Variant, Vec<OutageResult>)>,
+    variants: Vec<(String, Vec<OutageResult>)>,
     gyro_bias_deg_per_h: [f64; 3],
 }
 
-fn sweep_seed(cfg: &RunConfig, clean: &LoadedRun, seed: u64, variants: &[Variant]) -> SeedResult {
+fn sweep_config() -> SweepConfig {
+    SweepConfig { drift_reference: DriftReference::CarrierPhase, ..SweepConfig::default() }
+}
+
+/// How a partial-coverage outage picks its satellites.
+#[derive(Clone, Copy, PartialEq)]
+enum Choice {
+    /// The sweep's: highest C/N0 (`gnss_obs::select_satellites`).
+    Cn0,
+    /// `gnss_obs::select_satellites_geometry`, with the navigator's predicted 0 SV drift covariance.
+    Geometry,
+}
+
+/// One outage of `k` satellites from a checkpoint, the way the sweep runs one (its run function is private;
+/// this one is checked against it in the test: `Choice::Cn0` gives the sweep's numbers), drift against the
+/// carrier-phase displacement.
+fn outage(
+    cp: &Session,
+    rec: &Recording,
+    fixes: &[gins::io::GnssFix],
+    t: GpsTime,
+    k: usize,
+    choice: Choice,
+) -> Option<OutageResult> {
+    let cfg = sweep_config();
+    let t_end = t.add_seconds(cfg.outage_s);
+    let dd = cp.nav.config().dd.clone();
+    let i0 = rec.carrier.partition_point(|c| c.time < t);
+    let i1 = rec.carrier.partition_point(|c| c.time <= t_end);
+    let epochs: Vec<gnss_obs::ObsEpoch> = rec.carrier[i0..i1].iter().map(|e| (**e).clone()).collect();
+    let p0 = cp.nav.antenna_position_e_m()?;
+    let run = |sel: Option<Vec<SvId>>| -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let mut s = cp.clone();
+        s.nav.start_drift_clone().ok()?;
+        let policy =
+            Policy { positions: false, velocities: false, carrier: sel.clone().map(Some), wheel: false, nhc: false };
+        if let Some(sel) = &sel {
+            if let Some(c) = rec.carrier.iter().find(|c| c.time == t) {
+                s.nav.carrier_epoch(c.clone(), Some(sel)).ok()?;
+            }
+        }
+        s.run_until(rec, t_end, &policy, fixes, &mut |_, _| {}).ok()?;
+        let _ = s.nav.end_carrier();
+        Some((s.nav.antenna_position_e_m()?, s.nav.drift_sigma_ned_m()?))
+    };
+    let sel = match choice {
+        Choice::Cn0 => gnss_obs::select_satellites(&epochs, k, dd.lock_tolerance_s),
+        Choice::Geometry => {
+            // The INS-only covariance of the position change over the outage (what the double differences
+            // constrain), from a 0 SV run of the same outage: diagonal, NED.
+            let (_, sig0) = run(None)?;
+            let p = Matrix3::from_diagonal(&sig0.map(|x| x * x));
+            gnss_obs::select_satellites_geometry(&epochs, k, dd.lock_tolerance_s, &p0, &p, dd.sigma_floor_zenith_m)
+        }
+    };
+    if sel.len() < k {
+        return None;
+    }
+    let (p1, dsig) = run(Some(sel))?;
+    let r0 = rec.reference_at(t)?;
+    let disp = sweep::carrier_displacement_e(rec, t, t_end, &p0, &dd)?;
+    let c_en = earth::c_ne(r0.position.lat_rad, r0.position.lon_rad).transpose();
+    let d = c_en * (p1 - p0 - disp);
+    let drift = [d.x, d.y, -d.z];
+    Some(OutageResult {
+        start_sow_s: t.sow_s(),
+        end_error_neu_m: [f64::NAN; 3],
+        drift_neu_m: drift,
+        sigma_neu_m: [f64::NAN; 3],
+        drift_sigma_neu_m: [dsig.x, dsig.y, dsig.z],
+    })
+}
+
+/// The outages of `k` satellites chosen by `choice`, over the sweep's checkpoints.
+fn by_hand(rec: &Recording, nav: &Navigator, policy: &Policy, k: usize, choice: Choice) -> Vec<OutageResult> {
+    let cfg = sweep_config();
+    let fixes = rec.fixes_at_whole_seconds();
+    let t0 = rec.sweep_t0().unwrap();
+    let end = rec.imu.last().unwrap().t_end;
+    let starts = sweep::outage_starts(t0, end, &cfg);
+    let base = Policy { positions: true, carrier: None, wheel: false, ..policy.clone() };
+    let cps = sweep::checkpoints(rec, nav.clone(), &fixes, &starts, &base, &cfg).expect("checkpoints");
+    cps.par_iter()
+        .zip(starts.par_iter())
+        .filter_map(|(cp, &t)| cp.as_ref().and_then(|cp| outage(cp, rec, &fixes, t, k, choice)))
+        .collect()
+}
+
+fn sweep_seed(cfg: &RunConfig, clean: &LoadedRun, seed: u64, variants: &[Variant], geometry: bool) -> SeedResult {
     let mut c = cfg.clone();
     c.imu.inject.as_mut().expect("inject").seed = seed;
     let (imu, report) = load::inject_imu(&c, clean.recording.imu.clone()).expect("injection");
@@ -58,19 +150,21 @@ fn sweep_seed(cfg: &RunConfig, clean: &LoadedRun, seed: u64, variants: &[Variant
     rec.imu = imu;
     let nav = Navigator::new(clean.nav.clone()).unwrap();
     let t0 = rec.sweep_t0().unwrap();
-    let sc = SweepConfig { drift_reference: DriftReference::CarrierPhase, ..SweepConfig::default() };
-    let res = sweep::sweep_with_policy(&rec, nav, t0, variants, &sc, &clean.policy).expect("sweep");
-    let b = report.errors.gyro_bias_radps / ins_sim::imu::DEG_PER_H;
-    SeedResult {
-        seed,
-        variants: res.into_iter().map(|r| (r.variant, r.outages)).collect(),
-        gyro_bias_deg_per_h: [b.x, b.y, b.z],
+    let res = sweep::sweep_with_policy(&rec, nav.clone(), t0, variants, &sweep_config(), &clean.policy).expect("sweep");
+    let mut out: Vec<(String, Vec<OutageResult>)> =
+        res.into_iter().map(|r| (r.variant.label().to_string(), r.outages)).collect();
+    if geometry {
+        for k in [2, 3] {
+            out.push((format!("{k} SV geometry"), by_hand(&rec, &nav, &clean.policy, k, Choice::Geometry)));
+        }
     }
+    let b = report.errors.gyro_bias_radps / ins_sim::imu::DEG_PER_H;
+    SeedResult { seed, variants: out, gyro_bias_deg_per_h: [b.x, b.y, b.z] }
 }
 
 /// Keep the outages every variant has (the 2 and 3 SV variants skip outages with too few satellites; the
 /// comparison is on the same outages).
-fn common(variants: &[(Variant, Vec<OutageResult>)]) -> Vec<(Variant, Vec<OutageResult>)> {
+fn common(variants: &[(String, Vec<OutageResult>)]) -> Vec<(String, Vec<OutageResult>)> {
     let key = |o: &OutageResult| (o.start_sow_s * 1e3).round() as i64;
     let mut keep: Option<BTreeSet<i64>> = None;
     for (_, o) in variants {
@@ -81,7 +175,7 @@ fn common(variants: &[(Variant, Vec<OutageResult>)]) -> Vec<(Variant, Vec<Outage
         });
     }
     let keep = keep.unwrap_or_default();
-    variants.iter().map(|(v, o)| (*v, o.iter().filter(|x| keep.contains(&key(x))).copied().collect())).collect()
+    variants.iter().map(|(v, o)| (v.clone(), o.iter().filter(|x| keep.contains(&key(x))).copied().collect())).collect()
 }
 
 fn horizontal_within(s: &SweepSummary) -> f64 {
@@ -90,7 +184,7 @@ fn horizontal_within(s: &SweepSummary) -> f64 {
 
 /// Per variant over all seeds: (pooled summary, per-seed RMS horizontal).
 struct Pooled {
-    variant: Variant,
+    variant: String,
     pooled: SweepSummary,
     per_seed_rms_m: Vec<f64>,
 }
@@ -106,9 +200,9 @@ fn report(results: &[SeedResult]) -> Vec<Pooled> {
         );
         for (i, (v, o)) in c.iter().enumerate() {
             let s = SweepSummary::from_outages(o, 0, ErrorKind::Drift);
-            line += &format!(" {}: {} {:.3} {:.2} |", v.label(), s.count, s.rms_horizontal_m, horizontal_within(&s));
+            line += &format!(" {}: {} {:.3} {:.2} |", v, s.count, s.rms_horizontal_m, horizontal_within(&s));
             if out.len() <= i {
-                out.push(Pooled { variant: *v, pooled: SweepSummary::default(), per_seed_rms_m: Vec::new() });
+                out.push(Pooled { variant: v.clone(), pooled: SweepSummary::default(), per_seed_rms_m: Vec::new() });
             }
             out[i].per_seed_rms_m.push(s.rms_horizontal_m);
         }
@@ -132,7 +226,7 @@ fn report(results: &[SeedResult]) -> Vec<Pooled> {
         eprintln!(
             "pooled {}: {} outages, RMS horizontal {:.3} m (N {:.3} E {:.3}), p95 {:.3} m, within 1 sigma N {:.2} E {:.2}; \
              reduction vs 0 SV {:.1} % (per seed {})",
-            p.variant.label(),
+            p.variant,
             p.pooled.count,
             p.pooled.rms_horizontal_m,
             p.pooled.rms_neu_m[0],
@@ -147,7 +241,7 @@ fn report(results: &[SeedResult]) -> Vec<Pooled> {
     out
 }
 
-fn run_seeds(seeds: &[u64], variants: &[Variant]) -> Option<Vec<Pooled>> {
+fn run_seeds(seeds: &[u64], variants: &[Variant], geometry: bool) -> Option<Vec<Pooled>> {
     let (cfg, clean) = load_clean()?;
     // The config key is wired: loading with `[imu.inject]` gives what injecting by hand gives.
     let loaded = load::load(&cfg, LoadOptions { carrier: false, wheel: false }).expect("inputs load");
@@ -155,14 +249,36 @@ fn run_seeds(seeds: &[u64], variants: &[Variant]) -> Option<Vec<Pooled>> {
     assert_eq!(loaded.recording.imu, by_hand);
     assert_eq!(loaded.injection, rep);
     assert_ne!(loaded.recording.imu, clean.recording.imu);
-    let results: Vec<SeedResult> = seeds.par_iter().map(|&s| sweep_seed(&cfg, &clean, s, variants)).collect();
+    if geometry {
+        // The by-hand outage runner is the sweep's: with the C/N0 choice it gives the sweep's 2 SV drifts.
+        let mut rec = clean.recording.clone();
+        rec.imu = by_hand_imu(&cfg, &clean, seeds[0]);
+        let nav = Navigator::new(clean.nav.clone()).unwrap();
+        let t0 = rec.sweep_t0().unwrap();
+        let sw =
+            sweep::sweep_with_policy(&rec, nav.clone(), t0, &[Variant::Sv2], &sweep_config(), &clean.policy).unwrap();
+        let mine = by_hand(&rec, &nav, &clean.policy, 2, Choice::Cn0);
+        assert_eq!(sw[0].outages.len(), mine.len());
+        for (a, b) in sw[0].outages.iter().zip(&mine) {
+            assert_eq!(a.start_sow_s, b.start_sow_s);
+            // Same computation, same order of operations: equal to rounding (1 nm).
+            assert!((0..3).all(|i| (a.drift_neu_m[i] - b.drift_neu_m[i]).abs() < 1e-9), "{a:?} vs {b:?}");
+        }
+    }
+    let results: Vec<SeedResult> = seeds.par_iter().map(|&s| sweep_seed(&cfg, &clean, s, variants, geometry)).collect();
     Some(report(&results))
+}
+
+fn by_hand_imu(cfg: &RunConfig, clean: &LoadedRun, seed: u64) -> Vec<gins::ins_core::ImuSample> {
+    let mut c = cfg.clone();
+    c.imu.inject.as_mut().expect("inject").seed = seed;
+    load::inject_imu(&c, clean.recording.imu.clone()).expect("injection").0
 }
 
 #[test]
 fn injected_siimu01_kingston_partial_coverage() {
     let variants = [Variant::Sv0, Variant::Sv2, Variant::Sv3];
-    let Some(p) = run_seeds(&[1, 2, 3], &variants) else { return };
+    let Some(p) = run_seeds(&[1, 2, 3], &variants, true) else { return };
     let rms: Vec<f64> = p.iter().map(|x| x.pooled.rms_horizontal_m).collect();
     let red2 = 1.0 - rms[1] / rms[0];
     let red3 = 1.0 - rms[2] / rms[0];
@@ -179,7 +295,7 @@ fn injected_siimu01_kingston_partial_coverage() {
     // The navigator's drift sigma from the SiIMU01 preset is honest: 1-sigma shares near the Gaussian 68 %.
     for x in &p {
         let w = horizontal_within(&x.pooled);
-        assert!((0.5..0.85).contains(&w), "{}: within 1 sigma {w}", x.variant.label());
+        assert!((0.5..0.85).contains(&w), "{}: within 1 sigma {w}", x.variant);
     }
 }
 
@@ -189,5 +305,5 @@ fn injected_siimu01_kingston_partial_coverage() {
 fn injected_siimu01_kingston_ten_seeds() {
     let variants = [Variant::Sv0, Variant::Sv2, Variant::Sv3, Variant::Wp];
     let seeds: Vec<u64> = (1..=10).collect();
-    let _ = run_seeds(&seeds, &variants);
+    let _ = run_seeds(&seeds, &variants, true);
 }

@@ -77,6 +77,7 @@ pub use sat::{
 };
 pub use tdcp::{
     DoubleDifferences, ObsEpoch, PhaseSign, SatObs, SystemMixing, TdcpConfig, double_differences, select_satellites,
+    select_satellites_geometry,
 };
 pub use vehicle::{Nhc, OdometerScaleBlock, WheelSpeed, Zaru, Zupt};
 

@@ -243,6 +243,109 @@ pub struct DoubleDifferences {
 /// present at every epoch of `epochs` with the lock time growing continuously (no slip), best first
 /// (ties broken by the lower identifier). Fewer are returned when fewer qualify.
 pub fn select_satellites(epochs: &[ObsEpoch], k: usize, lock_tolerance_s: f64) -> Vec<SvId> {
+    let mut cand = tracked_throughout(epochs, lock_tolerance_s);
+    cand.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    cand.into_iter().take(k).map(|c| c.0).collect()
+}
+
+/// Geometry-aware satellite selection for partial coverage: of the satellites [`select_satellites`] would
+/// consider (present at every epoch, no slip), the `k` whose double differences leave the smallest
+/// horizontal position-change variance, best first by C/N0 (so the first is the double differences'
+/// reference). Fewer are returned when fewer qualify.
+///
+/// For each subset (at most `C(n, k)`, 220 for 12 satellites and `k = 3`) the reference is its highest-C/N0
+/// satellite, as in [`double_differences`]; the rows are `u_ref - u_j` (unit lines of sight from
+/// `receiver_e_m` at the first epoch, in NED), the covariance `diag(s_j^2) + s_ref^2 1 1^T` with
+/// `s = sigma_floor_zenith_m / sin(elevation)`, and the score is the north + east trace of
+/// `(P0^-1 + H^T R^-1 H)^-1`, `P0 = prior_cov_ned_m2` (the INS's covariance of what the double differences
+/// constrain, NED m^2; it must be positive definite, else the C/N0 choice is returned). Ties go to the
+/// higher C/N0 sum. A greedy choice would miss pairs that are only good together (k = 2 is one row).
+pub fn select_satellites_geometry(
+    epochs: &[ObsEpoch],
+    k: usize,
+    lock_tolerance_s: f64,
+    receiver_e_m: &Vector3<f64>,
+    prior_cov_ned_m2: &nalgebra::Matrix3<f64>,
+    sigma_floor_zenith_m: f64,
+) -> Vec<SvId> {
+    let mut cand = tracked_throughout(epochs, lock_tolerance_s);
+    cand.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    let Some(first) = epochs.first() else { return Vec::new() };
+    let fallback = || cand.iter().take(k).map(|c| c.0).collect::<Vec<_>>();
+    let Some(p0_inv) = prior_cov_ned_m2.try_inverse() else { return fallback() };
+    if k < 2
+        || cand.len() <= k
+        || !receiver_e_m.iter().all(|x| x.is_finite())
+        || sigma_floor_zenith_m.is_nan()
+        || sigma_floor_zenith_m <= 0.0
+    {
+        return fallback();
+    }
+    let geo = ins_core::earth::ecef_to_geodetic(receiver_e_m);
+    let c_en = ins_core::earth::c_ne(geo.lat_rad, geo.lon_rad).transpose();
+    // Unit line of sight (NED) and the sigma of one satellite's time-differenced phase.
+    let los: Vec<Option<(Vector3<f64>, f64)>> = cand
+        .iter()
+        .map(|(sv, _)| {
+            let o = first.sats.iter().find(|o| o.sv == *sv)?;
+            let d = o.sat_pos_e_m - receiver_e_m;
+            let n = d.norm();
+            let el = crate::sat::elevation_rad(receiver_e_m, &o.sat_pos_e_m);
+            (n > 0.0 && el > 0.0).then(|| (c_en * d / n, sigma_floor_zenith_m / el.sin()))
+        })
+        .collect();
+    let mut best: Option<(f64, f64, Vec<usize>)> = None;
+    let mut idx: Vec<usize> = (0..k).collect();
+    loop {
+        if let Some(score) = horizontal_score(&idx, &los, &p0_inv) {
+            let cn0: f64 = idx.iter().map(|&i| cand[i].1).sum();
+            let better = match &best {
+                None => true,
+                Some((s, c, _)) => score < *s - 1e-12 * s.abs() || ((score - s).abs() <= 1e-12 * s.abs() && cn0 > *c),
+            };
+            if better {
+                best = Some((score, cn0, idx.clone()));
+            }
+        }
+        // Next k-combination of 0..n in lexicographic order.
+        let n = cand.len();
+        let Some(i) = (0..k).rev().find(|&i| idx[i] < n - k + i) else { break };
+        idx[i] += 1;
+        for j in i + 1..k {
+            idx[j] = idx[j - 1] + 1;
+        }
+    }
+    match best {
+        // `idx` is increasing, and `cand` is sorted by C/N0: best first.
+        Some((_, _, idx)) => idx.into_iter().map(|i| cand[i].0).collect(),
+        None => fallback(),
+    }
+}
+
+/// North + east trace of the posterior covariance with the double differences of `idx` (the first, the
+/// highest C/N0, as reference); `None` if a line of sight is missing or a matrix is singular.
+fn horizontal_score(
+    idx: &[usize],
+    los: &[Option<(Vector3<f64>, f64)>],
+    p0_inv: &nalgebra::Matrix3<f64>,
+) -> Option<f64> {
+    let (u_ref, s_ref) = los[idx[0]]?;
+    let m = idx.len() - 1;
+    let mut h = DMatrix::<f64>::zeros(m, 3);
+    let mut r = DMatrix::<f64>::from_element(m, m, s_ref * s_ref);
+    for (row, &i) in idx[1..].iter().enumerate() {
+        let (u, s) = los[i]?;
+        h.set_row(row, &(u_ref - u).transpose());
+        r[(row, row)] += s * s;
+    }
+    let r_inv_h = r.cholesky()?.solve(&h);
+    let info = h.transpose() * r_inv_h;
+    let post = (nalgebra::Matrix3::<f64>::from_iterator(info.iter().copied()) + p0_inv).try_inverse()?;
+    Some(post[(0, 0)] + post[(1, 1)])
+}
+
+/// The satellites present at every epoch with continuous lock, with their mean C/N0 (unsorted).
+fn tracked_throughout(epochs: &[ObsEpoch], lock_tolerance_s: f64) -> Vec<(SvId, f64)> {
     let Some(first) = epochs.first() else { return Vec::new() };
     let mut cand: Vec<(SvId, f64)> = Vec::new();
     'sv: for o in &first.sats {
@@ -260,8 +363,7 @@ pub fn select_satellites(epochs: &[ObsEpoch], k: usize, lock_tolerance_s: f64) -
             cand.push((o.sv, sum / epochs.len() as f64));
         }
     }
-    cand.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-    cand.into_iter().take(k).map(|c| c.0).collect()
+    cand
 }
 
 fn check_obs(o: &SatObs) -> Result<(), Error> {
@@ -538,4 +640,121 @@ pub fn double_differences(
         predicted_m: h,
         excluded,
     })
+}
+
+#[cfg(test)]
+mod selection_tests {
+    use super::*;
+    use ins_core::earth::{Geodetic, c_ne, geodetic_to_ecef};
+
+    fn rx() -> Vector3<f64> {
+        geodetic_to_ecef(&Geodetic {
+            lat_rad: 44.23_f64.to_radians(),
+            lon_rad: (-76.49_f64).to_radians(),
+            height_m: 100.0,
+        })
+    }
+
+    /// Satellites at 20 000 km in the given (azimuth deg, elevation deg, C/N0) directions, two epochs 1 s
+    /// apart with continuous lock.
+    fn epochs(sats: &[(f64, f64, f64)]) -> Vec<ObsEpoch> {
+        let r = rx();
+        let g = ins_core::earth::ecef_to_geodetic(&r);
+        let c = c_ne(g.lat_rad, g.lon_rad);
+        let t0 = GpsTime::from_week_sow(1485, 0.0).unwrap();
+        (0..2)
+            .map(|k| ObsEpoch {
+                time: t0.add_nanos(k * 1_000_000_000),
+                sats: sats
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &(az, el, cn0))| {
+                        let (az, el) = (f64::to_radians(az), f64::to_radians(el));
+                        let u = Vector3::new(az.cos() * el.cos(), az.sin() * el.cos(), -el.sin());
+                        SatObs {
+                            sv: SvId::gps(i as u8 + 1).unwrap(),
+                            phase_cycles: 0.0,
+                            phase_sigma_cycles: 0.01,
+                            wavelength_m: 0.19,
+                            cn0_dbhz: cn0,
+                            lock_time_s: 100.0 + k as f64,
+                            sat_pos_e_m: r + c * u * 2.0e7,
+                            sat_vel_e_mps: Vector3::zeros(),
+                            sat_clock_s: 0.0,
+                        }
+                    })
+                    .collect(),
+            })
+            .collect()
+    }
+
+    /// The score (north + east posterior variance) of a given choice, by the function under test's own kernel.
+    fn score(e: &[ObsEpoch], svs: &[SvId], p0: &nalgebra::Matrix3<f64>) -> f64 {
+        let r = rx();
+        let g = ins_core::earth::ecef_to_geodetic(&r);
+        let c_en = c_ne(g.lat_rad, g.lon_rad).transpose();
+        let los: Vec<Option<(Vector3<f64>, f64)>> = svs
+            .iter()
+            .map(|sv| {
+                let o = e[0].sats.iter().find(|o| o.sv == *sv).unwrap();
+                let d = o.sat_pos_e_m - r;
+                let el = crate::sat::elevation_rad(&r, &o.sat_pos_e_m);
+                Some((c_en * d / d.norm(), 0.01 / el.sin()))
+            })
+            .collect();
+        let idx: Vec<usize> = (0..svs.len()).collect();
+        horizontal_score(&idx, &los, &p0.try_inverse().unwrap()).unwrap()
+    }
+
+    /// Downtown-like sky: the three strongest satellites are high and on one north-south line; two low
+    /// ones east and west. The prior is 1 m north, 2 m east (a heading error grows cross-track). Double
+    /// differences on the north-south line carry no east information: the C/N0 choice leaves the east
+    /// variance at its prior, 4 m^2 (score >= 4). The geometric choice takes the east-west pair, whose
+    /// double difference (1 cm / sin 20 deg phase sigma, 1.9 m per m of east change) pins east to
+    /// millimetres: about 1 m^2 (north's prior) for k = 2. For k = 3 the second double difference (high
+    /// reference against the sum of the low pair) sees north 0.35 against down 1.29 with a 2 m down prior,
+    /// so north only drops to about 0.8 m^2: below 0.9.
+    #[test]
+    fn geometry_beats_cn0_when_the_strong_satellites_line_up() {
+        let sky = [(0.0, 80.0, 50.0), (180.0, 75.0, 49.0), (0.0, 60.0, 48.0), (90.0, 20.0, 40.0), (270.0, 20.0, 39.0)];
+        let e = epochs(&sky);
+        let p0 = nalgebra::Matrix3::from_diagonal(&Vector3::new(1.0, 4.0, 4.0));
+        for k in [2, 3] {
+            let by_cn0 = select_satellites(&e, k, 0.5);
+            let by_geo = select_satellites_geometry(&e, k, 0.5, &rx(), &p0, 0.01);
+            assert_eq!(by_geo.len(), k);
+            let (s_cn0, s_geo) = (score(&e, &by_cn0, &p0), score(&e, &by_geo, &p0));
+            assert!(s_cn0 > 3.99, "k = {k}: C/N0 choice leaves {s_cn0} m^2 (east unconstrained)");
+            let want = if k == 2 { 1.01 } else { 0.9 };
+            assert!(s_geo < want, "k = {k}: geometry {s_geo} vs C/N0 {s_cn0}");
+            assert!(by_geo.iter().any(|sv| *sv == SvId::gps(4).unwrap() || *sv == SvId::gps(5).unwrap()));
+            // Best first by C/N0: the first is the double differences' reference.
+            let cn0 = |sv: &SvId| sky[usize::from(sv.prn()) - 1].2;
+            assert!(by_geo.windows(2).all(|w| cn0(&w[0]) >= cn0(&w[1])), "{by_geo:?}");
+        }
+    }
+
+    /// The search is exhaustive, so it never does worse than the C/N0 choice (it is one of the subsets),
+    /// on any sky; and it keeps to the satellites tracked throughout.
+    #[test]
+    fn never_worse_than_cn0() {
+        let mut x = 12345u64;
+        let mut rnd = || {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..200 {
+            let n = 4 + (rnd() * 6.0) as usize;
+            let sky: Vec<(f64, f64, f64)> =
+                (0..n).map(|_| (rnd() * 360.0, 10.0 + rnd() * 80.0, 30.0 + rnd() * 20.0)).collect();
+            let e = epochs(&sky);
+            let p0 = nalgebra::Matrix3::from_diagonal(&Vector3::new(0.5 + rnd(), 0.5 + rnd(), 4.0));
+            for k in [2, 3] {
+                let a = select_satellites(&e, k, 0.5);
+                let b = select_satellites_geometry(&e, k, 0.5, &rx(), &p0, 0.01);
+                assert_eq!(a.len(), b.len());
+                assert!(score(&e, &b, &p0) <= score(&e, &a, &p0) * (1.0 + 1e-9));
+            }
+        }
+    }
 }
