@@ -142,6 +142,13 @@ fn cmd_run(args: &[String]) -> Result<(), String> {
     }
     gins::io::solution::write_solution(&out_path, &out.rows).map_err(|e| e.to_string())?;
     println!("solution: {} ({} epochs)", out_path.display(), out.rows.len());
+    if let Some(inj) = &run.injection {
+        // What `[imu.inject]` put into the IMU samples, beside the solution, to judge the estimates by.
+        let p = out_path.with_extension("injection.csv");
+        gins::io::write_atomic(&p, |f| std::io::Write::write_all(f, inj.to_csv().as_bytes()))
+            .map_err(|e| e.to_string())?;
+        println!("injected IMU errors ({}, seed {}): {}", inj.spec.name, inj.seed, p.display());
+    }
     println!("counters: {:?}", out.counters);
     if out.measurement_errors.0 > 0 {
         println!("measurement errors: {} (first: {:?})", out.measurement_errors.0, out.measurement_errors.1);

@@ -6,6 +6,10 @@
 //! the one of `kingston_outage_sweep_drift` in `recordings.rs` (10 s outages every 1 s, the protocol's step, drift against the
 //! all-satellite carrier-phase displacement), once per seed, seeds in parallel.
 //!
+//! The 2 and 3 SV variants are run twice: with the sweep's satellites (highest C/N0) and with the
+//! geometry-aware choice of `gnss_obs::select_satellites_geometry` (the subset whose double differences leave
+//! the least horizontal variance, given the navigator's predicted 0 SV drift covariance of the outage).
+//!
 //! `GINS_DATA=<data dir> cargo test --test injected_kingston -- --nocapture` runs 3 seeds (the CI test);
 //! `... -- --ignored --nocapture` runs the 10-seed figure of the README. Skipped, saying so, without
 //! `GINS_DATA`.
@@ -245,8 +249,8 @@ fn run_seeds(seeds: &[u64], variants: &[Variant], geometry: bool) -> Option<Vec<
     let (cfg, clean) = load_clean()?;
     // The config key is wired: loading with `[imu.inject]` gives what injecting by hand gives.
     let loaded = load::load(&cfg, LoadOptions { carrier: false, wheel: false }).expect("inputs load");
-    let (by_hand, rep) = load::inject_imu(&cfg, clean.recording.imu.clone()).unwrap();
-    assert_eq!(loaded.recording.imu, by_hand);
+    let (injected, rep) = load::inject_imu(&cfg, clean.recording.imu.clone()).unwrap();
+    assert_eq!(loaded.recording.imu, injected);
     assert_eq!(loaded.injection, rep);
     assert_ne!(loaded.recording.imu, clean.recording.imu);
     if geometry {
@@ -288,10 +292,27 @@ fn injected_siimu01_kingston_partial_coverage() {
     // claims 36 % and 60 % on its simulation; what carries over is the ordering and about two thirds of the
     // size. Bounds: the 10-seed per-seed range widened by the spread of a 3-seed mean.
     assert!(p[0].pooled.count > 5000, "outages {}", p[0].pooled.count);
+    assert_eq!(p.len(), 5, "0 / 2 / 3 SV and the two geometric choices");
     // The injection shows: the recording's own IMU drifts 0.50 m (recordings.rs); a SiIMU01 about 2.5 times that.
     assert!((0.9..1.8).contains(&rms[0]), "0 SV drift {} m", rms[0]);
     assert!((0.15..0.32).contains(&red2), "2 SV reduction {red2}");
     assert!((0.33..0.52).contains(&red3), "3 SV reduction {red3}");
+    // Geometry-aware choice (`select_satellites_geometry` with the 0 SV drift covariance as prior), measured
+    // on the same outages: 21.7 % and 40.1 % (per seed 20-24 %, 38-43 %), i.e. no better than C/N0 in total,
+    // but it spends the double differences on the axis C/N0 leaves: 2 SV north 0.735 m against 0.876 m, east
+    // 0.671 against 0.432. Bounds: its 2 SV north below the C/N0 one, totals within 5 points of C/N0's.
+    let geo2 = &p[3].pooled;
+    let geo3 = &p[4].pooled;
+    assert!(
+        geo2.rms_neu_m[0] < 0.95 * p[1].pooled.rms_neu_m[0],
+        "2 SV north: geometry {:?} vs C/N0 {:?}",
+        geo2.rms_neu_m,
+        p[1].pooled.rms_neu_m
+    );
+    for (g, c) in [(geo2, &p[1].pooled), (geo3, &p[2].pooled)] {
+        let (rg, rc) = (1.0 - g.rms_horizontal_m / rms[0], 1.0 - c.rms_horizontal_m / rms[0]);
+        assert!((rg - rc).abs() < 0.05, "geometry {rg} vs C/N0 {rc}");
+    }
     // The navigator's drift sigma from the SiIMU01 preset is honest: 1-sigma shares near the Gaussian 68 %.
     for x in &p {
         let w = horizontal_within(&x.pooled);
