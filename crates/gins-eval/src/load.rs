@@ -275,3 +275,79 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
         injection,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    const TEXT: &str = r#"
+[inputs]
+gps_week = 1485
+imu = { path = "imu.txt", format = "kf-gins" }
+gnss = { path = "gnss.txt", format = "kf-gins" }
+[imu]
+sensor_to_body = { roll_deg = 0.0, pitch_deg = 0.0, yaw_deg = 0.0 }
+preset = "siimu01"
+[imu.inject]
+preset = "siimu01"
+seed = 4
+[gnss]
+antenna_lever_arm_m = [0.0, 0.0, 0.0]
+[filter]
+states = 15
+[measurements]
+position = true
+[alignment]
+mode = "nine-first"
+[output]
+solution = "out.csv"
+"#;
+
+    fn config(text: &str) -> Result<RunConfig, Error> {
+        let dir = std::env::temp_dir().join(format!("gins-eval-inject-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for f in ["imu.txt", "gnss.txt"] {
+            std::fs::write(dir.join(f), "").unwrap();
+        }
+        RunConfig::from_toml_str(text, &dir.join("run.toml"), None)
+    }
+
+    fn samples() -> Vec<ImuSample> {
+        let t0 = GpsTime::from_week_sow(1485, 0.0).unwrap();
+        (1..=200)
+            .map(|k| {
+                ImuSample::new(t0.add_nanos(k * 10_000_000), 0.01, Vector3::zeros(), Vector3::new(0.0, 0.0, -0.098))
+                    .unwrap()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn inject_key_is_read_and_applied() {
+        let c = config(TEXT).unwrap();
+        let inj = c.imu.inject.unwrap();
+        assert_eq!((inj.preset, inj.seed), (config::ImuPreset::Siimu01, 4));
+        let clean = samples();
+        let (out, rep) = inject_imu(&c, clean.clone()).unwrap();
+        let want = ins_sim::inject::inject(&clean, &ins_sim::ImuSpec::siimu01(), 4).unwrap();
+        assert_eq!(out, want.samples);
+        assert_eq!(rep, Some(want.report));
+        assert_ne!(out, clean);
+        // Without the table the samples pass through untouched.
+        let c = config(&TEXT.replace("[imu.inject]\npreset = \"siimu01\"\nseed = 4\n", "")).unwrap();
+        assert!(c.imu.inject.is_none());
+        assert_eq!(inject_imu(&c, clean.clone()).unwrap(), (clean, None));
+    }
+
+    #[test]
+    fn inject_key_errors_name_the_key() {
+        let e = config(&TEXT.replace("seed = 4", "sead = 4")).unwrap_err().to_string();
+        assert!(e.contains("sead"), "{e}");
+        let e =
+            config(&TEXT.replace("preset = \"siimu01\"\nseed", "preset = \"siimu02\"\nseed")).unwrap_err().to_string();
+        assert!(e.contains("siimu02"), "{e}");
+        let e = config(&TEXT.replace("seed = 4", "seed = -1")).unwrap_err().to_string();
+        assert!(e.contains("seed") || e.contains("-1"), "{e}");
+    }
+}

@@ -29,7 +29,7 @@
 //! - [`GnssPosition`], [`GnssVelocity`] (with the lever-arm rotation term).
 //! - [`WheelSpeed`] (odometer along-track speed), [`Nhc`], [`Zupt`], [`Zaru`].
 //! - [`tdcp`]: time-differenced carrier-phase double differences, cycle-slip screening and satellite
-//!   selection; [`displacement`]: the receiver displacement from the same observations.
+//!   selection; [`displacement()`]: the receiver displacement from the same observations.
 //! - Satellites: [`SvId`] (system and number, `G05`), [`GnssSystem`], [`Exclusion`], and the shared
 //!   geometry [`geometric_range`], [`elevation_rad`], [`lock_continuous`].
 //!

@@ -185,7 +185,7 @@ pub enum SatStateEpoch {
 pub enum ExclusionReason {
     /// Not observed at both epochs.
     NotInBothEpochs,
-    /// Not among the satellites chosen by [`TdcpConfig::selected`].
+    /// Not among the satellites chosen by [`TdcpConfig::selected`](crate::TdcpConfig::selected).
     NotSelected,
     /// The lock time did not grow by the interval: the tracking loop lost lock (cycle slip).
     LockReset {
