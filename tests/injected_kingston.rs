@@ -136,7 +136,7 @@ fn by_hand(rec: &Recording, nav: &Navigator, policy: &Policy, k: usize, choice: 
     let fixes = rec.fixes_at_whole_seconds();
     let t0 = rec.sweep_t0().unwrap();
     let end = rec.imu.last().unwrap().t_end;
-    let starts = sweep::outage_starts(t0, end, &cfg);
+    let starts = sweep::outage_starts(t0, end, &cfg).expect("outage starts");
     let base = Policy { positions: true, carrier: None, wheel: false, ..policy.clone() };
     let cps = sweep::checkpoints(rec, nav.clone(), &fixes, &starts, &base, &cfg).expect("checkpoints");
     cps.par_iter()
@@ -206,7 +206,11 @@ fn report(results: &[SeedResult]) -> Vec<Pooled> {
             let s = SweepSummary::from_outages(o, 0, ErrorKind::Drift);
             line += &format!(" {}: {} {:.3} {:.2} |", v, s.count, s.rms_horizontal_m, horizontal_within(&s));
             if out.len() <= i {
-                out.push(Pooled { variant: v.clone(), pooled: SweepSummary::default(), per_seed_rms_m: Vec::new() });
+                out.push(Pooled {
+                    variant: v.clone(),
+                    pooled: SweepSummary::from_outages(&[], 0, ErrorKind::Drift),
+                    per_seed_rms_m: Vec::new(),
+                });
             }
             out[i].per_seed_rms_m.push(s.rms_horizontal_m);
         }

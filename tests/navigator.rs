@@ -69,14 +69,14 @@ fn duplicate_backwards_and_gapped_imu_samples() {
     assert_eq!(s.nav.counters().imu_gaps_reinitialised, 1);
     assert_eq!(s.nav.status(), Status::Initializing);
     assert!(s.nav.state().is_none());
-    // The next fix restarts it with the attitude from before the gap (aligning, heading known).
+    // The next fix restarts it from before the gap: moving, it holds the position (initialising) until the
+    // GNSS track gives the heading again (the turn during the gap is unknown); roll and pitch are kept.
     let near = rec.fixes.iter().min_by_key(|f| f.time.seconds_since(far.t_end).abs().to_bits()).unwrap();
     let fix = GnssFix { time: far.t_end, ..*near };
+    let _ = heading;
     assert!(s.nav.gnss_position(&fix).unwrap());
-    assert_eq!(s.nav.status(), Status::Aligning);
-    let dh = ins_core::attitude::wrap_pi(s.nav.state().unwrap().euler().heading_rad - heading);
-    // The same attitude, expressed at the fix position instead of the INS position: equal to 1 urad.
-    assert!(dh.abs() < 1e-6, "heading kept: {dh}");
+    assert_eq!(s.nav.status(), Status::Initializing);
+    assert!(s.nav.state().is_some());
 }
 
 #[test]
@@ -124,5 +124,33 @@ fn checkpointed_sweep_equals_the_naive_rerun() {
         assert!(!slow.outages.is_empty());
         assert_eq!(slow.outages, fast[i].outages, "{v:?}");
         assert_eq!(slow.skipped, fast[i].skipped);
+    }
+}
+
+#[test]
+fn outages_do_not_depend_on_how_the_sweep_is_batched() {
+    // The sweep holds checkpoints for a few hundred outages at a time. 380 outages (1 s step from T0 + 30 s
+    // on a 420 s drive) span two batches; a second sweep starting 200 outages later has its batch boundaries
+    // elsewhere. Its outages must be the first sweep's from there on, bit for bit.
+    let drive = short_drive(420.0);
+    let rec = gins::paper::sim::recording(&drive);
+    let nav = Navigator::new(gins::paper::sim::nav_config(&drive)).unwrap();
+    let t0 = drive.config.start;
+    let cfg = SweepConfig { warmup_s: 30.0, ..SweepConfig::default() };
+    let variants = [Variant::Sv0, Variant::Sv2Wp];
+    let all = sweep::sweep(&rec, nav.clone(), t0, &variants, &cfg).unwrap();
+    let later_start = t0.add_seconds(30.0 + 200.0);
+    let later =
+        sweep::sweep(&rec, nav, t0, &variants, &SweepConfig { first_outage: Some(later_start), ..cfg }).unwrap();
+    for (a, b) in all.iter().zip(&later) {
+        let tail: Vec<_> = a.outages.iter().filter(|o| o.start_sow_s >= later_start.sow_s() - 1e-6).copied().collect();
+        assert!(
+            a.outages.len() > 300 && tail.len() > 150,
+            "{:?}: {} / {} outages",
+            a.variant,
+            a.outages.len(),
+            tail.len()
+        );
+        assert_eq!(tail, b.outages, "{:?}", a.variant);
     }
 }

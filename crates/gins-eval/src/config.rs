@@ -281,7 +281,7 @@ pub struct InjectConfig {
     pub seed: u64,
 }
 
-/// IMU classes with their error figures.
+/// IMU classes with their error figures ([`ins_core::ImuSpec`]'s presets).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ImuPreset {
@@ -294,39 +294,35 @@ pub enum ImuPreset {
 }
 
 impl ImuPreset {
-    /// The class's error model for injection (ins-sim's presets; the SiIMU01's assumes a 100 s bias
-    /// correlation time where [`ImuPreset::noise`] assumes 300 s: the paper gives none, and over a 10 s
-    /// outage the difference is below 1 % of the bias).
-    pub fn to_spec(self) -> ins_sim::ImuSpec {
+    /// The preset's IMU specification: the workspace's one set of presets, [`ins_core::ImuSpec`] (each
+    /// value's source is in its documentation).
+    pub fn spec(self) -> ins_core::ImuSpec {
         match self {
-            ImuPreset::Siimu01 => ins_sim::ImuSpec::siimu01(),
-            ImuPreset::Hg1700 => ins_sim::ImuSpec::hg1700(),
-            ImuPreset::ConsumerMems => ins_sim::ImuSpec::consumer_mems(),
+            ImuPreset::Siimu01 => ins_core::ImuSpec::siimu01(),
+            ImuPreset::Hg1700 => ins_core::ImuSpec::hg1700(),
+            ImuPreset::ConsumerMems => ins_core::ImuSpec::consumer_mems(),
         }
     }
 
-    /// The preset's figures in datasheet units. Sources: SiIMU01, the paper's Table 2 (100 deg/h and 10 mg
-    /// turn-on, 5 deg/h and 0.5 mg instability, 1 m/s/sqrt(h)) and Table 5 (ARW 0.3 deg/sqrt(h) measured,
-    /// 1500 ppm gyro scale); the paper gives no correlation time, 300 s is assumed. HG1700 and consumer MEMS:
-    /// typical class values (ins-sim's error models use the same), not a data sheet.
+    /// The preset's figures in this file's datasheet units (per-axis figures as their largest).
     pub fn noise(self) -> ImuNoise {
-        let full = |arw, vrw, gbi, gtau, abi, atau, g0, a0, zc, gs, as_| ImuNoise {
-            gyro_arw_deg_per_sqrt_h: Some(arw),
-            accel_vrw_mps_per_sqrt_h: Some(vrw),
-            gyro_bias_instability_deg_per_h: Some(gbi),
-            gyro_bias_tau_s: Some(gtau),
-            accel_bias_instability_mg: Some(abi),
-            accel_bias_tau_s: Some(atau),
-            initial_gyro_bias_sigma_deg_per_h: Some(g0),
-            initial_accel_bias_sigma_mg: Some(a0),
-            initial_gyro_z_column_sigma_ppm: Some(zc),
-            initial_gyro_scale_sigma_ppm: Some(gs),
-            initial_accel_scale_sigma_ppm: Some(as_),
-        };
-        match self {
-            ImuPreset::Siimu01 => full(0.3, 1.0, 5.0, 300.0, 0.5, 300.0, 100.0, 10.0, 1500.0, 1500.0, 2000.0),
-            ImuPreset::Hg1700 => full(0.125, 0.03, 0.35, 300.0, 0.05, 300.0, 1.0, 1.0, 150.0, 150.0, 300.0),
-            ImuPreset::ConsumerMems => full(0.5, 0.25, 20.0, 300.0, 0.2, 300.0, 1800.0, 30.0, 5000.0, 5000.0, 5000.0),
+        let s = self.spec();
+        let (g, a) = (&s.gyro, &s.accel);
+        let deg = core::f64::consts::PI / 180.0;
+        let per_h = |radps: f64| radps / deg * 3600.0;
+        let mg = |mps2: f64| mps2 / MPS2_PER_MG;
+        ImuNoise {
+            gyro_arw_deg_per_sqrt_h: Some(g.arw_rad_per_rts.max() / deg * 60.0),
+            accel_vrw_mps_per_sqrt_h: Some(a.vrw_mps_per_rts.max() * 60.0),
+            gyro_bias_instability_deg_per_h: Some(per_h(g.bias_instability_radps.max())),
+            gyro_bias_tau_s: Some(g.bias_corr_time_s),
+            accel_bias_instability_mg: Some(mg(a.bias_instability_mps2.max())),
+            accel_bias_tau_s: Some(a.bias_corr_time_s),
+            initial_gyro_bias_sigma_deg_per_h: Some(per_h(g.turn_on_bias_radps)),
+            initial_accel_bias_sigma_mg: Some(mg(a.turn_on_bias_mps2)),
+            initial_gyro_z_column_sigma_ppm: Some(g.scale_factor.max(g.misalignment_rad) * 1e6),
+            initial_gyro_scale_sigma_ppm: Some(g.scale_factor * 1e6),
+            initial_accel_scale_sigma_ppm: Some(a.scale_factor * 1e6),
         }
     }
 }
@@ -644,7 +640,7 @@ pub struct RobustConfig {
     pub fault_window_s: Option<f64>,
     /// Estimate the scale of the fixes' reported sigmas from the innovations.
     #[serde(default)]
-    pub adapt_fix_sigma: Option<bool>,
+    pub adapt_noise: Option<bool>,
 }
 
 /// Measurement models, each on or off.
@@ -835,7 +831,7 @@ impl RunConfig {
             downweight_from_sigma: None,
             reject_from_sigma: None,
             fault_window_s: None,
-            adapt_fix_sigma: None,
+            adapt_noise: None,
         });
         for (k, o, max) in [
             ("imu.nominal_rate_hz", self.imu.nominal_rate_hz, 10_000.0),
@@ -946,19 +942,26 @@ impl RunConfig {
 
     /// Read the IMU input.
     pub fn read_imu(&self) -> Result<io::ImuData, Error> {
+        self.read_imu_with_stats().map(|(d, _)| d)
+    }
+
+    /// Read the IMU input, with the decoder's statistics when it is a SiIMU01 capture (frames, repeats,
+    /// late and BIT-fail frames dropped, errors).
+    pub fn read_imu_with_stats(&self) -> Result<(io::ImuData, Option<io::CaptureStats>), Error> {
         let f = &self.inputs.imu;
         let o = self.imu_read_options();
+        let plain = |d: Result<io::ImuData, Error>| d.map(|d| (d, None));
         match f.format {
-            ImuFormat::KingstonCsv => io::kingston::read_imu(&f.path, &o),
-            ImuFormat::Drive0708Gpst => io::rtklib::read_drive0708_imu_gpst(&f.path, &o),
+            ImuFormat::KingstonCsv => plain(io::kingston::read_imu(&f.path, &o)),
+            ImuFormat::Drive0708Gpst => plain(io::rtklib::read_drive0708_imu_gpst(&f.path, &o)),
             ImuFormat::Drive0708Raw => {
                 let tag = f.time_tag.as_deref().ok_or_else(|| self.bad("no `inputs.imu.time_tag`".into()))?;
-                io::rtklib::read_drive0708_imu_raw(&f.path, tag, &o)
+                plain(io::rtklib::read_drive0708_imu_raw(&f.path, tag, &o))
             }
-            ImuFormat::KfGins => io::kfgins::read_imu(&f.path, &o),
+            ImuFormat::KfGins => plain(io::kfgins::read_imu(&f.path, &o)),
             ImuFormat::Siimu01Capture => {
                 let tag = f.time_tag.as_deref().ok_or_else(|| self.bad("no `inputs.imu.time_tag`".into()))?;
-                io::siimu01::read_capture(&f.path, tag, &o).map(|c| c.imu)
+                io::siimu01::read_capture(&f.path, tag, &o).map(|c| (c.imu, Some(c.stats)))
             }
         }
     }

@@ -34,6 +34,8 @@ pub struct LoadedRun {
     pub imu_gaps: Vec<(GpsTime, f64)>,
     /// What `[imu.inject]` injected into the IMU samples (None without it).
     pub injection: Option<InjectionReport>,
+    /// A SiIMU01 capture's decoder statistics (what was dropped and why).
+    pub capture: Option<io::CaptureStats>,
 }
 
 /// Apply the configuration's `[imu.inject]` to body-frame samples: the samples with the preset's errors
@@ -41,7 +43,7 @@ pub struct LoadedRun {
 /// sample the mechanization would refuse is an error naming the key, the quantity and the value.
 pub fn inject_imu(c: &RunConfig, samples: Vec<ImuSample>) -> Result<(Vec<ImuSample>, Option<InjectionReport>), Error> {
     let Some(inj) = c.imu.inject else { return Ok((samples, None)) };
-    let out = ins_sim::inject::inject(&samples, &inj.preset.to_spec(), inj.seed).map_err(|e| Error::Config {
+    let out = ins_sim::inject::inject(&samples, &inj.preset.spec(), inj.seed).map_err(|e| Error::Config {
         file: c.source.clone(),
         reason: format!("`imu.inject` (preset {:?}, seed {}): {e}", inj.preset, inj.seed),
     })?;
@@ -126,7 +128,7 @@ pub fn nav_config(c: &RunConfig) -> Result<NavConfig, Error> {
         n.robust.downweight_from = r.downweight_from_sigma.unwrap_or(n.robust.downweight_from);
         n.robust.reject_from = r.reject_from_sigma.unwrap_or(n.robust.reject_from);
         n.robust.fault_window_s = r.fault_window_s.unwrap_or(n.robust.fault_window_s);
-        n.robust.adapt_fix_sigma = r.adapt_fix_sigma.unwrap_or(n.robust.adapt_fix_sigma);
+        n.robust.adapt_noise = r.adapt_noise.unwrap_or(n.robust.adapt_noise);
     }
     n.position_sigma_floor_m = c.gnss.min_position_sigma_m.max(1e-3);
     n.position_sigma_scale = c.gnss.position_sigma_scale;
@@ -216,7 +218,7 @@ impl LoadOptions {
 
 /// Read the inputs of a configuration.
 pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
-    let mut imu = c.read_imu()?;
+    let (mut imu, capture) = c.read_imu_with_stats()?;
     let (samples, injection) = inject_imu(c, std::mem::take(&mut imu.samples))?;
     imu.samples = samples;
     let fixes = c.read_gnss()?;
@@ -273,6 +275,7 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
         policy,
         imu_gaps,
         injection,
+        capture,
     })
 }
 

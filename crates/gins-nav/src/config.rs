@@ -29,22 +29,27 @@ pub struct ImuNoise {
 }
 
 impl ImuNoise {
-    /// The SiIMU01 of the paper's Table 2: ARW 0.3 deg/sqrt(h) (Table 5, "based on raw data collected"; the
-    /// data sheet says 1), VRW 1 m/s/sqrt(h), gyro bias 100 deg/h turn-on with 5 deg/h instability,
-    /// accelerometer 10 mg turn-on (0.1 m/s^2) with 0.5 mg instability, z-column 1500 ppm scale / 1 mrad
-    /// misalignment. The turn-on biases are random walks whose PSD is that of the instability as a 300 s
-    /// Gauss-Markov process (`2 sigma^2 / tau`; the paper gives no correlation time): a decaying Gauss-Markov
-    /// model would forget the turn-on variance it cannot observe yet.
+    /// The SiIMU01 from the workspace's one preset, [`ins_core::ImuSpec::siimu01`] (the paper's Tables 2, 5
+    /// and 6), through [`ImuNoise::from_spec`].
     pub fn siimu01() -> Self {
+        Self::from_spec(&ins_core::ImuSpec::siimu01())
+    }
+
+    /// The filter's noise model of an IMU specification: white noise and bias instability per axis enter
+    /// as their largest (the filter's noise is the same on the three axes); the turn-on biases are the prior
+    /// of a random walk with the PSD of the Gauss-Markov instability (`2 sigma^2 / tau`), which keeps the
+    /// turn-on variance instead of letting a decaying model forget it; the z column and the scale factors
+    /// get the scale-factor figure (the z column: the larger of it and the misalignment).
+    pub fn from_spec(s: &ins_core::ImuSpec) -> Self {
+        let (g, a) = (&s.gyro, &s.accel);
         Self {
-            gyro_arw_rad_per_sqrt_s: 0.3 * DEG / 60.0,
-            accel_vrw_mps_per_sqrt_s: 1.0 / 60.0,
-            gyro_bias: ErrorModel::random_walk(100.0 * DEG / 3600.0, 2.0 * (5.0 * DEG / 3600.0f64).powi(2) / 300.0),
-            accel_bias: ErrorModel::random_walk(0.1, 2.0 * (0.5e-3 * 9.80665f64).powi(2) / 300.0),
-            gyro_z_column: ErrorModel::random_constant(1.5e-3),
-            // Tables 5 and 6: 1500 ppm gyro and 2000 ppm accelerometer scale factor.
-            gyro_scale: ErrorModel::random_constant(1.5e-3),
-            accel_scale: ErrorModel::random_constant(2.0e-3),
+            gyro_arw_rad_per_sqrt_s: g.arw_rad_per_rts.max(),
+            accel_vrw_mps_per_sqrt_s: a.vrw_mps_per_rts.max(),
+            gyro_bias: ErrorModel::random_walk(g.turn_on_bias_radps, g.bias_psd_rad2ps3().max()),
+            accel_bias: ErrorModel::random_walk(a.turn_on_bias_mps2, a.bias_psd_m2ps5().max()),
+            gyro_z_column: ErrorModel::random_constant(g.scale_factor.max(g.misalignment_rad)),
+            gyro_scale: ErrorModel::random_constant(g.scale_factor),
+            accel_scale: ErrorModel::random_constant(a.scale_factor),
         }
     }
 }
@@ -110,14 +115,16 @@ pub struct RobustConfig {
     /// rejected, the change between consecutive rejected fixes still constrains the position change (a
     /// constant fix bias cancels in it).
     pub fault_window_s: f64,
-    /// Estimate a scale of the fixes' reported sigmas from the innovations (variance-component estimation
-    /// over a window of fixes, never below 1): receivers' sigmas are rarely calibrated.
-    pub adapt_fix_sigma: bool,
+    /// Adapt to the data: estimate a scale of the fixes' reported sigmas from the innovations
+    /// (variance-component estimation, never below 1: receivers' sigmas are rarely calibrated), and scale the
+    /// covariance up when the last fixes say the filter is overconfident (fading memory: an IMU noise model
+    /// that is too optimistic). Off: the noise model is taken as it is.
+    pub adapt_noise: bool,
 }
 
 impl Default for RobustConfig {
     fn default() -> Self {
-        Self { downweight_from: 2.5, reject_from: 8.0, fault_window_s: 30.0, adapt_fix_sigma: false }
+        Self { downweight_from: 2.5, reject_from: 8.0, fault_window_s: 30.0, adapt_noise: false }
     }
 }
 

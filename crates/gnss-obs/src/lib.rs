@@ -4,8 +4,10 @@
 //! GNSS position and velocity with the antenna lever arm, time-differenced carrier-phase double differences
 //! with a cloned position block, wheel pickoff speed, non-holonomic constraints, zero velocity and zero
 //! angular rate. Each model has a measurement function `predict(nav)`, analytic Jacobian blocks
-//! `jacobian(nav)` (checked against finite differences of `predict` in the tests) and `measurement(nav)`,
-//! which gives an [`ins_kf::Measurement`].
+//! `jacobian(nav)` and `measurement(nav)`, which gives an [`ins_kf::Measurement`]; through
+//! [`MeasurementModel`] it is evaluated in a [`ModelContext`]. `tests/jacobians.rs` checks every model's
+//! columns against finite differences through the real closed-loop correction with ins-testkit, the same
+//! checker a user runs on their own models.
 //!
 //! ## Conventions (identical in every gins crate)
 //! - **Units**: SI inside; a bare `f64` in a public signature carries its unit in its name. Degrees only at
@@ -21,6 +23,16 @@
 //!   point), in metres. Models take the *current estimate* of a lever arm, of the odometer scale and of the
 //!   compensated angular rate; whether the matching error blocks get Jacobian columns is chosen with
 //!   [`LeverArmBlock`], [`GyroBlocks`] and [`OdometerScaleBlock`].
+//! - **Self-calibration parameters** (the [`MeasurementModel`] path, evaluated in a [`ModelContext`]): every
+//!   value comes from [`ins_kf::AuxParams`] and gets Jacobian columns when its block is in the layout. Time
+//!   offset `dt` ([`ins_kf::BlockId::TimeOffset`]): a GNSS time tag is the IMU time of the event plus `dt`,
+//!   so the position rows get `-v_a + dt a` and the velocity rows `-a`. Mounting
+//!   ([`ins_kf::BlockId::Mounting`]): NHC and wheel speed hold in the vehicle frame `C_b^v = (C_v^b)^T`,
+//!   error `C_hat_b^v = (I + [mu x]) C_b^v`. Wheel latency `tau` ([`ins_kf::BlockId::WheelLatency`]): the
+//!   speed output at `t` is the vehicle's at `t - tau`, column `-(1 + s) a_x`. Lever arms
+//!   ([`ins_kf::BlockId::LeverArm`], [`ins_kf::BlockId::WheelLeverArm`]) from `AuxParams` when their block
+//!   is in the layout, the constructor's otherwise. Sensor blocks (biases, z column, scale factors, matrix
+//!   elements, user blocks) get columns through their own [`ins_kf::StateBlock::sensor_jacobian`].
 //! - **Carrier phase** sign is an explicit input, [`PhaseSign`]: NovAtel's accumulated Doppler range (ADR) is
 //!   *minus* the carrier phase ([`PhaseSign::OppositeToRange`]); RINEX phase follows the range
 //!   ([`PhaseSign::SameAsRange`]).
@@ -29,9 +41,14 @@
 //! - [`GnssPosition`], [`GnssVelocity`] (with the lever-arm rotation term).
 //! - [`WheelSpeed`] (odometer along-track speed), [`Nhc`], [`Zupt`], [`Zaru`].
 //! - [`tdcp`]: time-differenced carrier-phase double differences, cycle-slip screening and satellite
-//!   selection; [`displacement()`]: the receiver displacement from the same observations.
+//!   selection; [`mod@displacement`]: the receiver displacement from the same observations.
 //! - Satellites: [`SvId`] (system and number, `G05`), [`GnssSystem`], [`Exclusion`], and the shared
 //!   geometry [`geometric_range`], [`elevation_rad`], [`lock_continuous`].
+//! - [`GpsEphemeris`], [`EphemerisSet`]: GPS broadcast (LNAV) satellite position, velocity and clock at a
+//!   transmit time (IS-GPS-200), ephemeris selection, the transmit time of a pseudorange; the state it
+//!   gives is [`SatStateEpoch::TransmitTimeTransmitFrame`].
+//!
+//! `cargo run -p gnss-obs --example position_update`: a 15-state GNSS position update with a lever arm.
 //!
 //! ## Example
 //! A GNSS fix 1 m north of where the INS thinks its antenna is:
@@ -57,6 +74,7 @@
 
 mod blocks;
 pub mod displacement;
+mod ephemeris;
 mod error;
 mod gnss;
 mod model;
@@ -68,6 +86,10 @@ pub use blocks::{GyroBlocks, LeverArmBlock};
 pub use displacement::{
     Displacement, DisplacementOptions, chained_displacement, chained_displacement_with, displacement,
     displacement_with, with_consistent_satellite_clocks,
+};
+pub use ephemeris::{
+    EphemerisSet, F_REL_S_PER_SQRTM, GM_GPS_M3PS2, GpsEphemeris, GroupDelay, OMEGA_E_DOT_GPS_RADPS, SatState,
+    week_crossover_s,
 };
 pub use error::Error;
 pub use gnss::{FixPosition, GnssPosition, GnssVelocity};

@@ -221,6 +221,11 @@ mod tests {
 
     const I3: nalgebra::Matrix3<f64> = nalgebra::Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
 
+    /// Mean square over the axes of a per-axis figure (the pooled variance the tests estimate).
+    fn ms(v: Vector3<f64>) -> f64 {
+        v.norm_squared() / 3.0
+    }
+
     fn only(f: impl Fn(&mut ImuSpec)) -> ImuSpec {
         let mut s = ImuSpec::perfect();
         f(&mut s);
@@ -274,12 +279,12 @@ mod tests {
             n += 3.0;
         }
         let want_g = (spec.gyro.turn_on_bias_radps.powi(2)
-            + spec.gyro.bias_instability_radps.powi(2)
-            + spec.gyro.arw_rad_per_rts.powi(2))
+            + ms(spec.gyro.bias_instability_radps)
+            + ms(spec.gyro.arw_rad_per_rts))
         .sqrt();
         let want_a = (spec.accel.turn_on_bias_mps2.powi(2)
-            + spec.accel.bias_instability_mps2.powi(2)
-            + spec.accel.vrw_mps_per_rts.powi(2))
+            + ms(spec.accel.bias_instability_mps2)
+            + ms(spec.accel.vrw_mps_per_rts))
         .sqrt();
         assert_relative_eq!((sg / n).sqrt(), want_g, max_relative = 0.06);
         assert_relative_eq!((sa / n).sqrt(), want_a, max_relative = 0.06);
@@ -304,8 +309,8 @@ mod tests {
                 va += (o.dv_mps - i.dv_mps).norm_squared();
             }
             let n = 3.0 * rec.len() as f64;
-            assert_relative_eq!((vg / n / dt).sqrt(), spec.gyro.arw_rad_per_rts, max_relative = 0.03);
-            assert_relative_eq!((va / n / dt).sqrt(), spec.accel.vrw_mps_per_rts, max_relative = 0.03);
+            assert_relative_eq!((vg / n / dt).sqrt(), ms(spec.gyro.arw_rad_per_rts).sqrt(), max_relative = 0.03);
+            assert_relative_eq!((va / n / dt).sqrt(), ms(spec.accel.vrw_mps_per_rts).sqrt(), max_relative = 0.03);
         }
     }
 
@@ -355,7 +360,7 @@ mod tests {
         let out = inject(&rec, &spec, 9).unwrap();
         let sd = out.report.gyro_gm.std;
         let pooled = ((sd[0] * sd[0] + sd[1] * sd[1] + sd[2] * sd[2]) / 3.0).sqrt();
-        assert_relative_eq!(pooled, spec.gyro.bias_instability_radps, max_relative = 0.15);
+        assert_relative_eq!(pooled, ms(spec.gyro.bias_instability_radps).sqrt(), max_relative = 0.15);
         // The mean injected rate error is the series mean (nothing else injected).
         let mean_x = out.samples.iter().zip(&rec).map(|(o, i)| o.dtheta_rad.x - i.dtheta_rad.x).sum::<f64>()
             / out.report.duration_s;
