@@ -290,11 +290,11 @@ fn injected_siimu01_kingston_partial_coverage() {
     let rms: Vec<f64> = p.iter().map(|x| x.pooled.rms_horizontal_m).collect();
     let red2 = 1.0 - rms[1] / rms[0];
     let red3 = 1.0 - rms[2] / rms[0];
-    // Measured (seeds 1-3, 6148 common outages): 0 / 2 / 3 SV pooled RMS horizontal drift 1.271 / 0.977 /
-    // 0.722 m, reductions 23.1 % and 43.2 % (per seed 22-24 % and 41-46 %); within 1 sigma (N/E mean) 0.66 /
-    // 0.63 / 0.64. Ten seeds (the ignored test): 22.0 % and 40.4 %, per seed 18-25 % and 36-48 %. The paper
-    // claims 36 % and 60 % on its simulation; what carries over is the ordering and about two thirds of the
-    // size. Bounds: the 10-seed per-seed range widened by the spread of a 3-seed mean.
+    // Measured (seeds 1-3, 6148 common outages): 0 / 2 / 3 SV pooled RMS horizontal drift 1.290 / 1.005 /
+    // 0.745 m, reductions 22.1 % and 42.3 % (per seed 21-23 % and 40-45 %); within 1 sigma (N/E mean) 0.70 /
+    // 0.66 / 0.66. Ten seeds (the ignored test, see the README): 21.2 % and 39.1 %, per seed 17-25 % and
+    // 35-46 %. The paper claims 36 % and 60 % on its simulation; what carries over is the ordering and about
+    // two thirds of the size. Bounds: the 10-seed per-seed range widened by the spread of a 3-seed mean.
     assert!(p[0].pooled.count > 5000, "outages {}", p[0].pooled.count);
     assert_eq!(p.len(), 5, "0 / 2 / 3 SV and the two geometric choices");
     // The injection shows: the recording's own IMU drifts 0.50 m (recordings.rs); a SiIMU01 about 2.5 times that.
@@ -302,9 +302,9 @@ fn injected_siimu01_kingston_partial_coverage() {
     assert!((0.15..0.32).contains(&red2), "2 SV reduction {red2}");
     assert!((0.33..0.52).contains(&red3), "3 SV reduction {red3}");
     // Geometry-aware choice (`select_satellites_geometry` with the 0 SV drift covariance as prior), measured
-    // on the same outages: 21.7 % and 40.1 % (per seed 20-24 %, 38-43 %), i.e. no better than C/N0 in total,
-    // but it spends the double differences on the axis C/N0 leaves: 2 SV north 0.735 m against 0.876 m, east
-    // 0.671 against 0.432. Bounds: its 2 SV north below the C/N0 one, totals within 5 points of C/N0's.
+    // on the same outages: 21.3 % and 39.4 % (per seed 20-24 %, 38-41 %), i.e. no better than C/N0 in total,
+    // but it spends the double differences on the axis C/N0 leaves: 2 SV north 0.755 m against 0.898 m, east
+    // 0.679 against 0.451. Bounds: its 2 SV north below the C/N0 one, totals within 5 points of C/N0's.
     let geo2 = &p[3].pooled;
     let geo3 = &p[4].pooled;
     assert!(
