@@ -374,6 +374,13 @@ fn cmd_run(a: &RunArgs) -> Result<(), String> {
         navigating,
         if navigating < out.rows.len() { "; the others are marked by their status column" } else { "" }
     );
+    if let Some(inj) = &run.injection {
+        // What `[imu.inject]` put into the IMU samples, beside the solution, to judge the estimates by.
+        let p = out_path.with_extension("injection.csv");
+        gins::io::write_atomic(&p, |f| std::io::Write::write_all(f, inj.to_csv().as_bytes()))
+            .map_err(|e| e.to_string())?;
+        println!("injected IMU errors ({}, seed {}): {}", inj.spec.name, inj.seed, p.display());
+    }
     let tol = run.nav.heading_tolerance_rad;
     let v = run.nav.track_min_speed_mps;
     match (out.first_motion, out.ttss_s(tol, v)) {

@@ -5,8 +5,9 @@ use std::sync::Arc;
 
 use gnss_obs::PhaseSign;
 use gnss_obs::tdcp::{ObsEpoch, SatObs, SatStateEpoch};
-use ins_core::GpsTime;
+use ins_core::{GpsTime, ImuSample};
 use ins_kf::{ErrorModel, StateSet as KfStateSet};
+use ins_sim::inject::InjectionReport;
 
 use crate::config::{self, AlignmentMode as CfgAlign, ExtraState, RunConfig, StateSet};
 use gins_io::{self as io, Error};
@@ -31,8 +32,22 @@ pub struct LoadedRun {
     pub policy: Policy,
     /// IMU gaps the reader found (start time, length s).
     pub imu_gaps: Vec<(GpsTime, f64)>,
+    /// What `[imu.inject]` injected into the IMU samples (None without it).
+    pub injection: Option<InjectionReport>,
     /// A SiIMU01 capture's decoder statistics (what was dropped and why).
     pub capture: Option<io::CaptureStats>,
+}
+
+/// Apply the configuration's `[imu.inject]` to body-frame samples: the samples with the preset's errors
+/// (seeded) and what was injected; the samples unchanged and `None` without the table. An injected
+/// sample the mechanization would refuse is an error naming the key, the quantity and the value.
+pub fn inject_imu(c: &RunConfig, samples: Vec<ImuSample>) -> Result<(Vec<ImuSample>, Option<InjectionReport>), Error> {
+    let Some(inj) = c.imu.inject else { return Ok((samples, None)) };
+    let out = ins_sim::inject::inject(&samples, &inj.preset.spec(), inj.seed).map_err(|e| Error::Config {
+        file: c.source.clone(),
+        reason: format!("`imu.inject` (preset {:?}, seed {}): {e}", inj.preset, inj.seed),
+    })?;
+    Ok((out.samples, Some(out.report)))
 }
 
 /// The navigator settings a configuration describes. Every value comes from the configuration (or its
@@ -203,7 +218,9 @@ impl LoadOptions {
 
 /// Read the inputs of a configuration.
 pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
-    let (imu, capture) = c.read_imu_with_stats()?;
+    let (mut imu, capture) = c.read_imu_with_stats()?;
+    let (samples, injection) = inject_imu(c, std::mem::take(&mut imu.samples))?;
+    imu.samples = samples;
     let fixes = c.read_gnss()?;
     let velocities = c.read_gnss_velocity()?.unwrap_or_default();
     let reference = c.read_reference()?.unwrap_or_default();
@@ -257,6 +274,83 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
         nav: nav_config(c)?,
         policy,
         imu_gaps,
+        injection,
         capture,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    const TEXT: &str = r#"
+[inputs]
+gps_week = 1485
+imu = { path = "imu.txt", format = "kf-gins" }
+gnss = { path = "gnss.txt", format = "kf-gins" }
+[imu]
+sensor_to_body = { roll_deg = 0.0, pitch_deg = 0.0, yaw_deg = 0.0 }
+preset = "siimu01"
+[imu.inject]
+preset = "siimu01"
+seed = 4
+[gnss]
+antenna_lever_arm_m = [0.0, 0.0, 0.0]
+[filter]
+states = 15
+[measurements]
+position = true
+[alignment]
+mode = "nine-first"
+[output]
+solution = "out.csv"
+"#;
+
+    fn config(text: &str) -> Result<RunConfig, Error> {
+        let dir = std::env::temp_dir().join(format!("gins-eval-inject-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for f in ["imu.txt", "gnss.txt"] {
+            std::fs::write(dir.join(f), "").unwrap();
+        }
+        RunConfig::from_toml_str(text, &dir.join("run.toml"), None)
+    }
+
+    fn samples() -> Vec<ImuSample> {
+        let t0 = GpsTime::from_week_sow(1485, 0.0).unwrap();
+        (1..=200)
+            .map(|k| {
+                ImuSample::new(t0.add_nanos(k * 10_000_000), 0.01, Vector3::zeros(), Vector3::new(0.0, 0.0, -0.098))
+                    .unwrap()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn inject_key_is_read_and_applied() {
+        let c = config(TEXT).unwrap();
+        let inj = c.imu.inject.unwrap();
+        assert_eq!((inj.preset, inj.seed), (config::ImuPreset::Siimu01, 4));
+        let clean = samples();
+        let (out, rep) = inject_imu(&c, clean.clone()).unwrap();
+        let want = ins_sim::inject::inject(&clean, &ins_sim::ImuSpec::siimu01(), 4).unwrap();
+        assert_eq!(out, want.samples);
+        assert_eq!(rep, Some(want.report));
+        assert_ne!(out, clean);
+        // Without the table the samples pass through untouched.
+        let c = config(&TEXT.replace("[imu.inject]\npreset = \"siimu01\"\nseed = 4\n", "")).unwrap();
+        assert!(c.imu.inject.is_none());
+        assert_eq!(inject_imu(&c, clean.clone()).unwrap(), (clean, None));
+    }
+
+    #[test]
+    fn inject_key_errors_name_the_key() {
+        let e = config(&TEXT.replace("seed = 4", "sead = 4")).unwrap_err().to_string();
+        assert!(e.contains("sead"), "{e}");
+        let e =
+            config(&TEXT.replace("preset = \"siimu01\"\nseed", "preset = \"siimu02\"\nseed")).unwrap_err().to_string();
+        assert!(e.contains("siimu02"), "{e}");
+        let e = config(&TEXT.replace("seed = 4", "seed = -1")).unwrap_err().to_string();
+        assert!(e.contains("seed") || e.contains("-1"), "{e}");
+    }
 }
