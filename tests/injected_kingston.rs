@@ -93,10 +93,10 @@ fn outage(
         s.nav.start_drift_clone().ok()?;
         let policy =
             Policy { positions: false, velocities: false, carrier: sel.clone().map(Some), wheel: false, nhc: false };
-        if let Some(sel) = &sel {
-            if let Some(c) = rec.carrier.iter().find(|c| c.time == t) {
-                s.nav.carrier_epoch(c.clone(), Some(sel)).ok()?;
-            }
+        if let Some(sel) = &sel
+            && let Some(c) = rec.carrier.iter().find(|c| c.time == t)
+        {
+            s.nav.carrier_epoch(c.clone(), Some(sel)).ok()?;
         }
         s.run_until(rec, t_end, &policy, fixes, &mut |_, _| {}).ok()?;
         let _ = s.nav.end_carrier();
