@@ -73,7 +73,7 @@ states = 15
 [measurements]
 position = true
 [alignment]
-mode = "gnss-velocity-heading"
+mode = "nine-first"
 [output]
 solution = "out/solution.csv"
 "#
