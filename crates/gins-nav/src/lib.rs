@@ -31,8 +31,8 @@
 //!     origin: Geodetic::from_degrees(44.23, -76.49, 90.0),
 //!     speed0_mps: 2.0,
 //!     accel_mps2: 0.2,
-//!     heading0_rad: 0.0,
-//!     turn_rate_radps: 1e-9,
+//!     heading0_rad: 0.3,
+//!     turn_rate_radps: 0.01,
 //! };
 //! let t0 = GpsTime::from_week_sow(2200, 100_000.0)?;
 //! let mut nav = Navigator::new(NavConfig::siimu01())?;
@@ -73,7 +73,9 @@
 //! let sol = nav.solution().unwrap();
 //! let err = sol.nav.pos_e_m - truth.at(sol.nav.time.seconds_since(t0)).pos_e_m;
 //! assert!(err.norm() < 0.05, "{err}");
-//! assert!(sol.nav.euler().heading_rad.abs() < 0.5f64.to_radians());
+//! let truth_heading = 0.3 + 0.01 * sol.nav.time.seconds_since(t0);
+//! let dh = ins_core::attitude::wrap_pi(sol.nav.euler().heading_rad - truth_heading);
+//! assert!(dh.abs() < 0.5f64.to_radians(), "heading error {dh} rad");
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
