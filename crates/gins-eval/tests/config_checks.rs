@@ -36,7 +36,10 @@ fn dir(tag: &str) -> PathBuf {
 }
 
 fn parse(d: &Path, text: &str) -> Result<RunConfig, String> {
-    let path = d.join("run.toml");
+    // One file per call: the tests run in parallel threads.
+    static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = N.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    let path = d.join(format!("run-{n}.toml"));
     std::fs::write(&path, text).unwrap();
     RunConfig::from_file_with_data_dir(&path, None).map_err(|e| e.to_string())
 }
