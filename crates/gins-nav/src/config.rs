@@ -367,3 +367,105 @@ pub const MAX_VRW_MPS_PER_SQRT_S: f64 = 1.0;
 pub const MAX_GYRO_BIAS_RADPS: f64 = 10.0 * DEG;
 /// The largest accelerometer bias sigma accepted, m/s^2 (about 0.2 g).
 pub const MAX_ACCEL_BIAS_MPS2: f64 = 2.0;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The field a refused configuration names.
+    fn refused_field(c: &NavConfig) -> &'static str {
+        match c.validate() {
+            Err(NavError::Config { field, .. }) => field,
+            other => panic!("expected a configuration error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn the_defaults_validate() {
+        NavConfig::siimu01().validate().unwrap();
+        NavConfig::new(ImuNoise::from_spec(&ins_core::ImuSpec::hg1700())).validate().unwrap();
+    }
+
+    #[test]
+    fn each_bad_value_is_refused_naming_its_field() {
+        let base = NavConfig::siimu01();
+        let cases: Vec<(&str, Box<dyn Fn(&mut NavConfig)>)> = vec![
+            ("position_sigma_floor_m", Box::new(|c| c.position_sigma_floor_m = 0.0)),
+            ("position_sigma_scale", Box::new(|c| c.position_sigma_scale = f64::NAN)),
+            ("wheel_sigma_mps", Box::new(|c| c.wheel_sigma_mps = -0.1)),
+            ("static_window_s", Box::new(|c| c.static_window_s = f64::INFINITY)),
+            ("robust.fault_window_s", Box::new(|c| c.robust.fault_window_s = 0.0)),
+            ("zupt_sigma_mps", Box::new(|c| c.zupt_sigma_mps = Some(0.0))),
+            ("max_gap_s", Box::new(|c| c.max_gap_s = 1.5)),
+            ("antenna_lever_b_m", Box::new(|c| c.antenna_lever_b_m.y = 100.5)),
+            ("wheel_lever_b_m", Box::new(|c| c.wheel_lever_b_m.z = f64::NAN)),
+            ("robust.reject_from", Box::new(|c| c.robust.reject_from = c.robust.downweight_from)),
+            ("imu.gyro_arw_rad_per_sqrt_s", Box::new(|c| c.imu.gyro_arw_rad_per_sqrt_s = 1e300)),
+            ("imu.accel_vrw_mps_per_sqrt_s", Box::new(|c| c.imu.accel_vrw_mps_per_sqrt_s = 0.0)),
+            ("imu.gyro_bias.sigma", Box::new(|c| c.imu.gyro_bias.sigma = 11.0 * DEG)),
+            ("imu.accel_bias.sigma", Box::new(|c| c.imu.accel_bias.sigma = 2.5)),
+            ("heading", Box::new(|c| c.heading = HeadingInit::Given { heading_rad: 0.0, sigma_rad: 0.0 })),
+            (
+                "heading.min_speed_mps",
+                Box::new(|c| c.heading = HeadingInit::GnssVelocity { min_speed_mps: -1.0, sigma_rad: 0.1 }),
+            ),
+            ("initial.gyro_bias_radps", Box::new(|c| c.initial.gyro_bias_radps.x = 20.0 * DEG)),
+            ("initial.accel_bias_mps2", Box::new(|c| c.initial.accel_bias_mps2.z = f64::NAN)),
+            ("initial.velocity_sigma_mps", Box::new(|c| c.initial.velocity_ned_mps = Some((Vector3::zeros(), 0.0)))),
+            (
+                "initial.attitude_sigma_rad",
+                Box::new(|c| {
+                    c.initial.attitude = Some((ins_core::Euler::new(0.0, 0.0, 0.0), Vector3::new(0.1, -0.1, 0.1)))
+                }),
+            ),
+        ];
+        for (field, spoil) in cases {
+            let mut c = base.clone();
+            spoil(&mut c);
+            assert_eq!(refused_field(&c), field);
+        }
+    }
+
+    #[test]
+    fn bounds_are_where_the_constants_say() {
+        // Just inside every bound passes; a lever arm of exactly 100 m is a (long) vehicle.
+        let mut c = NavConfig::siimu01();
+        c.antenna_lever_b_m = Vector3::new(MAX_LEVER_ARM_M, -MAX_LEVER_ARM_M, 0.0);
+        c.imu.gyro_arw_rad_per_sqrt_s = MAX_ARW_RAD_PER_SQRT_S;
+        c.imu.accel_vrw_mps_per_sqrt_s = MAX_VRW_MPS_PER_SQRT_S;
+        c.max_gap_s = 0.0;
+        c.validate().unwrap();
+        c.imu.gyro_arw_rad_per_sqrt_s = MAX_ARW_RAD_PER_SQRT_S * (1.0 + 1e-12);
+        assert_eq!(refused_field(&c), "imu.gyro_arw_rad_per_sqrt_s");
+    }
+
+    #[test]
+    fn the_noise_model_of_a_spec_keeps_the_turn_on_bias_and_the_instability_psd() {
+        // SiIMU01: 100 deg/h turn-on, 5 deg/h instability over 100 s: random walk of PSD 2 sigma^2 / tau,
+        // started at the turn-on sigma; the z column takes the larger of 1500 ppm scale and 1 mrad.
+        let s = ins_core::ImuSpec::siimu01();
+        let n = ImuNoise::from_spec(&s);
+        let deg_h = DEG / 3600.0;
+        approx::assert_relative_eq!(n.gyro_bias.sigma, 100.0 * deg_h, max_relative = 1e-12);
+        approx::assert_relative_eq!(n.gyro_bias.psd, 2.0 * (5.0 * deg_h).powi(2) / 100.0, max_relative = 1e-12);
+        assert_eq!(n.gyro_bias.tau_s, None);
+        approx::assert_relative_eq!(n.accel_bias.sigma, 10.0 * 9.80665e-3, max_relative = 1e-4);
+        approx::assert_relative_eq!(n.gyro_arw_rad_per_sqrt_s, 0.3 * DEG / 60.0, max_relative = 1e-12);
+        approx::assert_relative_eq!(n.gyro_z_column.sigma, 1500e-6, max_relative = 1e-12);
+        assert_eq!(n.gyro_z_column.psd, 0.0);
+        // Per-axis figures enter as their largest.
+        let mut s2 = s;
+        s2.gyro.arw_rad_per_rts.y *= 3.0;
+        approx::assert_relative_eq!(
+            ImuNoise::from_spec(&s2).gyro_arw_rad_per_sqrt_s,
+            0.9 * DEG / 60.0,
+            max_relative = 1e-12
+        );
+    }
+
+    #[test]
+    fn the_robust_gate_carries_the_thresholds() {
+        let r = RobustConfig { downweight_from: 1.5, reject_from: 4.0, ..RobustConfig::default() };
+        assert_eq!(r.gate(), Gate::Robust { downweight_from: 1.5, reject_from: 4.0 });
+    }
+}

@@ -1580,3 +1580,242 @@ fn reorder(kf: &ErrorStateFilter, order: &[BlockId]) -> Result<DMatrix<f64>, Nav
     let p = kf.covariance();
     Ok(DMatrix::from_fn(idx.len(), idx.len(), |i, j| p[(idx[i], idx[j])]))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ins_core::truth::{Trajectory, TurnTrajectory, exact_increments};
+
+    /// A car on a gentle curve from 2 m/s, accelerating at 0.2 m/s^2 (3 m/s, the track threshold, after
+    /// 5 s), error-free 100 Hz increments, fixes and velocities at whole seconds (sample ends), with a
+    /// deterministic centimetre scatter on the fixes so that every update moves the state.
+    struct Drive {
+        truth: TurnTrajectory,
+        t0: GpsTime,
+    }
+
+    const DT_S: f64 = 0.01;
+
+    impl Drive {
+        fn new() -> Self {
+            let truth = TurnTrajectory {
+                origin: Geodetic::from_degrees(44.23, -76.49, 90.0),
+                speed0_mps: 2.0,
+                accel_mps2: 0.2,
+                heading0_rad: 0.3,
+                turn_rate_radps: 0.01,
+            };
+            Self { truth, t0: GpsTime::from_week_sow(2200, 100_000.0).unwrap() }
+        }
+
+        fn sample(&self, k: i64) -> ImuSample {
+            let (dth, dv) = exact_increments(&self.truth, k as f64 * DT_S, DT_S, 2);
+            ImuSample::new(self.t0.add_nanos((k + 1) * 10_000_000), DT_S, dth, dv).unwrap()
+        }
+
+        fn time(&self, s: i64) -> GpsTime {
+            self.t0.add_nanos(s * 1_000_000_000)
+        }
+
+        fn fix(&self, s: i64) -> GnssFix {
+            let p = self.truth.at(s as f64);
+            // 1-2 cm scatter, different on each axis and epoch.
+            let k = s as f64;
+            let off = Vector3::new(0.015 * (1.7 * k).sin(), 0.012 * (2.3 * k).cos(), 0.02 * (0.9 * k).sin());
+            let g = earth::ecef_to_geodetic(&p.pos_e_m);
+            let c_ne = earth::c_ne(g.lat_rad, g.lon_rad);
+            GnssFix {
+                time: self.time(s),
+                position: earth::ecef_to_geodetic(&(p.pos_e_m + c_ne * off)),
+                sigma_ned_m: Vector3::repeat(0.02),
+                vel_ned_mps: None,
+                sigma_vel_ned_mps: None,
+                quality: None,
+                num_sats: None,
+            }
+        }
+
+        fn velocity(&self, s: i64) -> Observation {
+            let p = self.truth.at(s as f64);
+            let g = earth::ecef_to_geodetic(&p.pos_e_m);
+            let v = earth::c_ne(g.lat_rad, g.lon_rad).transpose() * p.vel_e_mps;
+            let k = s as f64;
+            Observation::Velocity {
+                time: self.time(s),
+                vel_ned_mps: v + Vector3::new(0.01 * (1.1 * k).cos(), 0.01 * (0.7 * k).sin(), 0.0),
+                sigma_ned_mps: Vector3::repeat(0.03),
+            }
+        }
+
+        /// Integrate the first `seconds` of the drive, calling `epoch(nav, s)` at each whole second `s`.
+        fn run(
+            &self,
+            nav: &mut Navigator,
+            seconds: i64,
+            epoch: impl FnMut(&mut Navigator, i64) -> Result<(), NavError>,
+        ) -> Result<(), NavError> {
+            self.run_span(nav, 0, seconds, epoch)
+        }
+
+        /// Integrate from second `from_s` to second `to_s`, calling `epoch(nav, s)` at each whole second.
+        fn run_span(
+            &self,
+            nav: &mut Navigator,
+            from_s: i64,
+            to_s: i64,
+            mut epoch: impl FnMut(&mut Navigator, i64) -> Result<(), NavError>,
+        ) -> Result<(), NavError> {
+            for k in from_s * 100..to_s * 100 {
+                nav.imu(&self.sample(k))?;
+                if (k + 1) % 100 == 0 {
+                    epoch(nav, (k + 1) / 100)?;
+                }
+            }
+            Ok(())
+        }
+    }
+
+    fn with_velocity() -> NavConfig {
+        NavConfig { use_gnss_velocity: true, ..NavConfig::siimu01() }
+    }
+
+    #[test]
+    fn the_order_of_pushes_within_an_epoch_does_not_matter() {
+        let d = Drive::new();
+        let pushed = |order: [usize; 3]| {
+            let mut nav = Navigator::new(with_velocity()).unwrap();
+            d.run(&mut nav, 40, |nav, s| {
+                let obs = [Observation::Position(d.fix(s)), d.velocity(s), Observation::Nhc { time: d.time(s) }];
+                for i in order {
+                    nav.push(obs[i].clone())?;
+                }
+                nav.end_epoch().map(|_| ())
+            })
+            .unwrap();
+            nav
+        };
+        let a = pushed([0, 1, 2]);
+        assert_eq!(a.status(), Status::Navigating, "the drive is long enough to align");
+        for order in [[1, 0, 2], [2, 1, 0]] {
+            let b = pushed(order);
+            // Bit for bit: the same updates in the same (canonical) order.
+            assert_eq!(a.state(), b.state(), "{order:?}");
+            assert_eq!(a.filter().unwrap().covariance(), b.filter().unwrap().covariance(), "{order:?}");
+            assert_eq!(a.counters(), b.counters(), "{order:?}");
+            assert_eq!(a.last_report(), b.last_report(), "{order:?}");
+        }
+        // The order does matter physically: velocity and position applied as two epochs of their own, velocity
+        // first, give a different state. So the equality above is the canonical order's doing.
+        let mut c = Navigator::new(with_velocity()).unwrap();
+        d.run(&mut c, 40, |nav, s| {
+            if let Observation::Velocity { time, vel_ned_mps, sigma_ned_mps } = d.velocity(s) {
+                nav.gnss_velocity(time, &vel_ned_mps, &sigma_ned_mps)?;
+            }
+            nav.gnss_position(&d.fix(s))?;
+            nav.nhc().map(|_| ())
+        })
+        .unwrap();
+        assert_ne!(a.state(), c.state());
+        // The first report lists the outcomes in the canonical order whatever the push order.
+        let kinds: Vec<MeasurementKind> = a.last_report().outcomes.iter().map(|(k, _)| *k).collect();
+        assert_eq!(kinds, [MeasurementKind::Position, MeasurementKind::Velocity, MeasurementKind::Nhc]);
+    }
+
+    #[test]
+    fn nine_first_goes_initializing_aligning_navigating_once_each() {
+        let d = Drive::new();
+        let mut nav = Navigator::new(NavConfig::siimu01()).unwrap();
+        // (second, status, filter dimension) at each epoch, after the epoch's fix.
+        let mut seen: Vec<(i64, Status, usize)> = Vec::new();
+        d.run(&mut nav, 60, |nav, s| {
+            nav.gnss_position(&d.fix(s))?;
+            seen.push((s, nav.status(), nav.filter().map_or(0, |k| k.dim())));
+            Ok(())
+        })
+        .unwrap();
+        let mut phases: Vec<Status> = seen.iter().map(|x| x.1).collect();
+        phases.dedup();
+        assert_eq!(phases, [Status::Initializing, Status::Aligning, Status::Navigating], "{seen:?}");
+        // The heading comes from the track between fixes once it reaches 3 m/s: the mean speed over the
+        // second ending at s is 2 + 0.2 (s - 0.5), at least 3 from s = 5.5, so at the epoch of second 6.
+        let first_aligning = seen.iter().find(|x| x.1 == Status::Aligning).unwrap().0;
+        assert_eq!(first_aligning, 6, "{seen:?}");
+        assert_eq!(nav.first_motion(), Some(d.time(6)));
+        // Aligning is the 9-state filter; validation needs `validation_epochs` (10) consistent epochs.
+        let aligning: Vec<_> = seen.iter().filter(|x| x.1 == Status::Aligning).collect();
+        assert!(aligning.iter().all(|x| x.2 == 9), "{aligning:?}");
+        assert!(aligning.len() >= nav.config().validation_epochs, "{} epochs aligning", aligning.len());
+        // Navigating: the 18 states of the default set.
+        assert!(seen.iter().filter(|x| x.1 == Status::Navigating).all(|x| x.2 == 18), "{seen:?}");
+        assert_eq!(nav.counters().heading_reseeds, 0, "error-free increments need no re-seed");
+    }
+
+    #[test]
+    fn all_states_skips_the_nine_state_phase() {
+        let d = Drive::new();
+        let cfg = NavConfig { alignment: AlignmentMode::AllStates, ..NavConfig::siimu01() };
+        let mut nav = Navigator::new(cfg).unwrap();
+        let mut phases: Vec<(Status, usize)> = Vec::new();
+        d.run(&mut nav, 20, |nav, s| {
+            nav.gnss_position(&d.fix(s))?;
+            phases.push((nav.status(), nav.filter().map_or(0, |k| k.dim())));
+            Ok(())
+        })
+        .unwrap();
+        phases.dedup();
+        assert_eq!(phases, [(Status::Initializing, 18), (Status::Navigating, 18)]);
+    }
+
+    #[test]
+    fn a_far_fix_is_rejected_counted_and_leaves_the_state_alone() {
+        let d = Drive::new();
+        let mut nav = Navigator::new(NavConfig::siimu01()).unwrap();
+        d.run(&mut nav, 40, |nav, s| nav.gnss_position(&d.fix(s)).map(|_| ())).unwrap();
+        assert_eq!(nav.status(), Status::Navigating);
+        let before = nav.counters().kind(MeasurementKind::Position);
+        let s = 41;
+        d.run_span(&mut nav, 40, s, |_, _| Ok(())).unwrap();
+        let pos0 = nav.state().unwrap().pos_e_m;
+        // 50 m north: thousands of sigmas of a 2 cm fix.
+        let mut far = d.fix(s);
+        far.position.lat_rad += 50.0 / earth::A_M;
+        nav.push(Observation::Position(far)).unwrap();
+        let report = nav.end_epoch().unwrap();
+        assert!(matches!(report.outcome(MeasurementKind::Position), Some(Outcome::Rejected { nis }) if *nis > 1e4));
+        let after = nav.counters().kind(MeasurementKind::Position);
+        assert_eq!(
+            (after.offered, after.rejected, after.used()),
+            (before.offered + 1, before.rejected + 1, before.used())
+        );
+        // Rejected means not applied: the INS is where it was (no correction at all, bit for bit).
+        assert_eq!(nav.state().unwrap().pos_e_m, pos0);
+    }
+
+    #[test]
+    fn refused_observations_are_counted_and_never_queued() {
+        let d = Drive::new();
+        let mut nav = Navigator::new(NavConfig::siimu01()).unwrap();
+        // Before any IMU sample: an NHC cannot be used (nothing to constrain); counted as not used.
+        nav.push(Observation::Nhc { time: d.time(0) }).unwrap();
+        let r = nav.end_epoch().unwrap();
+        assert_eq!(r.outcomes, [(MeasurementKind::Nhc, Outcome::NotUsed)]);
+        let nhc = nav.counters().kind(MeasurementKind::Nhc);
+        assert_eq!((nhc.offered, nhc.not_used), (1, 1));
+        d.run(&mut nav, 10, |nav, s| nav.gnss_position(&d.fix(s)).map(|_| ())).unwrap();
+        // A negative sigma: refused at push naming the field, counted, nothing left for the epoch.
+        let mut bad = d.fix(10);
+        bad.sigma_ned_m.y = -0.02;
+        match nav.push(Observation::Position(bad)) {
+            Err(NavError::BadMeasurement { field: "sigma", value, .. }) => assert_eq!(value, -0.02),
+            other => panic!("expected a bad-sigma error, got {other:?}"),
+        }
+        // A fix a second old: not at the INS epoch, refused with how late it is.
+        match nav.push(Observation::Position(d.fix(9))) {
+            Err(NavError::NotAtEpoch { late_s, .. }) => approx::assert_relative_eq!(late_s, 1.0, epsilon = 1e-9),
+            other => panic!("expected a not-at-epoch error, got {other:?}"),
+        }
+        let p = nav.counters().kind(MeasurementKind::Position);
+        assert_eq!(p.refused, 2);
+        assert!(nav.end_epoch().unwrap().outcomes.is_empty());
+    }
+}
