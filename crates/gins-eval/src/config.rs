@@ -1040,3 +1040,160 @@ impl RunConfig {
         Ok(Some(v))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A complete configuration without a preset (every noise key given): the base every case spoils.
+    const TEXT: &str = r#"
+[inputs]
+gps_week = 2200
+imu = { path = "imu.txt", format = "kf-gins" }
+gnss = { path = "gnss.txt", format = "kf-gins", heights = "ellipsoid" }
+[imu]
+sensor_to_body = { roll_deg = 0.0, pitch_deg = 0.0, yaw_deg = 0.0 }
+[imu.noise]
+gyro_arw_deg_per_sqrt_h = 0.3
+accel_vrw_mps_per_sqrt_h = 0.1
+gyro_bias_instability_deg_per_h = 1.0
+gyro_bias_tau_s = 3600.0
+accel_bias_instability_mg = 0.1
+accel_bias_tau_s = 3600.0
+initial_gyro_bias_sigma_deg_per_h = 10.0
+initial_accel_bias_sigma_mg = 1.0
+[gnss]
+antenna_lever_arm_m = [0.1, 0.0, -1.0]
+[filter]
+states = 15
+[measurements]
+position = true
+[alignment]
+mode = "nine-first"
+[output]
+solution = "out/solution.csv"
+"#;
+
+    /// A directory of its own per test (the tests run in parallel threads) holding empty input files.
+    fn dir(test: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("gins-eval-config-{}-{test}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        for f in ["imu.txt", "gnss.txt", "raw.csv"] {
+            std::fs::write(d.join(f), "").unwrap();
+        }
+        d
+    }
+
+    fn parse(test: &str, text: &str) -> Result<RunConfig, Error> {
+        RunConfig::from_toml_str(text, &dir(test).join("run.toml"), None)
+    }
+
+    /// The message of the error a spoiled configuration gives.
+    fn refused(test: &str, from: &str, to: &str) -> String {
+        assert!(TEXT.contains(from), "the base has `{from}`");
+        match parse(test, &TEXT.replacen(from, to, 1)) {
+            Ok(_) => panic!("`{to}` accepted"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    #[test]
+    fn the_base_parses_and_resolves_paths_against_its_directory() {
+        let c = parse("base", TEXT).unwrap();
+        let d = dir("base");
+        assert_eq!(c.inputs.imu.path, d.join("imu.txt"));
+        assert_eq!(c.output.solution, d.join("out/solution.csv"));
+        assert_eq!(c.source, d.join("run.toml"));
+        assert_eq!(c.gnss.antenna_lever_arm_m, [0.1, 0.0, -1.0]);
+        assert_eq!(c.filter.states, StateSet::Fifteen);
+    }
+
+    #[test]
+    fn unknown_and_out_of_range_keys_are_named() {
+        let t = "named";
+        for (from, to, key) in [
+            ("states = 15", "state = 15", "state"),
+            ("states = 15", "states = 12", "states = 12"),
+            ("gyro_arw_deg_per_sqrt_h = 0.3", "gyro_arw_deg_per_sqrt_h = 1e300", "imu.noise.gyro_arw_deg_per_sqrt_h"),
+            ("gyro_bias_tau_s = 3600.0", "gyro_bias_tau_s = 1e-300", "imu.noise.gyro_bias_tau_s"),
+            ("accel_vrw_mps_per_sqrt_h = 0.1\n", "", "imu.noise.accel_vrw_mps_per_sqrt_h"),
+            ("[0.1, 0.0, -1.0]", "[0.1, 0.0, -1.0, 2.0]", "exactly 3 numbers"),
+            ("[0.1, 0.0, -1.0]", "[0.1, 150.0, -1.0]", "gnss.antenna_lever_arm_m"),
+            ("gps_week = 2200", "gps_week = 2200\ngeoid_undulation_m = 1e9", "inputs.geoid_undulation_m"),
+            ("heights = \"ellipsoid\"", "heights = \"msl\"", "inputs.geoid_undulation_m"),
+            ("gps_week = 2200\n", "", "inputs.gps_week"),
+            ("position = true", "position = true\ndouble_differences = true", "inputs.raw_obs"),
+            ("position = true", "position = true\nvelocity = true", "inputs.gnss_velocity"),
+            ("mode = \"nine-first\"", "mode = \"gnss-velocity-heading\"", "gnss-velocity-heading"),
+            ("[gnss]", "[gnss]\nantena_offset_m = 1.0", "antena_offset_m"),
+            ("imu.txt", "nothing-here.txt", "inputs.imu.path"),
+            ("imu.txt", "${HOME}/imu.txt", "inputs.imu.path"),
+        ] {
+            let e = refused(t, from, to);
+            assert!(e.contains(key), "`{to}`: the error does not name `{key}`: {e}");
+        }
+    }
+
+    #[test]
+    fn a_missing_input_names_the_key_and_the_resolved_path() {
+        let e = parse("missing", &TEXT.replace("gnss.txt", "no/such.txt")).unwrap_err();
+        match e {
+            Error::MissingFile { key, path, .. } => {
+                assert_eq!(key, "inputs.gnss.path");
+                assert_eq!(path, dir("missing").join("no/such.txt"));
+            }
+            other => panic!("expected a missing-file error, got {other}"),
+        }
+        // `${GINS_DATA}` with no data directory: the key is named, not an empty path tried.
+        let e = parse("missing", &TEXT.replace("\"imu.txt\"", "\"${GINS_DATA}/imu.txt\"")).unwrap_err();
+        assert!(matches!(&e, Error::MissingEnv { key, .. } if key == "inputs.imu.path"), "{e}");
+        let with_data = RunConfig::from_toml_str(
+            &TEXT.replace("\"imu.txt\"", "\"${GINS_DATA}/imu.txt\""),
+            &PathBuf::from("/nonexistent/run.toml"),
+            Some(&dir("missing")),
+        );
+        let e = with_data.unwrap_err().to_string();
+        assert!(e.contains("inputs.gnss.path"), "{e}");
+    }
+
+    #[test]
+    fn noise_converts_to_si_and_a_preset_fills_only_what_is_not_given() {
+        let c = parse("si", TEXT).unwrap();
+        let si = c.imu.noise.to_si(None).unwrap();
+        let deg = std::f64::consts::PI / 180.0;
+        // 1 / sqrt(h) = 1/60 / sqrt(s); deg/h = deg / 3600 s; 1 mg = 9.80665e-3 m/s^2.
+        approx::assert_relative_eq!(si.gyro_arw_rad_per_sqrt_s, 0.3 * deg / 60.0, max_relative = 1e-12);
+        approx::assert_relative_eq!(si.accel_vrw_mps_per_sqrt_s, 0.1 / 60.0, max_relative = 1e-12);
+        approx::assert_relative_eq!(si.initial_gyro_bias_sigma_radps, 10.0 * deg / 3600.0, max_relative = 1e-12);
+        approx::assert_relative_eq!(si.accel_bias_sigma_mps2, 0.1 * 9.80665e-3, max_relative = 1e-12);
+        assert_eq!(si.initial_gyro_z_column_sigma, None);
+        // With a preset, a given key wins and the others are the preset's.
+        let preset = c.imu.noise.to_si(Some(ImuPreset::Siimu01)).unwrap();
+        assert_eq!(preset.gyro_arw_rad_per_sqrt_s, si.gyro_arw_rad_per_sqrt_s);
+        approx::assert_relative_eq!(preset.initial_gyro_z_column_sigma.unwrap(), 1500e-6, max_relative = 1e-12);
+        let only_preset = ImuNoise::default().to_si(Some(ImuPreset::Hg1700)).unwrap();
+        let hg = ins_core::ImuSpec::hg1700();
+        approx::assert_relative_eq!(
+            only_preset.gyro_arw_rad_per_sqrt_s,
+            hg.gyro.arw_rad_per_rts.x,
+            max_relative = 1e-12
+        );
+        approx::assert_relative_eq!(
+            only_preset.initial_accel_bias_sigma_mps2,
+            hg.accel.turn_on_bias_mps2,
+            max_relative = 1e-12
+        );
+        // Without a preset a missing key is named, with the way out.
+        let e = ImuNoise::default().to_si(None).unwrap_err();
+        assert!(e.contains("imu.noise.gyro_arw_deg_per_sqrt_h") && e.contains("imu.preset"), "{e}");
+    }
+
+    #[test]
+    fn sigmas_scale_then_floor() {
+        let mut g = parse("sigma", TEXT).unwrap().gnss;
+        g.position_sigma_scale = 2.0;
+        g.min_position_sigma_m = 0.05;
+        let s = g.effective_sigma_ned_m(&Vector3::new(0.01, 0.03, 1.0));
+        assert_eq!(s, Vector3::new(0.05, 0.06, 2.0));
+    }
+}

@@ -353,4 +353,94 @@ solution = "out.csv"
         let e = config(&TEXT.replace("seed = 4", "seed = -1")).unwrap_err().to_string();
         assert!(e.contains("seed") || e.contains("-1"), "{e}");
     }
+
+    /// A configuration over KF-GINS files written here: a stationary 100 Hz IMU over `imu_sow` (first and
+    /// last tag, s of week 1485) and 1 Hz fixes over `gnss_sow`; `edit` changes the base text (without
+    /// the injection).
+    fn kfgins_run(
+        test: &str,
+        imu_sow: (f64, f64),
+        gnss_sow: (f64, f64),
+        edit: impl Fn(String) -> String,
+    ) -> Result<RunConfig, Error> {
+        use std::fmt::Write as _;
+        let dir = std::env::temp_dir().join(format!("gins-eval-load-{}-{test}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut imu = String::new();
+        let n = ((imu_sow.1 - imu_sow.0) * 100.0).round() as usize;
+        for k in 0..=n {
+            // At rest, body FRD: the accelerometers sense -g along down.
+            writeln!(imu, "{:.3} 0 0 0 0 0 -0.0980665", imu_sow.0 + k as f64 * 0.01).unwrap();
+        }
+        let mut gnss = String::new();
+        for s in 0..=(gnss_sow.1 - gnss_sow.0).round() as usize {
+            writeln!(gnss, "{:.3} 44.23 -76.49 90.0 0.02 0.02 0.03", gnss_sow.0 + s as f64).unwrap();
+        }
+        std::fs::write(dir.join("imu.txt"), imu).unwrap();
+        std::fs::write(dir.join("gnss.txt"), gnss).unwrap();
+        let text = edit(TEXT.replace("[imu.inject]\npreset = \"siimu01\"\nseed = 4\n", ""));
+        RunConfig::from_toml_str(&text, &dir.join("run.toml"), None)
+    }
+
+    #[test]
+    fn inputs_that_do_not_overlap_in_time_are_refused_naming_both() {
+        let c = kfgins_run("apart", (1000.0, 1010.0), (5000.0, 5010.0), |t| t).unwrap();
+        match load(&c, LoadOptions::for_config(&c)) {
+            Err(Error::NoOverlap { first, second, first_span, second_span }) => {
+                // The IMU ends first; each names its file.
+                assert!(first.starts_with("IMU") && first.contains("imu.txt"), "{first}");
+                assert!(second.starts_with("GNSS") && second.contains("gnss.txt"), "{second}");
+                let week = |sow: f64| GpsTime::from_week_sow(1485, sow).unwrap();
+                assert_eq!((first_span.end(), second_span.start()), (week(1010.0), week(5000.0)));
+            }
+            other => panic!("expected a no-overlap error, got {other:?}"),
+        }
+        // Touching is not overlapping either: the GNSS starts where the IMU ends.
+        let c = kfgins_run("touch", (1000.0, 1010.0), (1010.0, 1020.0), |t| t).unwrap();
+        assert!(matches!(load(&c, LoadOptions::for_config(&c)), Err(Error::NoOverlap { .. })));
+    }
+
+    #[test]
+    fn overlapping_inputs_load_into_the_navigator_types() {
+        let c = kfgins_run("overlap", (1000.0, 1010.0), (1005.0, 1020.0), |t| t).unwrap();
+        let run = load(&c, LoadOptions::for_config(&c)).unwrap();
+        // 1001 tags: the first sample gets the interval after it, so the samples tile [999.99, 1010].
+        assert_eq!(run.recording.imu.len(), 1001);
+        assert_eq!(run.recording.fixes.len(), 16);
+        let week = |sow: f64| GpsTime::from_week_sow(1485, sow).unwrap();
+        assert_eq!(run.recording.imu[0].t_end, week(1000.0));
+        assert_eq!(run.recording.fixes[0].time, week(1005.0));
+        // The policy follows the measurement switches: positions, no carrier, no wheel.
+        assert!(run.policy.positions && run.policy.carrier.is_none() && !run.policy.wheel);
+        assert!(run.imu_gaps.is_empty() && run.injection.is_none() && run.capture.is_none());
+    }
+
+    #[test]
+    fn the_navigator_settings_come_from_the_keys() {
+        let robust = |t: String| t + "[filter.robust]\nreject_from_sigma = 5.0\nfault_window_s = 12.0\n";
+        let c = kfgins_run("keys", (1000.0, 1010.0), (1000.0, 1010.0), robust).unwrap();
+        let n = nav_config(&c).unwrap();
+        assert_eq!((n.robust.reject_from, n.robust.fault_window_s), (5.0, 12.0));
+        assert_eq!(n.robust.downweight_from, gins_nav::RobustConfig::default().downweight_from);
+        assert_eq!(n.state_set, KfStateSet::Bias15);
+        // The SiIMU01 preset's noise in the filter's terms: ARW 0.3 deg/sqrt(h), bias instability 5 deg/h
+        // over 100 s as a random walk of PSD 2 sigma^2 / tau from the 100 deg/h turn-on sigma.
+        let d = std::f64::consts::PI / 180.0;
+        approx::assert_relative_eq!(n.imu.gyro_arw_rad_per_sqrt_s, 0.3 * d / 60.0, max_relative = 1e-12);
+        approx::assert_relative_eq!(n.imu.gyro_bias.sigma, 100.0 * d / 3600.0, max_relative = 1e-12);
+        let psd = 2.0 * (5.0 * d / 3600.0f64).powi(2) / 100.0;
+        approx::assert_relative_eq!(n.imu.gyro_bias.psd, psd, max_relative = 1e-12);
+        // 18 states without a preset need the z-column prior, and the error names it.
+        let eighteen = |t: String| {
+            t.replace("preset = \"siimu01\"\n", "").replace("states = 15", "states = 18")
+                + "[imu.noise]\ngyro_arw_deg_per_sqrt_h = 0.3\naccel_vrw_mps_per_sqrt_h = 0.1\n\
+                   gyro_bias_instability_deg_per_h = 1.0\ngyro_bias_tau_s = 3600.0\naccel_bias_instability_mg = 0.1\n\
+                   accel_bias_tau_s = 3600.0\ninitial_gyro_bias_sigma_deg_per_h = 10.0\n\
+                   initial_accel_bias_sigma_mg = 1.0\n"
+        };
+        let c = kfgins_run("eighteen", (1000.0, 1010.0), (1000.0, 1010.0), eighteen).unwrap();
+        assert_eq!(c.imu.preset, None);
+        let e = nav_config(&c).unwrap_err().to_string();
+        assert!(e.contains("imu.noise.initial_gyro_z_column_sigma_ppm"), "{e}");
+    }
 }
