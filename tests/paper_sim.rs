@@ -3,10 +3,16 @@
 //!
 //! One run of the default job (six drives, about 10 s of CPU with opt-level 3) feeds all the assertions;
 //! the pull-in scan is left out (it is a report, not a claim of the paper).
+//!
+//! Each figure is asserted at the value the README gives, within a margin of 3 standard errors, the
+//! standard error taken as the spread (sample standard deviation) of the same figure over the six drives
+//! divided by sqrt(6): a change that moves a figure by more than drawing other drives would is caught.
+//! `cargo test --release --test paper_sim -- --nocapture` prints every figure with its per-drive values.
 
 use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU64, Ordering};
 
+use gins::eval::stats::ErrorKind;
 use gins::eval::sweep::Variant;
 use gins::paper::{self, DriveResult, PaperConfig};
 
@@ -57,83 +63,159 @@ fn progress_is_announced_first_and_ends_at_its_total() {
     assert_eq!(p.early.load(Ordering::SeqCst), 0, "work reported before the total");
 }
 
+/// Sample standard deviation over the drives / sqrt(n), printed with the figure and the per-drive values.
+fn standard_error(what: &str, whole: f64, per_drive: &[f64]) -> f64 {
+    let n = per_drive.len() as f64;
+    let mean = per_drive.iter().sum::<f64>() / n;
+    let sd = (per_drive.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    eprintln!("{what}: {whole:.4} (per drive {per_drive:.4?}, standard error {:.4})", sd / n.sqrt());
+    sd / n.sqrt()
+}
+
+/// Assert `value` within `want +- margin`.
+#[track_caller]
+fn near(what: &str, value: f64, want: f64, margin: f64) {
+    assert!((value - want).abs() <= margin, "{what}: {value:.4} is outside {want} +- {margin}");
+}
+
+fn h18(d: &DriveResult, v: Variant) -> f64 {
+    d.variant18(v).expect("every Table 9 variant").summary(ErrorKind::EndError).rms_horizontal_m
+}
+
 #[test]
-fn partial_coverage_reduces_horizontal_error_and_three_satellites_more_than_two() {
-    // The paper's Table 9: 2 SV cut the horizontal RMS by 36 %, 3 SV by 60 %; wheel pickoff helps too.
+fn partial_coverage_reduces_horizontal_error_as_table_9_says() {
+    // The paper's Table 9: 2 SV cut the horizontal RMS by 36 %, 3 SV by 60 %, WP by 32 %, 2 SV + WP by 63 %,
+    // 3 SV + WP by 72 %. Measured (pooled, 18 states; README): 41 / 81 / 40 / 78 / 85 %, standard errors
+    // over the drives 4.4 / 1.9 / 2.3 / 2.6 / 1.6 points; bounds +- 3 of them.
     let r = results();
     let h = |v| paper::pooled18(r, v).summary.rms_horizontal_m;
-    let (h0, h2, h3, hw) = (h(Variant::Sv0), h(Variant::Sv2), h(Variant::Sv3), h(Variant::Wp));
-    let cut = |x: f64| 1.0 - x / h0;
-    // Measured (pooled, 18 states): 2 SV -41 %, 3 SV -81 %, WP -40 %, 3 SV + WP -85 % (the paper: 36, 60,
-    // 32, 72 %). Bounds: each reduction at least three quarters of the measured one.
-    assert!(cut(h2) >= 0.30, "2 SV {h2:.3} m against 0 SV {h0:.3} m: {:.0} %", 100.0 * cut(h2));
-    assert!(cut(h3) >= 0.60, "3 SV {h3:.3} m against 0 SV {h0:.3} m: {:.0} %", 100.0 * cut(h3));
-    assert!(h3 < h2, "3 SV {h3:.3} m against 2 SV {h2:.3} m");
-    assert!(cut(hw) >= 0.30, "WP {hw:.3} m against 0 SV {h0:.3} m: {:.0} %", 100.0 * cut(hw));
-    assert!(h(Variant::Sv3Wp) < h3, "3 SV + WP against 3 SV");
-    // "The wheel is worth about one double difference": WP's reduction within 15 points of 2 SV's
-    // (measured: 1 point apart).
-    assert!((cut(hw) - cut(h2)).abs() <= 0.15, "WP {:.0} % against 2 SV {:.0} %", 100.0 * cut(hw), 100.0 * cut(h2));
+    let cut = |v| 1.0 - h(v) / h(Variant::Sv0);
+    let per = |v| r.iter().map(|d| 1.0 - h18(d, v) / h18(d, Variant::Sv0)).collect::<Vec<_>>();
+    for (v, want, margin) in [
+        (Variant::Sv2, 0.41, 0.14),
+        (Variant::Sv3, 0.81, 0.06),
+        (Variant::Wp, 0.40, 0.07),
+        (Variant::Sv2Wp, 0.78, 0.08),
+        (Variant::Sv3Wp, 0.85, 0.05),
+    ] {
+        standard_error(&format!("{} reduction", v.label()), cut(v), &per(v));
+        near(&format!("{} reduction against 0 SV", v.label()), cut(v), want, margin);
+    }
+    // The orderings of the paper: 3 SV more than 2 SV, the wheel adds to either.
+    assert!(cut(Variant::Sv3) > cut(Variant::Sv2) && cut(Variant::Sv3Wp) > cut(Variant::Sv3));
+    assert!(cut(Variant::Sv2Wp) > cut(Variant::Sv2));
+    // "The wheel is worth about one double difference": WP's reduction minus 2 SV's, measured -1.0 points,
+    // standard error 2.6 points over the drives: within -1 +- 8 points.
+    let d = cut(Variant::Wp) - cut(Variant::Sv2);
+    let per_d: Vec<f64> =
+        r.iter().map(|x| (h18(x, Variant::Sv2) - h18(x, Variant::Wp)) / h18(x, Variant::Sv0)).collect();
+    standard_error("WP reduction minus 2 SV reduction", d, &per_d);
+    near("WP reduction minus 2 SV reduction", d, -0.01, 0.08);
 }
 
 #[test]
 fn eighteen_states_help_horizontally_a_little_and_not_vertically() {
     // The paper's Tables 7 and 8: 18 states cut the horizontal RMS by about 9 % and leave the vertical.
-    // Measured: horizontal 0.874 -> 0.864 m (-1.1 %), vertical 0.434 -> 0.434 m. Bounds: 18 states no worse
-    // horizontally and by less than 10 % better ("a little"), vertically within 5 %.
+    // Measured (README Tables 7 and 8): horizontal 0.874 -> 0.864 m, ratio 0.988 (standard error over the
+    // drives 0.008): within 0.988 +- 0.024 and below 1 ("help", which holds at 1.5 standard errors only);
+    // vertical ratio 1.000 (standard error 0.004): within +- 0.013.
     let r = results();
     let (a, b) = (paper::pooled15(r).summary, paper::pooled18(r, Variant::Sv0).summary);
-    assert!(b.rms_horizontal_m <= a.rms_horizontal_m, "{} vs {}", b.rms_horizontal_m, a.rms_horizontal_m);
-    assert!(b.rms_horizontal_m >= 0.90 * a.rms_horizontal_m, "{} vs {}", b.rms_horizontal_m, a.rms_horizontal_m);
-    assert!((b.rms_neu_m[2] / a.rms_neu_m[2] - 1.0).abs() < 0.05, "{:?} vs {:?}", b.rms_neu_m, a.rms_neu_m);
-}
-
-#[test]
-fn nine_states_first_reaches_steady_state_no_later_than_all_states_on_average() {
-    // The paper's Table 11: 183 s against 533 s on average. A drive that never reaches steady state counts
-    // as its whole length after first motion (a lower bound, which favours neither procedure).
-    let r = results();
-    let all = paper::mean_ttss(r, |t| t.all_states_s);
-    let nine = paper::mean_ttss(r, |t| t.nine_first_s);
-    // Measured: 8 s against 90 s (the paper: 183 against 533 s). Bound: 9 states first in at most half the
-    // time of all states from the start.
-    assert!(
-        nine.lower_bound_s <= 0.5 * all.lower_bound_s,
-        "9 states first {:.0} s ({} not reached) against all states {:.0} s ({} not reached)",
-        nine.lower_bound_s,
-        nine.not_reached,
-        all.lower_bound_s,
-        all.not_reached
-    );
-}
-
-#[test]
-fn sigmas_bound_the_complete_outage_errors_about_68_percent_of_the_time() {
-    // An honest filter's 1-sigma holds about 68 % of its errors; 50-85 % per horizontal axis allows for the
-    // outages being strongly correlated (one per second, 10 s long: a few hundred independent ones).
-    let r = results();
-    let rows = [("15 states", paper::pooled15(r)), ("18 states", paper::pooled18(r, Variant::Sv0))];
-    for (name, row) in rows {
-        for (axis, share) in ["north", "east"].iter().zip(&row.summary.within_sigma[..2]) {
-            assert!((0.5..=0.85).contains(share), "{name} {axis}: {:.0} % within 1 sigma", 100.0 * share);
+    let s15 = |d: &DriveResult| d.sv0_15.summary(ErrorKind::EndError);
+    let ratio_h = b.rms_horizontal_m / a.rms_horizontal_m;
+    let per_h: Vec<f64> = r.iter().map(|d| h18(d, Variant::Sv0) / s15(d).rms_horizontal_m).collect();
+    standard_error("18 / 15 states horizontal", ratio_h, &per_h);
+    near("18 / 15 states horizontal RMS", ratio_h, 0.988, 0.024);
+    assert!(ratio_h < 1.0, "18 states do not help horizontally: ratio {ratio_h}");
+    let ratio_u = b.rms_neu_m[2] / a.rms_neu_m[2];
+    let per_u: Vec<f64> = r
+        .iter()
+        .map(|d| d.variant18(Variant::Sv0).unwrap().summary(ErrorKind::EndError).rms_neu_m[2] / s15(d).rms_neu_m[2])
+        .collect();
+    standard_error("18 / 15 states vertical", ratio_u, &per_u);
+    near("18 / 15 states vertical RMS", ratio_u, 1.000, 0.013);
+    // Tables 7 and 8 themselves, N / E / U (README): 0.659 / 0.574 / 0.434 m and 0.650 / 0.569 / 0.434 m,
+    // standard errors over the drives 0.08 / 0.03 / 0.014 m (the 5:LD drive's north error dominates); bounds
+    // +- 3 of them.
+    for (name, s, want) in [("15 states", &a, [0.659, 0.574, 0.434]), ("18 states", &b, [0.650, 0.569, 0.434])] {
+        for (i, (m, margin)) in want.iter().zip([0.25, 0.09, 0.045]).enumerate() {
+            near(&format!("{name} RMS {}", ["N", "E", "U"][i]), s.rms_neu_m[i], *m, margin);
         }
     }
 }
 
 #[test]
-fn every_table_has_its_rows() {
+fn nine_states_first_reaches_steady_state_sooner_on_average() {
+    // The paper's Table 11: 183 s against 533 s on average. Measured from a 60 deg heading error (README):
+    // 9 states first 7.5 s, all states from the start 89.5 s (per drive 3-26 s and 19-234 s; standard
+    // errors 3.9 s and 37 s), the heading from the GNSS velocity 0 s. Every drive reaches steady state.
+    // Bounds +- 3 standard errors, and 9 states first sooner than all states on average (the paper's
+    // claim; on drive 4:MD it is not: 26 s against 19 s).
     let r = results();
-    for d in r {
-        assert!(d.sv0_15.outages.len() > 300, "{}: {} outages", d.label, d.sv0_15.outages.len());
-        assert_eq!(d.states18.len(), paper::TABLE9_VARIANTS.len());
-        // Attitude against the truth (the paper's Table 10: 0.073 / 0.064 / 0.177 deg against an HG1700).
-        // Measured on the medium-dynamics drives: roll and pitch 0.030-0.050 deg, heading 0.14-0.20 deg;
-        // bounds 2x the largest. The low-dynamics drives turn every 2 minutes and hold a lateral
-        // accelerometer bias as roll between turns (measured up to 0.35 deg roll, 0.72 deg heading): 1 deg.
-        let a = d.attitude.as_ref().expect("attitude compared");
-        let deg = a.std_rad.map(f64::to_degrees);
-        let (tilt, heading) = if d.label.ends_with("MD") { (0.1, 0.4) } else { (1.0, 1.0) };
-        assert!(deg[0] < tilt && deg[1] < tilt && deg[2] < heading, "{}: {deg:?} deg", d.label);
+    let all = paper::mean_ttss(r, |t| t.all_states_s);
+    let nine = paper::mean_ttss(r, |t| t.nine_first_s);
+    let fast = paper::mean_ttss(r, |t| t.fast_path_s);
+    let per =
+        |f: fn(&paper::Ttss) -> Option<f64>| r.iter().map(|d| f(&d.ttss).unwrap_or(d.moving_s)).collect::<Vec<_>>();
+    standard_error("TTSS all states", all.lower_bound_s, &per(|t| t.all_states_s));
+    standard_error("TTSS 9 states first", nine.lower_bound_s, &per(|t| t.nine_first_s));
+    assert_eq!((all.not_reached, nine.not_reached, fast.not_reached), (0, 0, 0));
+    near("TTSS 9 states first, s", nine.reached_mean_s, 7.5, 12.0);
+    near("TTSS all states, s", all.reached_mean_s, 89.5, 113.0);
+    assert!(nine.reached_mean_s < all.reached_mean_s, "9 states first {nine:?} against all states {all:?}");
+    // The heading from the GNSS velocity direction is right at first motion: TTSS 0 on every drive.
+    assert_eq!(fast.reached_mean_s, 0.0, "{fast:?}");
+}
+
+#[test]
+fn sigmas_bound_the_complete_outage_errors_about_68_percent_of_the_time() {
+    // Measured (README Tables 7 and 8): 68 / 68 / 67 % within 1 sigma (15 states), 69 / 69 / 68 % (18 states);
+    // standard errors over the drives 2.3 / 1.9 / 0.9 and 2.6 / 1.6 / 1.0 points. Bounds +- 3 of them
+    // (rounded out), which also hold the Gaussian 68.3 %: the sigmas are honest.
+    let r = results();
+    let rows = [
+        ("15 states", paper::pooled15(r).summary, [0.684, 0.685, 0.673], [0.07, 0.06, 0.03]),
+        ("18 states", paper::pooled18(r, Variant::Sv0).summary, [0.693, 0.693, 0.678], [0.08, 0.05, 0.03]),
+    ];
+    for (name, s, want, margin) in rows {
+        for i in 0..3 {
+            near(&format!("{name} within 1 sigma {}", ["N", "E", "U"][i]), s.within_sigma[i], want[i], margin[i]);
+            assert!((s.within_sigma[i] - 0.683).abs() <= margin[i], "{name}: {:?}", s.within_sigma);
+        }
+    }
+}
+
+#[test]
+fn attitude_against_the_truth_on_the_medium_dynamics_drives() {
+    // The paper's Table 10: 0.073 / 0.064 / 0.177 deg against an HG1700. Measured on the four medium-dynamics
+    // drives against the simulation truth (README: 0.03-0.05 / 0.03-0.05 / 0.14-0.20 deg): means 0.039 /
+    // 0.037 / 0.172 deg, standard errors over the four 0.004 / 0.004 / 0.013 deg; bounds +- 3 of them. The
+    // low-dynamics drives are not in the README's row (they turn every 2 minutes and hold a lateral
+    // accelerometer bias as roll between turns: up to 0.35 deg roll, 0.72 deg heading).
+    let r = results();
+    let md: Vec<[f64; 3]> = r
+        .iter()
+        .filter(|d| d.label.ends_with("MD"))
+        .map(|d| d.attitude.as_ref().expect("attitude compared").std_rad.map(f64::to_degrees))
+        .collect();
+    assert_eq!(md.len(), 4);
+    for (i, (want, margin)) in [(0.039, 0.012), (0.037, 0.013), (0.172, 0.039)].into_iter().enumerate() {
+        let per: Vec<f64> = md.iter().map(|a| a[i]).collect();
+        let mean = per.iter().sum::<f64>() / 4.0;
+        standard_error(&format!("MD attitude std {}, deg", ["roll", "pitch", "heading"][i]), mean, &per);
+        near(&format!("MD attitude std {}, deg (mean of 4)", ["roll", "pitch", "heading"][i]), mean, want, margin);
+    }
+}
+
+#[test]
+fn no_outage_is_lost() {
+    // Every outage the protocol starts on a simulated drive has its result: the truth is known everywhere
+    // and the navigator is in full navigation from T0 + 60 s, so a skipped outage is a fault.
+    for d in results() {
+        assert_eq!(d.sv0_15.skipped, 0, "{}: {}", d.label, d.sv0_15.skip_reasons.describe());
+        for v in &d.states18 {
+            assert_eq!(v.skipped, 0, "{} {}: {}", d.label, v.variant.label(), v.skip_reasons.describe());
+        }
     }
 }
 
