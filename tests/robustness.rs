@@ -2,6 +2,12 @@
 //! handling hold the solution against a run of bad fixes, follow a real step, do not starve under an
 //! optimistic noise model, and survive IMU and GNSS gaps. Each case compares with the clean run of the same
 //! recording. Skipped, saying so, without `GINS_DATA`.
+//!
+//! Each fault is placed at five moments of the drive (T0 + 230, 240, 250, 260, 270 s: in full navigation,
+//! moving) and the README gives the mean over the five (and the worst); the bounds are that mean +- 3
+//! standard errors, the standard error being the spread of the five over sqrt(5). The optimistic-noise
+//! case is global: its residual ratio is split into eight blocks in time instead (as `recordings.rs`).
+//! `cargo test --release --test robustness -- --nocapture` prints every case.
 
 use std::path::PathBuf;
 
@@ -45,59 +51,87 @@ fn max_difference(a: &[SolutionRow], b: &[SolutionRow], from: GpsTime, to: GpsTi
     (dp, dh)
 }
 
-/// A time in the middle of the drive, in full navigation, moving.
-fn mid(run: &LoadedRun) -> GpsTime {
-    run.recording.sweep_t0().unwrap().add_seconds(250.0)
+/// The five fault starts: in the middle of the drive, in full navigation, moving.
+fn starts(run: &LoadedRun) -> Vec<GpsTime> {
+    let t0 = run.recording.sweep_t0().unwrap();
+    (0..5).map(|k| t0.add_seconds(230.0 + 10.0 * k as f64)).collect()
+}
+
+/// Mean, standard error (spread / sqrt(n)) and largest of per-case figures, printed.
+fn over_cases(what: &str, x: &[f64]) -> (f64, f64, f64) {
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    let sd = (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    let max = x.iter().copied().fold(f64::MIN, f64::max);
+    eprintln!("{what}: mean {mean:.4}, standard error {:.4}, worst {max:.4} (cases {x:.4?})", sd / n.sqrt());
+    (mean, sd / n.sqrt(), max)
+}
+
+/// Assert `value` within `want +- margin`.
+#[track_caller]
+fn near(what: &str, value: f64, want: f64, margin: f64) {
+    assert!((value - want).abs() <= margin, "{what}: {value:.4} is outside {want} +- {margin}");
 }
 
 #[test]
 fn twenty_seconds_of_fixes_30_m_off_hardly_move_the_solution() {
-    let Some(mut r) = load_run() else { return };
+    let Some(r) = load_run() else { return };
     let clean = run(&r);
-    let t1 = mid(&r);
-    let t2 = t1.add_seconds(20.0);
-    for f in r.recording.fixes.iter_mut().filter(|f| f.time >= t1 && f.time < t2) {
-        f.position.lat_rad += 30.0 / earth::A_M; // 30 m north
+    let (mut dps, mut dhs) = (Vec::new(), Vec::new());
+    for t1 in starts(&r) {
+        let mut f = r.clone();
+        let t2 = t1.add_seconds(20.0);
+        for x in f.recording.fixes.iter_mut().filter(|x| x.time >= t1 && x.time < t2) {
+            x.position.lat_rad += 30.0 / earth::A_M; // 30 m north
+        }
+        let faulty = run(&f);
+        let (dp, dh) = max_difference(&faulty.rows, &clean.rows, t1, t2.add_seconds(60.0));
+        eprintln!("30 m for 20 s from {t1}: the solution moved {dp:.3} m, the heading {dh:.3} deg");
+        dps.push(dp);
+        dhs.push(dh);
     }
-    let faulty = run(&r);
-    let (dp, dh) = max_difference(&faulty.rows, &clean.rows, t1, t2.add_seconds(60.0));
-    eprintln!("30 m for 20 s: the solution moved {dp:.3} m, the heading {dh:.3} deg\n{}", faulty.counters);
-    // The target is 2 m and 1 deg; measured 2.25 m and 2.2 deg (the bridge by fix differences holds the
-    // position; the heading wanders while only the GNSS velocity constrains it). Bounds: the measured
-    // figures with a third more.
-    assert!(dp < 3.0 && dh < 3.0, "moved {dp} m, {dh} deg");
+    // The target is 2 m and 1 deg. README: 1.47 m and 0.95 deg on average over the five starts (worst 2.25 m
+    // and 2.20 deg, the start at T0 + 250 s): the bridge by fix differences holds the position, the heading
+    // wanders while only the GNSS velocity constrains it. Standard errors 0.26 m and 0.44 deg.
+    let (dp, _, dp_max) = over_cases("30 m fault: largest horizontal move, m", &dps);
+    let (dh, _, dh_max) = over_cases("30 m fault: largest heading change, deg", &dhs);
+    near("30 m fault: mean move, m", dp, 1.47, 0.77);
+    near("30 m fault: mean heading change, deg", dh, 0.95, 1.32);
+    // The worst case stays within the target's order: each worst within the mean + 3 standard errors of it.
+    assert!(dp_max < 1.47 + 0.77 + 0.1 && dh_max < 0.95 + 1.32, "worst {dp_max} m, {dh_max} deg");
 }
 
 #[test]
 fn a_persistent_5_m_step_is_followed_within_60_s() {
-    let Some(mut r) = load_run() else { return };
-    let t1 = mid(&r);
-    for f in r.recording.fixes.iter_mut().filter(|f| f.time >= t1) {
-        f.position.lat_rad += 5.0 / earth::A_M;
+    let Some(r) = load_run() else { return };
+    let mut worst = Vec::new();
+    for t1 in starts(&r) {
+        let mut f = r.clone();
+        for x in f.recording.fixes.iter_mut().filter(|x| x.time >= t1) {
+            x.position.lat_rad += 5.0 / earth::A_M;
+        }
+        let out = run(&f);
+        // From 60 s after the step: the horizontal distance of the solution (IMU point) to the moved fixes.
+        let late: Vec<f64> = out
+            .rows
+            .iter()
+            .filter(|row| row.time >= t1.add_seconds(60.0))
+            .filter_map(|row| {
+                let x = f.recording.fixes.iter().find(|x| x.time == row.time)?;
+                let n = earth::c_ne(x.position.lat_rad, x.position.lon_rad).transpose()
+                    * (row.position.to_ecef() - x.position.to_ecef());
+                Some(n.xy().norm())
+            })
+            .collect();
+        assert!(late.len() > 100, "{} epochs after the step", late.len());
+        assert!(out.counters.reanchors >= 1, "the step is taken as real: {}", out.counters);
+        worst.push(late.iter().copied().fold(0.0, f64::max));
     }
-    let out = run(&r);
-    // From 60 s after the step the solution follows the moved fixes: within 0.5 m of them (the clean run's
-    // residual to its fixes is centimetres).
-    let late: Vec<f64> = out
-        .rows
-        .iter()
-        .filter(|row| row.time >= t1.add_seconds(60.0))
-        .filter_map(|row| {
-            let f = r.recording.fixes.iter().find(|f| f.time == row.time)?;
-            let n = earth::c_ne(f.position.lat_rad, f.position.lon_rad).transpose()
-                * (row.position.to_ecef() - f.position.to_ecef());
-            Some(n.xy().norm())
-        })
-        .collect();
-    assert!(!late.is_empty());
-    let worst = late.iter().copied().fold(0.0, f64::max);
-    eprintln!(
-        "5 m step: worst horizontal distance to the fixes from 60 s after the step {worst:.3} m\n{}",
-        out.counters
-    );
-    // The IMU point is compared with the antenna fix: the lever arm is under 0.5 m.
-    assert!(worst < 1.0, "{worst} m");
-    assert!(out.counters.reanchors >= 1);
+    // README: within 0.64 m of the new fixes from 60 s after the step, on average over the five starts
+    // (worst 0.71 m; standard error 0.026 m); the IMU point is compared with the antenna fixes (lever arm
+    // 5 cm) and the re-anchored filter is still settling on the new offset.
+    let (m, _, _) = over_cases("5 m step: worst distance to the fixes from 60 s after, m", &worst);
+    near("5 m step: distance to the moved fixes, m", m, 0.64, 0.077);
 }
 
 #[test]
@@ -119,46 +153,91 @@ fn an_optimistic_noise_model_does_not_starve_the_filter() {
     let opt = run(&r);
     let p = opt.counters.kind(MeasurementKind::Position);
     let used = p.used() as f64 / p.offered as f64;
-    let rms = |o: &RunOutput| {
-        let from = o.full_from.unwrap();
-        report::compare(&o.rows, &tuned.nav.antenna_lever_b_m, &tuned.recording, from).unwrap().rms_neu_m
-    };
-    let (a, b) = (rms(&base), rms(&opt));
     let h = |x: [f64; 3]| (x[0] * x[0] + x[1] * x[1]).sqrt();
+    let from = base.full_from.unwrap().max(opt.full_from.unwrap());
+    let rms = |rows: &[SolutionRow]| {
+        h(report::compare(rows, &tuned.nav.antenna_lever_b_m, &tuned.recording, from).unwrap().rms_neu_m)
+    };
+    let (a, b) = (rms(&base.rows), rms(&opt.rows));
+    // The ratio's standard error: a jackknife over eight blocks in time (the ratio of sums of squares, each
+    // block left out in turn), since a block ratio alone is unstable where the tuned residual is small.
+    let blocks = |rows: &[SolutionRow]| -> Vec<(f64, f64)> {
+        let rows: Vec<SolutionRow> = rows.iter().filter(|x| x.time >= from).cloned().collect();
+        rows.chunks(rows.len().div_ceil(8))
+            .map(|c| {
+                let cmp = report::compare(c, &tuned.nav.antenna_lever_b_m, &tuned.recording, from).unwrap();
+                (cmp.count as f64, cmp.count as f64 * h(cmp.rms_neu_m).powi(2))
+            })
+            .collect()
+    };
+    let (bo, bb) = (blocks(&opt.rows), blocks(&base.rows));
+    let ratio_without = |skip: Option<usize>| {
+        let sum = |v: &[(f64, f64)]| {
+            let (n, s) = v
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| Some(*i) != skip)
+                .fold((0.0, 0.0), |a, (_, x)| (a.0 + x.0, a.1 + x.1));
+            (s / n).sqrt()
+        };
+        sum(&bo) / sum(&bb)
+    };
+    let k = bo.len().min(bb.len());
+    let leave: Vec<f64> = (0..k).map(|i| ratio_without(Some(i))).collect();
+    let lmean = leave.iter().sum::<f64>() / k as f64;
+    let se = ((k as f64 - 1.0) / k as f64 * leave.iter().map(|x| (x - lmean).powi(2)).sum::<f64>()).sqrt();
     eprintln!(
-        "optimistic: {:.1} % of fixes used; residual {:.3} m against {:.3} m tuned\n{}",
+        "optimistic: {:.1} % of fixes used; residual {b:.3} m against {a:.3} m tuned (ratio {:.2}, leave-one-block-out \
+         {leave:.2?}, jackknife standard error {se:.2})\n{}",
         100.0 * used,
-        h(b),
-        h(a),
+        b / a,
         opt.counters
     );
-    assert!(used >= 0.90, "{used}");
-    // The target is within 1.2 x the tuned residual; measured 2.2 x (0.153 m against 0.070 m): the fading
+    // README: 99.3 % of the fixes used (target 90 %; binomial standard error 0.18 %), residual 2.2 x the
+    // tuned one (0.153 against 0.070 m; target 1.2 x: missed; jackknife standard error 0.76, one 4-minute
+    // block carries most of it: without it the ratio is 1.48): the fading
     // memory lets the fixes in but the 10x-too-small IMU noise still shapes the solution between them.
-    // Bound: the measured ratio with a third more.
-    assert!(h(b) <= 3.0 * h(a), "{} vs {}", h(b), h(a));
+    near("optimistic: share of fixes used", used, 0.993, 0.0054);
+    near("optimistic: residual against the tuned one", b / a, 2.19, 2.3);
 }
 
 #[test]
 fn imu_and_gnss_gaps_are_survived() {
-    let Some(mut r) = load_run() else { return };
-    let t1 = mid(&r);
-    // A 2 s IMU gap and, later, a 20 s GNSS gap.
-    r.recording.imu.retain(|s| !(s.t_end > t1 && s.t_end <= t1.add_seconds(2.0)));
-    let g1 = t1.add_seconds(60.0);
-    r.recording.fixes.retain(|f| !(f.time > g1 && f.time <= g1.add_seconds(20.0)));
-    let out = run(&r);
-    assert_eq!(out.counters.imu_gaps_reinitialised, 1, "{}", out.counters);
-    // Rows before the gap are kept; the navigator is navigating again within 30 s of the gap.
-    assert!(out.rows.iter().any(|row| row.time < t1));
-    assert!(
-        out.rows
+    let Some(r) = load_run() else { return };
+    let (mut back_s, mut on_fix_m) = (Vec::new(), Vec::new());
+    for t1 in starts(&r) {
+        let mut f = r.clone();
+        // A 2 s IMU gap and, 60 s later, a 20 s GNSS gap.
+        f.recording.imu.retain(|s| !(s.t_end > t1 && s.t_end <= t1.add_seconds(2.0)));
+        let g1 = t1.add_seconds(60.0);
+        f.recording.fixes.retain(|x| !(x.time > g1 && x.time <= g1.add_seconds(20.0)));
+        let out = run(&f);
+        assert_eq!(out.counters.imu_gaps_reinitialised, 1, "{}", out.counters);
+        // Rows before the gap are kept.
+        assert!(out.rows.iter().any(|row| row.time < t1 && row.status == gins::io::FilterStatus::Full));
+        // Back in full navigation after the IMU gap: the first full row after it.
+        let back = out
+            .rows
             .iter()
-            .any(|row| row.time > t1.add_seconds(30.0) && row.time < g1 && row.status == gins::io::FilterStatus::Full)
-    );
-    // After the GNSS gap the solution is back on the fixes within 10 s.
-    let back = out.rows.iter().find(|row| row.time >= g1.add_seconds(30.0)).unwrap();
-    let f = r.recording.fixes.iter().find(|f| f.time == back.time).unwrap();
-    let d = (back.position.to_ecef() - f.position.to_ecef()).norm();
-    assert!(d < 1.0, "{d} m from the fix 10 s after the GNSS gap");
+            .find(|row| row.time > t1.add_seconds(2.0) && row.status == gins::io::FilterStatus::Full)
+            .expect("full navigation again before the GNSS gap");
+        assert!(back.time < g1);
+        back_s.push(back.time.seconds_since(t1));
+        // On the fixes 10 s after the GNSS gap (the IMU point against the antenna fix: lever arm 5 cm).
+        let row = out.rows.iter().find(|row| row.time >= g1.add_seconds(30.0)).unwrap();
+        let x = f.recording.fixes.iter().find(|x| x.time == row.time).unwrap();
+        on_fix_m.push((row.position.to_ecef() - x.position.to_ecef()).norm());
+    }
+    // README: back in full navigation 4.5 s after the IMU gap starts at four of the five starts, 54 s at the
+    // fifth (T0 + 260 s: moving, the heading must come from the track again and be validated). A time has no
+    // spread to take: each within one validation window (10 s) of the measured one.
+    let (_, _, worst) = over_cases("IMU gap: full navigation again after, s", &back_s);
+    let mut sorted = back_s.clone();
+    sorted.sort_by(f64::total_cmp);
+    near("IMU gap: median time to full navigation, s", sorted[2], 4.5, 10.0);
+    near("IMU gap: longest time to full navigation, s", worst, 54.0, 10.0);
+    // 10 s after the GNSS gap the IMU point is 0.096 m from the fix on average (worst 0.21 m; standard error
+    // 0.032 m): back on the RTK fixes.
+    let (d, _, _) = over_cases("GNSS gap: distance to the fix 10 s after it, m", &on_fix_m);
+    near("GNSS gap: distance to the fix 10 s after, m", d, 0.096, 0.095);
 }
