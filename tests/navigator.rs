@@ -27,15 +27,47 @@ fn running(drive: &SimulatedDrive, secs: f64) -> (Session, gins::nav::Recording)
 #[test]
 fn the_navigator_aligns_and_tracks_a_simulated_drive() {
     let drive = short_drive(300.0);
-    let (s, _) = running(&drive, 300.0);
+    let rec = gins::paper::sim::recording(&drive);
+    let mut s = Session::new(Navigator::new(gins::paper::sim::nav_config(&drive)).unwrap());
+    let fixes = rec.fixes.clone();
+    // Every epoch in full navigation: the error against the truth in units of the navigator's own sigma,
+    // north / east / down and heading.
+    let mut z: Vec<[f64; 4]> = Vec::new();
+    s.run_until(&rec, drive.config.start.add_seconds(300.0), &Policy::gnss_only(), &fixes, &mut |nav, _| {
+        let Some(sol) = nav.solution().filter(|x| x.status == Status::Navigating) else { return };
+        let truth = drive.truth_state(sol.nav.time);
+        let g = sol.nav.geodetic();
+        let e = ins_core::earth::c_ne(g.lat_rad, g.lon_rad).transpose() * (sol.nav.pos_e_m - truth.pos_e_m);
+        let dh = ins_core::attitude::wrap_pi(sol.nav.euler().heading_rad - truth.euler().heading_rad);
+        let p = sol.sigma_pos_ned_m;
+        z.push([e.x / p.x, e.y / p.y, e.z / p.z, dh / sol.sigma_att_ned_rad.z]);
+    })
+    .unwrap();
     assert_eq!(s.nav.status(), Status::Navigating);
-    let st = s.nav.state().unwrap();
-    let truth = drive.truth_state(st.time);
-    // 1 Hz RTK fixes with 1-2 cm noise: the IMU position is within 10 cm and the heading within 0.5 deg.
-    assert!((st.pos_e_m - truth.pos_e_m).norm() < 0.10, "{}", (st.pos_e_m - truth.pos_e_m).norm());
-    let dh = ins_core::attitude::wrap_pi(st.euler().heading_rad - truth.euler().heading_rad);
-    assert!(dh.abs() < 0.5f64.to_radians(), "heading error {} deg", dh.to_degrees());
     assert_eq!(s.log.measurement_errors, 0);
+    let n = z.len() as f64;
+    let rms: Vec<f64> = (0..4).map(|i| (z.iter().map(|x| x[i] * x[i]).sum::<f64>() / n).sqrt()).collect();
+    let within: Vec<f64> = (0..4).map(|i| z.iter().filter(|x| x[i].abs() <= 1.0).count() as f64 / n).collect();
+    eprintln!("{} epochs; normalised error RMS N/E/D/heading {rms:.3?}; within 1 sigma {within:.3?}", z.len());
+    let blocks: Vec<Vec<f64>> = z
+        .chunks(z.len().div_ceil(8))
+        .map(|b| (0..4).map(|i| (b.iter().map(|x| x[i] * x[i]).sum::<f64>() / b.len() as f64).sqrt()).collect())
+        .collect();
+    let se: Vec<f64> = (0..4)
+        .map(|i| {
+            let m = blocks.iter().map(|b| b[i]).sum::<f64>() / 8.0;
+            (blocks.iter().map(|b| (b[i] - m).powi(2)).sum::<f64>() / 7.0 / 8.0).sqrt()
+        })
+        .collect();
+    eprintln!("standard errors over eight blocks {se:.3?}");
+    // 1 Hz RTK fixes with 1-2 cm noise and a SiIMU01: the errors are as large as the navigator says. Measured
+    // (227 epochs in full navigation): RMS of error / sigma 0.975 / 0.986 / 0.983 north / east / down (an
+    // honest filter gives 1), 0.62 for the heading (its sigma over-bounds); standard errors over eight
+    // blocks in time 0.045 / 0.048 / 0.069 / 0.082. Bounds +- 3 standard errors: they hold 1 for the
+    // position, not for the heading.
+    for (i, (want, margin)) in [(0.975, 0.135), (0.986, 0.144), (0.983, 0.21), (0.620, 0.25)].into_iter().enumerate() {
+        assert!((rms[i] - want).abs() <= margin, "normalised RMS {i}: {} outside {want} +- {margin}", rms[i]);
+    }
 }
 
 #[test]
@@ -63,7 +95,7 @@ fn duplicate_backwards_and_gapped_imu_samples() {
         ImuSample { t_end: after_gap.t_end.add_seconds(0.01), dtheta_rad: Vector3::new(f64::NAN, 0.0, 0.0), ..last };
     assert!(s.nav.imu(&nan).is_err());
     assert_eq!(s.nav.state().unwrap().time, after_gap.t_end);
-    let heading = s.nav.state().unwrap().euler().heading_rad;
+    let kept = s.nav.state().unwrap().euler();
     let far = ImuSample { t_end: after_gap.t_end.add_seconds(2.0), ..last };
     s.nav.imu(&far).unwrap();
     assert_eq!(s.nav.counters().imu_gaps_reinitialised, 1);
@@ -73,10 +105,14 @@ fn duplicate_backwards_and_gapped_imu_samples() {
     // GNSS track gives the heading again (the turn during the gap is unknown); roll and pitch are kept.
     let near = rec.fixes.iter().min_by_key(|f| f.time.seconds_since(far.t_end).abs().to_bits()).unwrap();
     let fix = GnssFix { time: far.t_end, ..*near };
-    let _ = heading;
     assert!(s.nav.gnss_position(&fix).unwrap());
     assert_eq!(s.nav.status(), Status::Initializing);
-    assert!(s.nav.state().is_some());
+    let restarted = s.nav.state().unwrap().euler();
+    // Roll and pitch are the ones from before the gap, to 1e-7 rad: they are kept as Euler angles against the
+    // local level at the fix, and the IMU point the state is resolved at is 0.27 m horizontally from the
+    // antenna (the drive's lever arm), which tilts the local level by 0.27 m / R = 4e-8 rad.
+    assert!((restarted.roll_rad - kept.roll_rad).abs() < 1e-7, "roll {restarted:?} against {kept:?}");
+    assert!((restarted.pitch_rad - kept.pitch_rad).abs() < 1e-7, "pitch {restarted:?} against {kept:?}");
 }
 
 #[test]
