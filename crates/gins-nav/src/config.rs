@@ -386,10 +386,13 @@ mod tests {
         NavConfig::new(ImuNoise::from_spec(&ins_core::ImuSpec::hg1700())).validate().unwrap();
     }
 
+    /// A way to spoil a configuration.
+    type Spoil = Box<dyn Fn(&mut NavConfig)>;
+
     #[test]
     fn each_bad_value_is_refused_naming_its_field() {
         let base = NavConfig::siimu01();
-        let cases: Vec<(&str, Box<dyn Fn(&mut NavConfig)>)> = vec![
+        let cases: Vec<(&str, Spoil)> = vec![
             ("position_sigma_floor_m", Box::new(|c| c.position_sigma_floor_m = 0.0)),
             ("position_sigma_scale", Box::new(|c| c.position_sigma_scale = f64::NAN)),
             ("wheel_sigma_mps", Box::new(|c| c.wheel_sigma_mps = -0.1)),
