@@ -191,6 +191,33 @@ struct Pooled {
     variant: String,
     pooled: SweepSummary,
     per_seed_rms_m: Vec<f64>,
+    /// Per seed, the share of outages within 1 sigma (mean of north and east).
+    per_seed_within: Vec<f64>,
+}
+
+impl Pooled {
+    /// Per seed, the reduction of the RMS horizontal drift against `base`'s (the same seeds).
+    fn per_seed_reduction(&self, base: &Pooled) -> Vec<f64> {
+        self.per_seed_rms_m.iter().zip(&base.per_seed_rms_m).map(|(x, b)| 1.0 - x / b).collect()
+    }
+
+    /// The pooled reduction against `base`.
+    fn reduction(&self, base: &Pooled) -> f64 {
+        1.0 - self.pooled.rms_horizontal_m / base.pooled.rms_horizontal_m
+    }
+}
+
+/// Sample standard deviation of per-seed figures.
+fn seed_sd(x: &[f64]) -> f64 {
+    let n = x.len() as f64;
+    let m = x.iter().sum::<f64>() / n;
+    (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+}
+
+/// Assert `value` within `want +- margin`.
+#[track_caller]
+fn near(what: &str, value: f64, want: f64, margin: f64) {
+    assert!((value - want).abs() <= margin, "{what}: {value:.4} is outside {want} +- {margin}");
 }
 
 fn report(results: &[SeedResult]) -> Vec<Pooled> {
@@ -210,9 +237,11 @@ fn report(results: &[SeedResult]) -> Vec<Pooled> {
                     variant: v.clone(),
                     pooled: SweepSummary::from_outages(&[], 0, ErrorKind::Drift),
                     per_seed_rms_m: Vec::new(),
+                    per_seed_within: Vec::new(),
                 });
             }
             out[i].per_seed_rms_m.push(s.rms_horizontal_m);
+            out[i].per_seed_within.push(horizontal_within(&s));
         }
         eprintln!("{line}");
     }
@@ -233,7 +262,8 @@ fn report(results: &[SeedResult]) -> Vec<Pooled> {
             .collect();
         eprintln!(
             "pooled {}: {} outages, RMS horizontal {:.3} m (N {:.3} E {:.3}), p95 {:.3} m, within 1 sigma N {:.2} E {:.2}; \
-             reduction vs 0 SV {:.1} % (per seed {})",
+             reduction vs 0 SV {:.1} % (per seed {}; sd over the seeds: reduction {:.1} points, RMS {:.3} m, \
+             within 1 sigma {:.3})",
             p.variant,
             p.pooled.count,
             p.pooled.rms_horizontal_m,
@@ -243,7 +273,10 @@ fn report(results: &[SeedResult]) -> Vec<Pooled> {
             p.pooled.within_sigma[0],
             p.pooled.within_sigma[1],
             100.0 * (1.0 - p.pooled.rms_horizontal_m / base),
-            red.join(", ")
+            red.join(", "),
+            100.0 * seed_sd(&p.per_seed_reduction(&out[0])),
+            seed_sd(&p.per_seed_rms_m),
+            seed_sd(&p.per_seed_within),
         );
     }
     out
@@ -283,44 +316,50 @@ fn by_hand_imu(cfg: &RunConfig, clean: &LoadedRun, seed: u64) -> Vec<gins::ins_c
     load::inject_imu(&c, clean.recording.imu.clone()).expect("injection").0
 }
 
+// The margins: the seed-to-seed spread (sample standard deviation over the ten seeds of the README run) of
+// each figure, divided by sqrt(3) for the 3-seed test and by sqrt(10) for the 10-seed one, times 3. The
+// ten seeds (per-seed standard deviations): 0 SV RMS 0.064 m; reductions 2 SV 1.9, 3 SV 3.6, WP 5.6,
+// 2 SV geometry 1.8, 3 SV geometry 1.9 points; geometry minus C/N0 1.5 (2 SV) and 3.4 (3 SV) points; the
+// 1-sigma shares 1.3-1.9 points.
+
 #[test]
 fn injected_siimu01_kingston_partial_coverage() {
     let variants = [Variant::Sv0, Variant::Sv2, Variant::Sv3];
     let Some(p) = run_seeds(&[1, 2, 3], &variants, true) else { return };
-    let rms: Vec<f64> = p.iter().map(|x| x.pooled.rms_horizontal_m).collect();
-    let red2 = 1.0 - rms[1] / rms[0];
-    let red3 = 1.0 - rms[2] / rms[0];
-    // Measured (seeds 1-3, 6148 common outages): 0 / 2 / 3 SV pooled RMS horizontal drift 1.290 / 1.005 /
-    // 0.745 m, reductions 22.1 % and 42.3 % (per seed 21-23 % and 40-45 %); within 1 sigma (N/E mean) 0.70 /
-    // 0.66 / 0.66. Ten seeds (the ignored test, see the README): 21.2 % and 39.1 %, per seed 17-25 % and
-    // 35-46 %. The paper claims 36 % and 60 % on its simulation; what carries over is the ordering and about
-    // two thirds of the size. Bounds: the 10-seed per-seed range widened by the spread of a 3-seed mean.
+    // Measured (seeds 1-3, 6148 common outages; README): 0 / 2 / 3 SV pooled RMS horizontal drift 1.290 /
+    // 1.005 / 0.745 m, reductions 22.1 % and 42.3 % (per seed 21-23 % and 40-45 %); the geometry-aware
+    // choice 21.3 % and 39.4 %. Bounds: +- 3 standard errors of a 3-seed mean (above). The paper claims
+    // 36 % and 60 % on its simulation; what carries over is the ordering and about two thirds of the size.
     assert!(p[0].pooled.count > 5000, "outages {}", p[0].pooled.count);
     assert_eq!(p.len(), 5, "0 / 2 / 3 SV and the two geometric choices");
-    // The injection shows: the recording's own IMU drifts 0.50 m (recordings.rs); a SiIMU01 about 2.5 times that.
-    assert!((0.9..1.8).contains(&rms[0]), "0 SV drift {} m", rms[0]);
-    assert!((0.15..0.32).contains(&red2), "2 SV reduction {red2}");
-    assert!((0.33..0.52).contains(&red3), "3 SV reduction {red3}");
-    // Geometry-aware choice (`select_satellites_geometry` with the 0 SV drift covariance as prior), measured
-    // on the same outages: 21.3 % and 39.4 % (per seed 20-24 %, 38-41 %), i.e. no better than C/N0 in total,
-    // but it spends the double differences on the axis C/N0 leaves: 2 SV north 0.755 m against 0.898 m, east
-    // 0.679 against 0.451. Bounds: its 2 SV north below the C/N0 one, totals within 5 points of C/N0's.
-    let geo2 = &p[3].pooled;
-    let geo3 = &p[4].pooled;
+    // The injection shows: the recording's own IMU drifts 0.57 m (recordings.rs); a SiIMU01 about twice that.
+    near("0 SV RMS horizontal drift, m", p[0].pooled.rms_horizontal_m, 1.290, 0.11);
+    near("2 SV reduction", p[1].reduction(&p[0]), 0.221, 0.033);
+    near("3 SV reduction", p[2].reduction(&p[0]), 0.423, 0.062);
+    near("2 SV geometry reduction", p[3].reduction(&p[0]), 0.213, 0.032);
+    near("3 SV geometry reduction", p[4].reduction(&p[0]), 0.394, 0.034);
+    // The geometry-aware choice spends the double differences on the axis C/N0 leaves: 2 SV north 0.755 m
+    // against 0.898 m, east 0.679 against 0.451 (README: it balances north and east).
+    let (geo2, cn2) = (&p[3].pooled, &p[1].pooled);
     assert!(
-        geo2.rms_neu_m[0] < 0.95 * p[1].pooled.rms_neu_m[0],
+        geo2.rms_neu_m[0] < 0.95 * cn2.rms_neu_m[0],
         "2 SV north: geometry {:?} vs C/N0 {:?}",
         geo2.rms_neu_m,
-        p[1].pooled.rms_neu_m
+        cn2.rms_neu_m
     );
-    for (g, c) in [(geo2, &p[1].pooled), (geo3, &p[2].pooled)] {
-        let (rg, rc) = (1.0 - g.rms_horizontal_m / rms[0], 1.0 - c.rms_horizontal_m / rms[0]);
-        assert!((rg - rc).abs() < 0.05, "geometry {rg} vs C/N0 {rc}");
-    }
-    // The navigator's drift sigma from the SiIMU01 preset is honest: 1-sigma shares near the Gaussian 68 %.
-    for x in &p {
-        let w = horizontal_within(&x.pooled);
-        assert!((0.5..0.85).contains(&w), "{}: within 1 sigma {w}", x.variant);
+    assert!(
+        geo2.rms_neu_m[1] > cn2.rms_neu_m[1],
+        "2 SV east: geometry {:?} vs C/N0 {:?}",
+        geo2.rms_neu_m,
+        cn2.rms_neu_m
+    );
+    // In total it is no better than C/N0 here: -0.8 and -2.9 points (2 and 3 SV).
+    near("2 SV geometry minus C/N0 reduction", p[3].reduction(&p[0]) - p[1].reduction(&p[0]), -0.008, 0.026);
+    near("3 SV geometry minus C/N0 reduction", p[4].reduction(&p[0]) - p[2].reduction(&p[0]), -0.029, 0.058);
+    // The navigator's drift sigma from the SiIMU01 preset is honest: 1-sigma shares (N/E mean) 0.695 / 0.66 /
+    // 0.655 / 0.69 / 0.67 for 0 / 2 / 3 SV / geometry 2 / 3 SV, near the Gaussian 0.683.
+    for (x, want) in p.iter().zip([0.695, 0.66, 0.655, 0.69, 0.67]) {
+        near(&format!("{}: within 1 sigma", x.variant), horizontal_within(&x.pooled), want, 0.032);
     }
 }
 
@@ -330,5 +369,23 @@ fn injected_siimu01_kingston_partial_coverage() {
 fn injected_siimu01_kingston_ten_seeds() {
     let variants = [Variant::Sv0, Variant::Sv2, Variant::Sv3, Variant::Wp];
     let seeds: Vec<u64> = (1..=10).collect();
-    let _ = run_seeds(&seeds, &variants, true);
+    let Some(p) = run_seeds(&seeds, &variants, true) else { return };
+    assert_eq!(p.len(), 6, "0 / 2 / 3 SV, WP and the two geometric choices");
+    // The README table (20 269 outages pooled): 0 SV 1.200 m; 2 SV -21.2 %, 3 SV -39.1 %, WP +0.2 %, the
+    // geometry-aware choice -21.9 % and -41.0 %. Bounds: +- 3 standard errors of a 10-seed mean (above).
+    near("0 SV RMS horizontal drift, m", p[0].pooled.rms_horizontal_m, 1.200, 0.061);
+    for (i, want, margin) in
+        [(1, 0.212, 0.018), (2, 0.391, 0.034), (3, -0.002, 0.054), (4, 0.219, 0.018), (5, 0.410, 0.019)]
+    {
+        near(&format!("{} reduction", p[i].variant), p[i].reduction(&p[0]), want, margin);
+        eprintln!("{}: per-seed sd of the reduction {:.4}", p[i].variant, seed_sd(&p[i].per_seed_reduction(&p[0])));
+    }
+    // Geometry minus C/N0: +0.7 and +1.9 points, within the seed-to-seed noise (3 standard errors 1.4 and
+    // 3.2 points): no significant gain.
+    near("2 SV geometry minus C/N0", p[4].reduction(&p[0]) - p[1].reduction(&p[0]), 0.007, 0.014);
+    near("3 SV geometry minus C/N0", p[5].reduction(&p[0]) - p[2].reduction(&p[0]), 0.019, 0.032);
+    // Within 1 sigma (N/E mean; README 66/72, 66/68, 68/64, 60/55, 70/67, 72/63 %).
+    for (x, want) in p.iter().zip([0.69, 0.67, 0.66, 0.575, 0.685, 0.675]) {
+        near(&format!("{}: within 1 sigma", x.variant), horizontal_within(&x.pooled), want, 0.018);
+    }
 }
