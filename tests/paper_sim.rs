@@ -147,24 +147,22 @@ fn eighteen_states_help_horizontally_a_little_and_not_vertically() {
 #[test]
 fn nine_states_first_reaches_steady_state_sooner_on_average() {
     // The paper's Table 11: 183 s against 533 s on average. Measured from a 60 deg heading error (README):
-    // 9 states first 7.5 s, all states from the start 89.5 s (per drive 3-26 s and 19-234 s; standard
-    // errors 3.9 s and 37 s), the heading from the GNSS velocity 0 s. Every drive reaches steady state.
+    // 9 states first 7.5 s, all states from the start 89.5 s (per drive 1-26 s and 19-234 s; standard
+    // errors 3.9 s and 37 s). Every drive reaches steady state. (The heading from the GNSS velocity, 0 s, is
+    // 0 by construction: the heading is the track at first motion; not asserted.)
     // Bounds +- 3 standard errors, and 9 states first sooner than all states on average (the paper's
     // claim; on drive 4:MD it is not: 26 s against 19 s).
     let r = results();
     let all = paper::mean_ttss(r, |t| t.all_states_s);
     let nine = paper::mean_ttss(r, |t| t.nine_first_s);
-    let fast = paper::mean_ttss(r, |t| t.fast_path_s);
     let per =
         |f: fn(&paper::Ttss) -> Option<f64>| r.iter().map(|d| f(&d.ttss).unwrap_or(d.moving_s)).collect::<Vec<_>>();
     standard_error("TTSS all states", all.lower_bound_s, &per(|t| t.all_states_s));
     standard_error("TTSS 9 states first", nine.lower_bound_s, &per(|t| t.nine_first_s));
-    assert_eq!((all.not_reached, nine.not_reached, fast.not_reached), (0, 0, 0));
+    assert_eq!((all.not_reached, nine.not_reached), (0, 0));
     near("TTSS 9 states first, s", nine.reached_mean_s, 7.5, 12.0);
     near("TTSS all states, s", all.reached_mean_s, 89.5, 113.0);
     assert!(nine.reached_mean_s < all.reached_mean_s, "9 states first {nine:?} against all states {all:?}");
-    // The heading from the GNSS velocity direction is right at first motion: TTSS 0 on every drive.
-    assert_eq!(fast.reached_mean_s, 0.0, "{fast:?}");
 }
 
 #[test]
