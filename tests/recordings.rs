@@ -231,7 +231,7 @@ fn drive_0708_outage_sweep_0sv_and_nhc() {
     // 4.8 / 5.8 points. The error changes a lot along the drive (blocks 2.2-5.7 m): the margins are wide.
     assert_eq!((s0.count, sn.count), (416, 416), "outages");
     near("drive_0708 0 SV RMS horizontal, m", s0.rms_horizontal_m, 3.95, 1.34);
-    for (i, (want, margin)) in [(2.38, 0.85), (3.14, 1.43), (0.56, 0.23)].into_iter().enumerate() {
+    for (i, (want, margin)) in [(2.384, 0.85), (3.145, 1.43), (0.558, 0.23)].into_iter().enumerate() {
         near(&format!("drive_0708 0 SV RMS {}, m", ["N", "E", "U"][i]), s0.rms_neu_m[i], want, margin);
     }
     near("drive_0708 0 SV within 1 sigma N", s0.within_sigma[0], 0.498, 0.144);
