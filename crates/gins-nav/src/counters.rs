@@ -40,8 +40,65 @@ impl MeasurementKind {
     }
 }
 
+/// With the `serde` feature a kind is written as a string (so that [`NavCounters::kinds`] is a JSON object):
+/// `position`, `fix_displacement`, `velocity`, `double_difference`, `wheel`, `nhc`, `zupt`, and a user
+/// model as `user:LABEL`. A user kind cannot be read back (its label is a `&'static str` of the program that
+/// made it, not data): reading one is an error that names it.
+#[cfg(feature = "serde")]
+impl MeasurementKind {
+    const NAMES: [(&'static str, MeasurementKind); 7] = [
+        ("position", MeasurementKind::Position),
+        ("fix_displacement", MeasurementKind::FixDisplacement),
+        ("velocity", MeasurementKind::Velocity),
+        ("double_difference", MeasurementKind::DoubleDifference),
+        ("wheel", MeasurementKind::Wheel),
+        ("nhc", MeasurementKind::Nhc),
+        ("zupt", MeasurementKind::Zupt),
+    ];
+}
+
+#[cfg(feature = "serde")]
+impl serde::Serialize for MeasurementKind {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            MeasurementKind::User(label) => s.collect_str(&format_args!("user:{label}")),
+            k => {
+                let name = Self::NAMES.iter().find(|(_, v)| v == k).map_or("unknown", |(n, _)| n);
+                s.serialize_str(name)
+            }
+        }
+    }
+}
+
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for MeasurementKind {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Name;
+        impl serde::de::Visitor<'_> for Name {
+            type Value = MeasurementKind;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a measurement kind such as \"position\" or \"double_difference\"")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<MeasurementKind, E> {
+                if let Some((_, k)) = MeasurementKind::NAMES.iter().find(|(n, _)| *n == v) {
+                    return Ok(*k);
+                }
+                if v.starts_with("user:") {
+                    return Err(E::custom(format_args!(
+                        "measurement kind `{v}`: a user model's kind cannot be read back (its label is not data)"
+                    )));
+                }
+                let names: Vec<&str> = MeasurementKind::NAMES.iter().map(|(n, _)| *n).collect();
+                Err(E::custom(format_args!("unknown measurement kind `{v}` (one of {})", names.join(", "))))
+            }
+        }
+        d.deserialize_str(Name)
+    }
+}
+
 /// The fate of the measurements of one kind.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct KindCounters {
     /// Measurements offered.
     pub offered: u64,
@@ -69,6 +126,7 @@ impl KindCounters {
 
 /// Counters of what the navigator did with its input.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct NavCounters {
     /// IMU samples mechanized.
     pub imu_samples: u64,

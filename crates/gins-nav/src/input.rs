@@ -6,6 +6,7 @@ use nalgebra::Vector3;
 
 /// A GNSS position fix (with its velocity where the format has one).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct GnssFix {
     /// Time of the fix.
     pub time: GpsTime,
@@ -25,6 +26,7 @@ pub struct GnssFix {
 
 /// A GNSS antenna velocity from a source separate from the position fixes (Kingston BESTGPSVEL).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct VelocityFix {
     /// Time of the velocity.
     pub time: GpsTime,
@@ -34,6 +36,7 @@ pub struct VelocityFix {
 
 /// A reference (truth) epoch: position, velocity and attitude (Kingston INSPVA, KF-GINS `.nav`).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ReferencePoint {
     /// Epoch.
     pub time: GpsTime,
@@ -47,6 +50,7 @@ pub struct ReferencePoint {
 
 /// A wheel (odometer) along-track speed reading.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct OdometerSpeed {
     /// Epoch.
     pub time: GpsTime,

@@ -79,6 +79,13 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
+//! ## Features
+//! - `serde` (off by default): `Serialize` / `Deserialize` for [`Solution`] (with ins-core's `NavState`),
+//!   [`Status`], [`AuxSummary`], the input types ([`GnssFix`], [`VelocityFix`], [`ReferencePoint`],
+//!   [`OdometerSpeed`]), [`EpochReport`] and [`Outcome`], [`Policy`], [`RunLog`] and the counters
+//!   ([`NavCounters`], [`KindCounters`], [`MeasurementKind`] as a string). Field names are the Rust ones
+//!   (snake case, units in the names); enums are snake-case strings.
+//!
 //! ## A recorded run
 //! [`Session`] does the same over a [`Recording`] (IMU samples, fixes, velocities, carrier epochs, wheel
 //! speeds), with a [`Policy`] saying which measurements to use, and can be cloned as a checkpoint (the

@@ -224,6 +224,8 @@ impl Observation {
 
 /// What became of one observation.
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Outcome {
     /// Applied with this weight (1 full, below 1 down-weighted) and normalised innovation squared.
     Applied {
@@ -254,6 +256,7 @@ impl Outcome {
 
 /// What one epoch's observations did, in the order they were applied.
 #[derive(Clone, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct EpochReport {
     /// Each observation's kind and outcome.
     pub outcomes: Vec<(MeasurementKind, Outcome)>,
@@ -273,6 +276,8 @@ impl EpochReport {
 
 /// Where the navigator is in its alignment.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Status {
     /// No position yet, or no heading yet (after a long IMU gap too, until the next fix).
     Initializing,
@@ -301,6 +306,7 @@ fn median(v: &VecDeque<f64>) -> f64 {
 
 /// One epoch of the navigator's output.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Solution {
     /// The INS state (IMU point).
     pub nav: NavState,
@@ -324,6 +330,7 @@ pub struct Solution {
 
 /// The scalar and vector parameter estimates of [`AuxParams`], copyable for solution rows.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct AuxSummary {
     /// Antenna lever arm estimate, body, m.
     pub lever_arm_b_m: Vector3<f64>,

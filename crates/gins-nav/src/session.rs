@@ -13,6 +13,8 @@ use crate::nav::{NavError, Navigator, Observation, Outcome};
 
 /// Which physical point a reference trajectory describes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum ReferencePointKind {
     /// The GNSS antenna (an RTK solution used as the reference).
     Antenna,
@@ -96,6 +98,7 @@ pub fn nearest<T>(v: &[T], t: GpsTime, key: impl Fn(&T) -> GpsTime, tol_s: f64) 
 
 /// Which measurements a stretch of a run uses.
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Policy {
     /// GNSS position fixes.
     pub positions: bool,
@@ -119,6 +122,7 @@ impl Policy {
 
 /// Problems met while running that did not stop the run (each counted and the first few kept).
 #[derive(Clone, Debug, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RunLog {
     /// Measurement errors (bad values, models that refused) with their text.
     pub measurement_errors: u64,

@@ -78,6 +78,7 @@ pub enum GroupDelay {
 /// One GPS LNAV broadcast ephemeris (subframes 1-3): clock polynomial, Keplerian elements and their
 /// harmonic corrections. Angles in radians (RINEX stores them so), semicircles converted by the producer.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct GpsEphemeris {
     /// The satellite's PRN (1-32 in use; up to 63 accepted).
     pub prn: u8,
@@ -137,6 +138,7 @@ pub struct GpsEphemeris {
 
 /// A satellite's state from the broadcast ephemeris at one GPS time.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SatState {
     /// The GPS time of the state (the transmit time when it comes from [`EphemerisSet::transmit_state`]).
     pub time: GpsTime,

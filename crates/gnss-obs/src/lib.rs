@@ -50,6 +50,11 @@
 //!
 //! `cargo run -p gnss-obs --example position_update`: a 15-state GNSS position update with a lever arm.
 //!
+//! ## Features
+//! - `serde` (off by default): `Serialize` / `Deserialize` for [`SvId`] (its RINEX name, `"G05"`),
+//!   [`GnssSystem`] (`"gps"`, `"galileo"`, ...), [`SatObs`], [`ObsEpoch`], [`PhaseSign`], [`SatState`] and
+//!   [`GpsEphemeris`], with ins-core's `serde` for the times.
+//!
 //! ## Example
 //! A GNSS fix 1 m north of where the INS thinks its antenna is:
 //! ```

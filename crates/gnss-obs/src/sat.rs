@@ -18,6 +18,8 @@ use crate::error::Error;
 
 /// A satellite navigation system, with its RINEX letter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum GnssSystem {
     /// GPS (`G`).
     Gps,
@@ -144,6 +146,32 @@ impl SvId {
 impl fmt::Display for SvId {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}{:02}", self.system.letter(), self.prn)
+    }
+}
+
+/// With the `serde` feature a satellite is written as its RINEX name, `"G05"`, and read through
+/// [`SvId::from_str`] (so `"G 5"` and `"G5"` are read too, and `"G00"` is refused).
+#[cfg(feature = "serde")]
+impl serde::Serialize for SvId {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for SvId {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<SvId, D::Error> {
+        struct Name;
+        impl serde::de::Visitor<'_> for Name {
+            type Value = SvId;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a RINEX satellite name such as \"G05\"")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<SvId, E> {
+                v.parse().map_err(E::custom)
+            }
+        }
+        d.deserialize_str(Name)
     }
 }
 

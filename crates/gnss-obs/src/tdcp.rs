@@ -95,6 +95,8 @@ pub use crate::sat::{
 
 /// Sign convention of a receiver's carrier-phase output.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum PhaseSign {
     /// The phase grows with the range (RINEX `L` observables).
     SameAsRange,
@@ -113,6 +115,7 @@ impl PhaseSign {
 
 /// One satellite's observation at one epoch.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SatObs {
     /// The satellite.
     pub sv: SvId,
@@ -137,6 +140,7 @@ pub struct SatObs {
 
 /// The observations of one epoch.
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ObsEpoch {
     /// Receive time (GPS time).
     pub time: GpsTime,

@@ -7,6 +7,7 @@ use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 /// The ZYX convention: `C_b^n = Rz(heading) * Ry(pitch) * Rx(roll)`; heading is clockwise from north seen
 /// from above, pitch is nose up, roll is right wing down.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Euler {
     /// Roll, rad.
     pub roll_rad: f64,

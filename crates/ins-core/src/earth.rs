@@ -37,6 +37,7 @@ pub const fn omega_ie_e() -> Vector3<f64> {
 
 /// A geodetic position on WGS84: latitude and longitude in radians, ellipsoidal height in metres.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Geodetic {
     /// Geodetic latitude, rad, north positive.
     pub lat_rad: f64,

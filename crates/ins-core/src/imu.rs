@@ -19,7 +19,12 @@ pub const MAX_SPECIFIC_FORCE_MPS2: f64 = 2000.0;
 
 /// One IMU output: the integrals of angular rate and specific force over an interval, in the body frame
 /// (FRD, after any sensor-to-body rotation), with the interval's end time.
+///
+/// With the `serde` feature the fields are written by name; reading checks the sample as
+/// [`ImuSample::new`] does.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "ImuSampleFields"))]
 pub struct ImuSample {
     /// End of the interval (GPS time).
     pub t_end: GpsTime,
@@ -29,6 +34,25 @@ pub struct ImuSample {
     pub dtheta_rad: Vector3<f64>,
     /// Delta-v: integral of the specific force, m/s.
     pub dv_mps: Vector3<f64>,
+}
+
+/// The fields of an [`ImuSample`] as read, before [`ImuSample::validate`].
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ImuSampleFields {
+    t_end: GpsTime,
+    dt_s: f64,
+    dtheta_rad: Vector3<f64>,
+    dv_mps: Vector3<f64>,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<ImuSampleFields> for ImuSample {
+    type Error = Error;
+    fn try_from(f: ImuSampleFields) -> Result<Self, Error> {
+        ImuSample::new(f.t_end, f.dt_s, f.dtheta_rad, f.dv_mps)
+    }
 }
 
 impl ImuSample {

@@ -40,6 +40,13 @@
 //! ## Features
 //! - `std` (default): use the standard library.
 //! - `libm`: `no_std` maths through `libm` (build with `--no-default-features --features libm`).
+//! - `serde` (off by default): `Serialize` / `Deserialize` for [`GpsTime`] (GPS week and nanoseconds of
+//!   week, exact), [`Euler`], [`Geodetic`], [`NavState`] and [`ImuSample`] (read back through the same
+//!   checks as their constructors). Works without `std`.
+//! - `hifitime` (off by default): [`GpsTime::to_epoch`] / [`GpsTime::from_epoch`] and `From` / `TryFrom`
+//!   with [`hifitime::Epoch`](https://docs.rs/hifitime) in the GPST time scale, exact to the nanosecond
+//!   both ways (hifitime is the Rust ecosystem's time library: UTC with leap seconds, TAI, TT, TDB, GNSS
+//!   scales; gins keeps its own integer GPS time so that the mechanization needs no dependency).
 //!
 //! More: `cargo run -p ins-core --example mechanize_rates` mechanizes a minute of a turning car from rate
 //! samples (converted to increments at the edge) and compares it with the exact trajectory.
@@ -68,6 +75,8 @@
 #![deny(missing_docs)]
 
 mod error;
+#[cfg(feature = "hifitime")]
+mod hifitime_bridge;
 mod imu;
 mod math;
 mod mech;

@@ -16,7 +16,13 @@ pub fn continuity_tolerance_s(dt_s: f64) -> f64 {
 }
 
 /// The navigation solution at one instant, in ECEF.
+///
+/// With the `serde` feature the fields are written by name; vectors as `[x, y, z]` and the attitude as
+/// nalgebra writes a quaternion, `[i, j, k, w]` (vector part first, scalar last). Reading checks the state
+/// as [`NavState::validate`] does (finite, physically possible, unit quaternion to 1e-6).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "NavStateFields"))]
 pub struct NavState {
     /// Time of validity.
     pub time: GpsTime,
@@ -26,6 +32,27 @@ pub struct NavState {
     pub vel_e_mps: Vector3<f64>,
     /// Attitude: the rotation taking body (FRD) components to ECEF components, `C_b^e`.
     pub att_be: UnitQuaternion<f64>,
+}
+
+/// The fields of a [`NavState`] as read, before [`NavState::validate`].
+#[cfg(feature = "serde")]
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NavStateFields {
+    time: GpsTime,
+    pos_e_m: Vector3<f64>,
+    vel_e_mps: Vector3<f64>,
+    att_be: UnitQuaternion<f64>,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<NavStateFields> for NavState {
+    type Error = Error;
+    fn try_from(f: NavStateFields) -> Result<Self, Error> {
+        let s = NavState { time: f.time, pos_e_m: f.pos_e_m, vel_e_mps: f.vel_e_mps, att_be: f.att_be };
+        s.validate()?;
+        Ok(s)
+    }
 }
 
 impl NavState {

@@ -16,7 +16,15 @@ pub const NS_PER_WEEK: i64 = 604_800 * 1_000_000_000;
 /// has only about 0.2 µs resolution today). Differences of two times come back as `f64` seconds through
 /// [`GpsTime::seconds_since`], for any two times without overflow, better than 1 ns for intervals under
 /// 97 days.
+///
+/// With the `serde` feature a time is written as its GPS week and the integer nanoseconds of that week,
+/// `{"week": 2374, "sow_ns": 243261854000001}`: exact, and both numbers stay below 2^53, so a JSON reader
+/// that parses numbers as `f64` (JavaScript, say) keeps every nanosecond, which a single nanosecond count
+/// since 1980 (about 1.4e18) would not. Reading refuses `sow_ns` outside `[0, 604800 s)` and weeks whose
+/// nanoseconds leave the `i64` range.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "WeekNanos", into = "WeekNanos"))]
 pub struct GpsTime {
     ns: i64,
 }
@@ -102,6 +110,37 @@ impl GpsTime {
     /// The whole GPS second at or before this time.
     pub fn floor_second(self) -> Self {
         Self { ns: self.ns.div_euclid(1_000_000_000) * 1_000_000_000 }
+    }
+}
+
+/// The serialized form of a [`GpsTime`]: week and nanoseconds of the week.
+#[cfg(feature = "serde")]
+#[derive(Clone, Copy, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WeekNanos {
+    week: i64,
+    sow_ns: i64,
+}
+
+#[cfg(feature = "serde")]
+impl From<GpsTime> for WeekNanos {
+    fn from(t: GpsTime) -> Self {
+        WeekNanos { week: t.week(), sow_ns: t.ns.rem_euclid(NS_PER_WEEK) }
+    }
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<WeekNanos> for GpsTime {
+    type Error = Error;
+    fn try_from(w: WeekNanos) -> Result<Self, Error> {
+        if !(0..NS_PER_WEEK).contains(&w.sow_ns) {
+            return Err(Error::OutOfRange { quantity: "GPS time: nanoseconds of week", value: w.sow_ns as f64 });
+        }
+        w.week
+            .checked_mul(NS_PER_WEEK)
+            .and_then(|n| n.checked_add(w.sow_ns))
+            .map(GpsTime::from_nanos)
+            .ok_or(Error::OutOfRange { quantity: "GPS time: week", value: w.week as f64 })
     }
 }
 
