@@ -26,7 +26,7 @@ use gnss_obs::SvId;
 use gnss_obs::tdcp::{self, ObsEpoch};
 use ins_core::{GpsTime, earth};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::stats::{ErrorKind, OutageResult, SweepSummary};
 use gins_io::GnssFix;
@@ -245,7 +245,7 @@ pub enum SweepError {
 }
 
 /// Why one outage was not counted, per cause.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SkipCounts {
     /// The navigator was not at the outage start, or not yet in its full state set.
     pub not_navigating: usize,
