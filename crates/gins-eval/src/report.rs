@@ -131,20 +131,74 @@ fn gnss_velocity_at(rec: &Recording, t: GpsTime) -> Option<Vector3<f64>> {
         .or_else(|| nearest(&rec.velocities, t, |v| v.time, 1e-6).map(|v| v.vel_ned_mps))
 }
 
-/// Run the navigator over the whole recording with a policy.
+/// Which epochs a run writes a solution row for.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum OutputRate {
+    /// Each GNSS fix epoch, after its measurements (the default).
+    #[default]
+    FixEpochs,
+    /// Every IMU sample end (and each fix epoch, where the row is the one after the update).
+    Imu,
+    /// The IMU-rate solution on a grid of GPS time, `step_s` apart: the first IMU-rate row at or after each
+    /// node ([`gins_io::Grid`]), a fix epoch on a node being that epoch's updated row.
+    Every {
+        /// Grid step, s (1 ns to a week).
+        step_s: f64,
+    },
+}
+
+/// Run the navigator over the whole recording with a policy, a row per fix epoch.
 pub fn run_full(rec: &Recording, nav: Navigator, policy: &Policy) -> Result<RunOutput, NavError> {
+    run_full_at(rec, nav, policy, OutputRate::FixEpochs)
+}
+
+/// Run the navigator over the whole recording with a policy, with rows at `rate`. Between fix epochs a row is
+/// the mechanization of the last corrected state, with the filter's covariance as last propagated. Rows are
+/// kept as they come (an IMU-rate run holds only the rows of its grid). Error `NavError::Config` for a
+/// grid step outside 1 ns to a week.
+pub fn run_full_at(rec: &Recording, nav: Navigator, policy: &Policy, rate: OutputRate) -> Result<RunOutput, NavError> {
+    let mut grid = match rate {
+        OutputRate::FixEpochs | OutputRate::Imu => None,
+        OutputRate::Every { step_s } => {
+            let bad =
+                NavError::Config { field: "output grid step [s]", value: step_s, reason: "not in [1 ns, 1 week]" };
+            Some(gins_io::Grid::new(step_s).map_err(|_| bad)?)
+        }
+    };
     let mut s = Session::new(nav);
-    let mut rows = Vec::new();
+    let mut rows: Vec<SolutionRow> = Vec::new();
     let mut headings = Vec::new();
     let mut full_from = None;
     let end = rec.imu.last().map(|x| x.t_end).unwrap_or_default();
     let fixes = rec.fixes.clone();
-    s.run_until(rec, end, policy, &fixes, &mut |nav, t| {
+    // Both callbacks add rows; they take turns, so the rows sit in a cell rather than in two closures.
+    let rows_cell = std::cell::RefCell::new(&mut rows);
+    let grid_cell = std::cell::RefCell::new(&mut grid);
+    let mut on_imu = |nav: &Navigator| {
+        if rate == OutputRate::FixEpochs {
+            return;
+        }
+        let (Some(sol), Some(t)) = (nav.solution(), nav.imu_time()) else { return };
+        if grid_cell.borrow_mut().as_mut().is_none_or(|g| g.keep(t)) {
+            rows_cell.borrow_mut().push(to_row(t, &sol, sol.status == Status::Navigating));
+        }
+    };
+    let mut on_epoch = |nav: &Navigator, t: GpsTime| {
         let Some(sol) = nav.solution() else { return };
         if sol.status == Status::Navigating && full_from.is_none() {
             full_from = Some(t);
         }
-        rows.push(to_row(t, &sol, sol.status == Status::Navigating));
+        let row = to_row(t, &sol, sol.status == Status::Navigating);
+        let mut rows = rows_cell.borrow_mut();
+        match rows.last_mut() {
+            // The IMU-rate row of this epoch, before the update: the updated one replaces it.
+            Some(last) if last.time == t => *last = row,
+            _ => {
+                if grid_cell.borrow_mut().as_mut().is_none_or(|g| g.keep(t)) {
+                    rows.push(row);
+                }
+            }
+        }
         if let Some(v) = gnss_velocity_at(rec, t) {
             // The IMU point's velocity: the antenna's less the lever-arm rotation term C_b^n (w x l).
             let g = sol.nav.geodetic();
@@ -158,7 +212,8 @@ pub fn run_full(rec: &Recording, nav: Navigator, policy: &Policy) -> Result<RunO
                 speed_mps: v.xy().norm(),
             });
         }
-    })?;
+    };
+    s.run_until_with_imu(rec, end, policy, &fixes, &mut on_epoch, &mut on_imu)?;
     Ok(RunOutput {
         rows,
         headings,
@@ -242,4 +297,100 @@ pub fn heading_track_std_rad(out: &RunOutput, from: GpsTime, min_speed_mps: f64)
         .map(|h| wrap_pi(h.ins_heading_rad - h.track_rad))
         .collect();
     (!d.is_empty()).then(|| crate::stats::mean_std(&d).1)
+}
+
+#[cfg(test)]
+mod output_rate_tests {
+    use super::*;
+    use gins_nav::{GnssFix, NavConfig};
+    use ins_core::truth::{Trajectory, TurnTrajectory, exact_increments};
+    use ins_core::{Geodetic, ImuSample};
+
+    /// 100 s of a car speeding up on a gentle turn: exact 100 Hz increments, 1 Hz fixes with velocity.
+    fn drive() -> (Recording, TurnTrajectory, GpsTime) {
+        let truth = TurnTrajectory {
+            origin: Geodetic::from_degrees(44.23, -76.49, 90.0),
+            speed0_mps: 2.0,
+            accel_mps2: 0.2,
+            heading0_rad: 0.3,
+            turn_rate_radps: 0.01,
+        };
+        let t0 = GpsTime::from_week_sow(2200, 100_000.0).unwrap();
+        let imu = (0..10_000i64)
+            .map(|k| {
+                let (dth, dv) = exact_increments(&truth, k as f64 * 0.01, 0.01, 2);
+                ImuSample::new(t0.add_nanos((k + 1) * 10_000_000), 0.01, dth, dv).unwrap()
+            })
+            .collect();
+        let fixes = (1..100i64)
+            .map(|k| {
+                let p = truth.at(k as f64);
+                let g = earth::ecef_to_geodetic(&p.pos_e_m);
+                GnssFix {
+                    time: t0.add_nanos(k * 1_000_000_000),
+                    position: g,
+                    sigma_ned_m: Vector3::repeat(0.02),
+                    vel_ned_mps: Some(earth::q_ne(g.lat_rad, g.lon_rad).inverse() * p.vel_e_mps),
+                    sigma_vel_ned_mps: Some(Vector3::repeat(0.05)),
+                    quality: None,
+                    num_sats: None,
+                }
+            })
+            .collect();
+        (Recording { name: "drive".into(), imu, fixes, ..Default::default() }, truth, t0)
+    }
+
+    /// A row as the solution CSV writes it (NaN biases compare equal there, unlike in `PartialEq`).
+    fn text(r: &SolutionRow) -> String {
+        let mut s = String::new();
+        gins_io::solution::format_row(&mut s, r);
+        s
+    }
+
+    fn run(rec: &Recording, rate: OutputRate) -> Vec<SolutionRow> {
+        let nav = Navigator::new(NavConfig::siimu01()).unwrap();
+        run_full_at(rec, nav, &Policy::gnss_only(), rate).unwrap().rows
+    }
+
+    #[test]
+    fn imu_rate_rows_between_fixes_follow_the_truth() {
+        let (rec, truth, t0) = drive();
+        let at_fixes = run(&rec, OutputRate::FixEpochs);
+        let at_imu = run(&rec, OutputRate::Imu);
+        assert!(at_imu.windows(2).all(|w| w[0].time < w[1].time), "IMU-rate rows must strictly increase");
+        // One row per IMU sample end from initialisation (the first fix) on: 99 s at 100 Hz.
+        assert!((9_890..=9_901).contains(&at_imu.len()), "{} IMU-rate rows", at_imu.len());
+        // At each fix epoch the IMU-rate output holds the same updated row as the fix-epoch output.
+        for r in &at_fixes {
+            let m = at_imu.iter().find(|x| x.time == r.time).expect("fix epoch in the IMU-rate rows");
+            assert_eq!(text(m), text(r));
+        }
+        // Between fixes the rows are the mechanization of exact increments from the corrected state: once
+        // navigating, within 5 cm of the truth (the fixes' 2 cm sigma, with the heading and velocity errors
+        // of the filter grown over at most one second).
+        let mut worst: f64 = 0.0;
+        for r in at_imu.iter().filter(|r| r.status == FilterStatus::Full) {
+            let p = truth.at(r.time.seconds_since(t0)).pos_e_m;
+            worst = worst.max((earth::geodetic_to_ecef(&r.position) - p).norm());
+        }
+        assert!(at_imu.iter().any(|r| r.status == FilterStatus::Full));
+        assert!(worst < 0.05, "worst position error between fixes {worst} m");
+    }
+
+    #[test]
+    fn a_grid_keeps_the_first_row_at_or_after_each_node() {
+        let (rec, _, _) = drive();
+        let rows = run(&rec, OutputRate::Every { step_s: 0.25 });
+        let at_imu = run(&rec, OutputRate::Imu);
+        assert!((390..=397).contains(&rows.len()), "{} rows at 4 Hz", rows.len());
+        for r in &rows {
+            // The IMU samples end on the 10 ms grid, so a kept row is on its node (the nodes are multiples of
+            // 10 ms too), and it is the IMU-rate row of that time.
+            assert_eq!(r.time.as_nanos() % 250_000_000, 0, "{}", r.time);
+            assert_eq!(at_imu.iter().find(|x| x.time == r.time).map(text), Some(text(r)));
+        }
+        let nav = Navigator::new(NavConfig::siimu01()).unwrap();
+        let bad = run_full_at(&rec, nav, &Policy::gnss_only(), OutputRate::Every { step_s: 0.0 });
+        assert!(matches!(bad, Err(NavError::Config { .. })));
+    }
 }

@@ -231,12 +231,18 @@ mod serde_tests {
         assert!(text.contains(r#""drift_sigma_neu_m":[null,null,null]"#), "{text}");
         let back: OutageResult = serde_json::from_str(&text).unwrap();
         assert!(same(&back.drift_neu_m, &o.drift_neu_m) && back.end_error_neu_m == o.end_error_neu_m);
-        for s in [SweepSummary::from_outages(&[], 4, ErrorKind::EndError), SweepSummary::from_outages(&[o], 0, ErrorKind::EndError)] {
+        for s in [
+            SweepSummary::from_outages(&[], 4, ErrorKind::EndError),
+            SweepSummary::from_outages(&[o], 0, ErrorKind::EndError),
+        ] {
             let text = serde_json::to_string(&s).unwrap();
             let b: SweepSummary = serde_json::from_str(&text).unwrap();
             assert_eq!((b.count, b.skipped), (s.count, s.skipped));
             assert!(same(&b.rms_neu_m, &s.rms_neu_m) && same(&b.within_sigma, &s.within_sigma), "{text}");
-            assert!(same(&[b.rms_horizontal_m, b.p95_horizontal_m, b.max_horizontal_m], &[s.rms_horizontal_m, s.p95_horizontal_m, s.max_horizontal_m]));
+            assert!(same(
+                &[b.rms_horizontal_m, b.p95_horizontal_m, b.max_horizontal_m],
+                &[s.rms_horizontal_m, s.p95_horizontal_m, s.max_horizontal_m]
+            ));
         }
         let empty = serde_json::to_value(SweepSummary::from_outages(&[], 4, ErrorKind::EndError)).unwrap();
         assert_eq!(empty["rms_horizontal_m"], serde_json::Value::Null);

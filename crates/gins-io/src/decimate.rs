@@ -46,21 +46,54 @@ pub fn decimate(rows: &[SolutionRow], every_s: f64) -> Result<Vec<SolutionRow>, 
 
 /// [`decimate`] for any records with a time: references to the first record of each `every_s` interval.
 pub fn decimate_by<T>(items: &[T], every_s: f64, time: impl Fn(&T) -> GpsTime) -> Result<Vec<&T>, Error> {
-    if !(1e-9..=MAX_STEP_S).contains(&every_s) {
-        return Err(Error::Format {
-            file: PathBuf::from("<decimate>"),
-            reason: format!("grid step every_s = {every_s} s is not in [1e-9, 604800] s"),
-        });
-    }
-    let step_ns = (every_s * 1e9).round() as i64;
+    let mut grid = Grid::new(every_s)?;
     let mut out = Vec::with_capacity(items.len().min(1 << 20));
-    let mut last: Option<i64> = None;
     for it in items {
-        let k = time(it).as_nanos().div_euclid(step_ns);
-        if last.is_none_or(|l| k > l) {
+        if grid.keep(time(it)) {
             out.push(it);
-            last = Some(k);
         }
     }
     Ok(out)
+}
+
+/// The rule of [`decimate`] for a stream, one time at a time: a writer that gets the solution at the IMU
+/// rate keeps only the rows it will write, instead of holding an hour of 200 Hz rows first.
+///
+/// ```
+/// use gins_io::Grid;
+/// use ins_core::GpsTime;
+/// let mut grid = Grid::new(0.5)?;
+/// let kept: Vec<i64> = (0..12).map(|k| k * 100_000_000).filter(|&ns| grid.keep(GpsTime::from_nanos(ns))).collect();
+/// assert_eq!(kept, [0, 500_000_000, 1_000_000_000]);
+/// # Ok::<(), gins_io::Error>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Grid {
+    step_ns: i64,
+    last: Option<i64>,
+}
+
+impl Grid {
+    /// A grid of `every_s` seconds of GPS time (rounded to whole nanoseconds; finite, at least 1 ns, at most a
+    /// week; an error naming the value otherwise).
+    pub fn new(every_s: f64) -> Result<Grid, Error> {
+        if !(1e-9..=MAX_STEP_S).contains(&every_s) {
+            return Err(Error::Format {
+                file: PathBuf::from("<decimate>"),
+                reason: format!("grid step every_s = {every_s} s is not in [1e-9, 604800] s"),
+            });
+        }
+        Ok(Grid { step_ns: (every_s * 1e9).round() as i64, last: None })
+    }
+
+    /// Whether a row at `t` is kept: the first in its interval, and in a later interval than the last kept.
+    pub fn keep(&mut self, t: GpsTime) -> bool {
+        let k = t.as_nanos().div_euclid(self.step_ns);
+        if self.last.is_none_or(|l| k > l) {
+            self.last = Some(k);
+            true
+        } else {
+            false
+        }
+    }
 }

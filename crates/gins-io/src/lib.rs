@@ -93,7 +93,7 @@ mod span;
 
 pub use atomic::{AtomicFile, write_atomic};
 pub use calendar::{GPS_UTC_OFFSET_S, gps_utc_offset_s};
-pub use decimate::{decimate, decimate_by};
+pub use decimate::{Grid, decimate, decimate_by};
 pub use gins_nav::{GnssFix, OdometerSpeed, ReferencePoint, VelocityFix};
 pub use hygiene::{Gap, ImuStreamCheck, TimeOrder};
 pub use siimu01::{Capture, CaptureStats};

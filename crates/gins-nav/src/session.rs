@@ -169,8 +169,14 @@ impl Session {
         self.nav.imu_time()
     }
 
-    /// Advance the INS to exactly `t` (splitting the sample that spans it).
-    fn advance_imu_to(&mut self, rec: &Recording, t: GpsTime) -> Result<(), NavError> {
+    /// Advance the INS to exactly `t` (splitting the sample that spans it), calling `on_imu` after each
+    /// (part of a) sample is mechanized.
+    fn advance_imu_to(
+        &mut self,
+        rec: &Recording,
+        t: GpsTime,
+        on_imu: &mut dyn FnMut(&Navigator),
+    ) -> Result<(), NavError> {
         loop {
             let s = match self.pending {
                 Some(p) => p,
@@ -181,6 +187,7 @@ impl Session {
             };
             if s.t_end <= t {
                 self.nav.imu(&s)?;
+                on_imu(&self.nav);
                 if self.pending.take().is_none() {
                     self.imu_i += 1;
                 }
@@ -192,6 +199,7 @@ impl Session {
                 }
                 let (a, b) = s.split_at(t)?;
                 self.nav.imu(&a)?;
+                on_imu(&self.nav);
                 if self.pending.take().is_none() {
                     self.imu_i += 1;
                 }
@@ -211,6 +219,22 @@ impl Session {
         fixes: &[GnssFix],
         on_epoch: &mut dyn FnMut(&Navigator, GpsTime),
     ) -> Result<(), NavError> {
+        self.run_until_with_imu(rec, t_stop, policy, fixes, on_epoch, &mut |_| {})
+    }
+
+    /// [`Session::run_until`], with `on_imu` called after every IMU sample is mechanized, for output at the
+    /// IMU rate: at each sample end, and at each measurement epoch inside a sample after its first part
+    /// (there before the epoch's measurements are applied; `on_epoch` follows with the updated state).
+    /// The solution between measurement epochs is the mechanization of the corrected state.
+    pub fn run_until_with_imu(
+        &mut self,
+        rec: &Recording,
+        t_stop: GpsTime,
+        policy: &Policy,
+        fixes: &[GnssFix],
+        on_epoch: &mut dyn FnMut(&Navigator, GpsTime),
+        on_imu: &mut dyn FnMut(&Navigator),
+    ) -> Result<(), NavError> {
         loop {
             let next = [
                 fixes.get(self.fix_i).map(|f| f.time),
@@ -224,11 +248,11 @@ impl Session {
             let t = match next {
                 Some(t) if t <= t_stop => t,
                 _ => {
-                    self.advance_imu_to(rec, t_stop)?;
+                    self.advance_imu_to(rec, t_stop, on_imu)?;
                     return Ok(());
                 }
             };
-            self.advance_imu_to(rec, t)?;
+            self.advance_imu_to(rec, t, on_imu)?;
             let at_epoch = self.nav.imu_time() == Some(t);
             // Every stream's events at this time are pushed, then applied together in the navigator's
             // canonical order (the order of the pushes does not matter).
