@@ -55,9 +55,11 @@ in seconds from first motion (Table 11), each next to the paper's figure. The ti
     Paper(PaperArgs),
     /// Process a recording: write the solution CSV and print the comparison with the reference
     #[command(long_about = "Process a recording with the settings of CONFIG.\n\n\
-Writes the solution CSV (one row per GNSS epoch: GPS week and seconds of week, latitude and longitude in degrees, \
-ellipsoidal height in m, NED velocity in m/s, roll/pitch/heading in degrees, their 1-sigma, the filter status and \
-the bias estimates) to --out or the configuration's output.solution. Prints the navigator's counters, the time to \
+Writes the solution to --out or the configuration's output.solution, in each --format: csv (GPS week and seconds \
+of week, latitude and longitude in degrees, ellipsoidal height in m, NED velocity in m/s, roll/pitch/heading in \
+degrees, their 1-sigma, the filter status and the bias estimates), pos (RTKLIB), kml, geojson, nmea (GGA + RMC). \
+One row per GNSS fix epoch by default; --rate imu writes every IMU epoch (the mechanization between updates), \
+--rate HZ a grid of GPS time, --every N every N-th row. Each file is replaced atomically. Prints the navigator's counters, the time to \
 steady state in s, and, where CONFIG has a reference, the position difference (RMS and mean north/east/up, p95 \
 horizontal, m) and the attitude difference (standard deviation, degrees) from steady state on.\n\n\
 Fails (exit 1) if the navigator never reaches its full state set or rejects most GNSS fixes.")]
@@ -93,13 +95,64 @@ struct PaperArgs {
     no_progress: bool,
 }
 
+/// A solution file format of `gins run`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum OutFormat {
+    /// The gins solution CSV (every field; `gins compare` reads it back)
+    Csv,
+    /// RTKLIB .pos (llh, GPST, with velocities; Q 2 for the full state set, 5 for 9 states, aligning left out)
+    Pos,
+    /// KML track and points coloured by filter status (red aligning, yellow 9-state, green full)
+    Kml,
+    /// GeoJSON (RFC 7946) LineString of the track
+    Geojson,
+    /// NMEA 0183 GGA and RMC sentences (UTC, GPS - UTC from the leap-second table)
+    Nmea,
+}
+
+impl OutFormat {
+    fn extension(self) -> &'static str {
+        match self {
+            OutFormat::Csv => "csv",
+            OutFormat::Pos => "pos",
+            OutFormat::Kml => "kml",
+            OutFormat::Geojson => "geojson",
+            OutFormat::Nmea => "nmea",
+        }
+    }
+}
+
+/// Which epochs `gins run` writes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum RateArg {
+    /// Each GNSS fix epoch.
+    Fix,
+    /// Each IMU sample.
+    Imu,
+    /// A grid of GPS time at this rate, Hz.
+    Hz(f64),
+}
+
 #[derive(clap::Args)]
 struct RunArgs {
     /// The TOML run configuration
     config: PathBuf,
-    /// The solution CSV to write (default: the configuration's output.solution)
+    /// The solution file to write (default: the configuration's output.solution); with several formats, or a
+    /// format other than csv, each file is this path with the format's extension (.csv .pos .kml .geojson
+    /// .nmea)
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
+    /// Output formats, comma-separated or repeated: csv, pos, kml, geojson, nmea (default: csv)
+    #[arg(long, value_name = "LIST", value_delimiter = ',', value_enum)]
+    format: Vec<OutFormat>,
+    /// Which epochs to write: `fix` (each GNSS fix epoch, after its update; the default), `imu` (every IMU
+    /// sample: the mechanization between updates), or a rate in Hz, in (0, 1000], for the IMU-rate solution
+    /// on a grid of GPS time (the first IMU epoch at or after each multiple of 1/HZ s)
+    #[arg(long, value_name = "fix|imu|HZ", value_parser = parse_rate)]
+    rate: Option<RateArg>,
+    /// Write every N-th epoch of --rate fix or --rate imu (N from 1 to 1000000)
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    every: Option<u32>,
 }
 
 #[derive(clap::Args)]
@@ -202,6 +255,17 @@ fn parse_warm_up(s: &str) -> Result<f64, String> {
 fn parse_sow(s: &str) -> Result<f64, String> {
     let x = parse_number(s)?;
     if (0.0..604_800.0).contains(&x) { Ok(x) } else { Err(format!("{x} s is outside [0, 604800) s of week")) }
+}
+
+fn parse_rate(s: &str) -> Result<RateArg, String> {
+    match s.trim() {
+        "fix" => Ok(RateArg::Fix),
+        "imu" => Ok(RateArg::Imu),
+        t => {
+            let x = parse_number(t).map_err(|e| format!("{e} (expected fix, imu or a rate in Hz)"))?;
+            if x > 0.0 && x <= 1000.0 { Ok(RateArg::Hz(x)) } else { Err(format!("{x} Hz is outside (0, 1000] Hz")) }
+        }
+    }
 }
 
 fn parse_variant(s: &str) -> Result<Variant, String> {
@@ -336,13 +400,72 @@ fn print_comparison(c: &report::Comparison) {
     }
 }
 
+/// The file of each format: `base` itself for a lone csv, `base` with the format's extension otherwise.
+fn output_paths(base: &Path, formats: &[OutFormat]) -> Vec<(OutFormat, PathBuf)> {
+    formats
+        .iter()
+        .map(|&f| {
+            let p = if formats == [OutFormat::Csv] { base.to_path_buf() } else { base.with_extension(f.extension()) };
+            (f, p)
+        })
+        .collect()
+}
+
+/// Write the rows in one format (each writer replaces its file atomically).
+fn write_format(
+    format: OutFormat,
+    path: &Path,
+    rows: &[gins::io::SolutionRow],
+    name: &str,
+) -> Result<(), gins::io::Error> {
+    use gins::io::{geojson, kml, nmea, rtklib_pos, solution};
+    match format {
+        OutFormat::Csv => solution::write_solution(path, rows),
+        OutFormat::Pos => rtklib_pos::write_pos(path, rows, &rtklib_pos::PosOptions::default()),
+        OutFormat::Kml => kml::write_kml(path, rows, &kml::KmlOptions { name: name.to_string(), ..Default::default() }),
+        OutFormat::Geojson => geojson::write_track(path, rows),
+        OutFormat::Nmea => nmea::write_nmea(path, rows, &nmea::NmeaOptions::default()),
+    }
+}
+
 fn cmd_run(a: &RunArgs) -> Result<(), String> {
+    // The options alone are checked before anything is read.
+    let rate = match (a.rate.unwrap_or(RateArg::Fix), a.every) {
+        (RateArg::Hz(hz), Some(n)) => usage_error(
+            "run",
+            format!(
+                "--every {n} with --rate {hz}: give the grid rate alone (--rate {} is every {n}-th)",
+                hz / n as f64
+            ),
+        ),
+        (RateArg::Fix, _) => report::OutputRate::FixEpochs,
+        (RateArg::Imu, _) => report::OutputRate::Imu,
+        (RateArg::Hz(hz), None) => report::OutputRate::Every { step_s: 1.0 / hz },
+    };
+    let formats = if a.format.is_empty() { vec![OutFormat::Csv] } else { unique(&a.format) };
+    // An --out naming one format's file cannot also hold another format's.
+    if let Some(out) = &a.out
+        && let Some(ext) = out.extension().and_then(|e| e.to_str())
+        && let Some(named) = OutFormat::value_variants().iter().find(|f| f.extension() == ext)
+        && formats != [*named]
+    {
+        let asked: Vec<&str> = formats.iter().map(|f| f.extension()).collect();
+        usage_error(
+            "run",
+            format!(
+                "--out {} names a .{ext} file but --format is {}: give --out without an extension (each format \
+                 gets its own)",
+                out.display(),
+                asked.join(",")
+            ),
+        );
+    }
     let cfg = read_config(&a.config)?;
     let run = load_run(&cfg, false)?;
     let out_path = a.out.clone().unwrap_or(run.config.output.solution.clone());
     let t = Instant::now();
     let nav = Navigator::new(run.nav.clone()).map_err(|e| e.to_string())?;
-    let out = report::run_full(&run.recording, nav, &run.policy).map_err(|e| e.to_string())?;
+    let out = report::run_full_at(&run.recording, nav, &run.policy, rate).map_err(|e| e.to_string())?;
     let dt = t.elapsed().as_secs_f64();
     eprintln!(
         "navigated {} IMU samples in {:.3} s ({:.1} M samples/s)",
@@ -365,15 +488,22 @@ fn cmd_run(a: &RunArgs) -> Result<(), String> {
     if let Some(dir) = out_path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
-    gins::io::solution::write_solution(&out_path, &out.rows).map_err(|e| e.to_string())?;
-    let navigating = out.rows.iter().filter(|r| r.status == gins::io::FilterStatus::Full).count();
-    println!(
-        "solution: {} ({} epochs, {} with the full state set{})",
-        out_path.display(),
-        out.rows.len(),
-        navigating,
-        if navigating < out.rows.len() { "; the others are marked by their status column" } else { "" }
-    );
+    let rows: Vec<gins::io::SolutionRow> = match a.every {
+        Some(n) if n > 1 => out.rows.iter().step_by(n as usize).copied().collect(),
+        _ => out.rows.clone(),
+    };
+    let navigating = rows.iter().filter(|r| r.status == gins::io::FilterStatus::Full).count();
+    for (format, path) in output_paths(&out_path, &formats) {
+        write_format(format, &path, &rows, &run.recording.name).map_err(|e| e.to_string())?;
+        println!(
+            "solution ({}): {} ({} epochs, {} with the full state set{})",
+            format.extension(),
+            path.display(),
+            rows.len(),
+            navigating,
+            if navigating < rows.len() { "; the others are marked by their status" } else { "" }
+        );
+    }
     if let Some(inj) = &run.injection {
         // What `[imu.inject]` put into the IMU samples, beside the solution, to judge the estimates by.
         let p = out_path.with_extension("injection.csv");

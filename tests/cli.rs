@@ -83,7 +83,7 @@ solution = "out/solution.csv"
 #[test]
 fn every_subcommand_has_help_naming_its_options() {
     for (sub, options) in [
-        ("run", &["--out"][..]),
+        ("run", &["--out", "--format", "--rate", "--every"][..]),
         ("compare", &["--solution"]),
         ("sweep", &["--variants", "--states", "--length", "--step", "--warm-up", "--first-outage", "--drift", "--out"]),
         ("budget", &["--at"]),
@@ -226,4 +226,82 @@ fn budget_prints_the_tables_at_the_lengths_asked() {
     assert!(!out.is_empty());
     let o = gins(&["budget", "--at", "0"]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn bad_output_options_exit_2_before_any_file_is_read() {
+    for args in [
+        &["run", "x.toml", "--format", "xml"][..],
+        &["run", "x.toml", "--format", "csv,gpx"],
+        &["run", "x.toml", "--rate", "0"],
+        &["run", "x.toml", "--rate", "-5"],
+        &["run", "x.toml", "--rate", "2000"],
+        &["run", "x.toml", "--rate", "fast"],
+        &["run", "x.toml", "--rate", "nan"],
+        &["run", "x.toml", "--every", "0"],
+        &["run", "x.toml", "--every", "-1"],
+        &["run", "x.toml", "--rate", "imu", "--rate", "fix"],
+        // Two decimations at once.
+        &["run", "x.toml", "--rate", "10", "--every", "2"],
+        // An --out naming one format's file with another format asked for.
+        &["run", "x.toml", "--out", "a.csv", "--format", "kml"],
+        &["run", "x.toml", "--out", "a.kml", "--format", "csv,kml"],
+    ] {
+        let o = gins(args);
+        let err = text(&o).1;
+        assert_eq!(o.status.code(), Some(2), "gins {args:?}: {err}");
+        assert!(!err.contains("x.toml:"), "gins {args:?} read the configuration: {err}");
+    }
+}
+
+/// Every format at 10 Hz from the IMU-rate solution of a minute at rest (heading given, all states from
+/// the start, so the run navigates without motion).
+#[test]
+fn run_writes_every_format_at_the_rate_asked() {
+    let dir = temp_dir("formats");
+    let config = stationary_recording(&dir, 60);
+    let text_cfg = std::fs::read_to_string(&config)
+        .unwrap()
+        .replace("mode = \"nine-first\"", "mode = \"all-states\"\ninitial_heading_deg = 0.0");
+    std::fs::write(&config, text_cfg).unwrap();
+    let out = dir.join("out").join("run");
+    let o = gins(&[
+        "run",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--format",
+        "csv,pos",
+        "--format",
+        "kml,geojson,nmea,csv",
+        "--rate",
+        "10",
+    ]);
+    let (stdout, err) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{stdout}\n{err}");
+    let csv = std::fs::read_to_string(out.with_extension("csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    // 60 s at 10 Hz from the first fix on (the navigator starts at the first fix, 1 s in).
+    assert!((585..=600).contains(&rows.len()), "{} rows", rows.len());
+    for r in &rows {
+        let sow: f64 = r.split(',').nth(1).unwrap().parse().unwrap();
+        // On the 0.1 s grid: the IMU samples end on 10 ms ticks and the grid's nodes are among them.
+        assert!((sow * 10.0 - (sow * 10.0).round()).abs() < 1e-6, "row at {sow} s off the 10 Hz grid");
+    }
+    let pos = std::fs::read_to_string(out.with_extension("pos")).unwrap();
+    assert_eq!(pos.lines().filter(|l| !l.starts_with('%')).count(), rows.len(), "one .pos line per row");
+    let nmea = std::fs::read_to_string(out.with_extension("nmea")).unwrap();
+    assert_eq!(nmea.lines().filter(|l| l.starts_with("$GPGGA")).count(), rows.len());
+    assert_eq!(nmea.lines().filter(|l| l.starts_with("$GPRMC")).count(), rows.len());
+    let kml = std::fs::read_to_string(out.with_extension("kml")).unwrap();
+    assert_eq!(kml.matches("<Point>").count(), rows.len());
+    let geojson = std::fs::read_to_string(out.with_extension("geojson")).unwrap();
+    assert!(geojson.contains(&format!("\"epochs\":{}", rows.len())), "{geojson:.300}");
+    // Each format once, though csv was asked twice.
+    assert_eq!(stdout.matches("solution (csv)").count(), 1, "{stdout}");
+    // --every 5 at the IMU rate: every 5th 100 Hz epoch, a 20 Hz solution.
+    let o = gins(&["run", config.to_str().unwrap(), "--out", out.to_str().unwrap(), "--rate", "imu", "--every", "5"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o).1);
+    let n = std::fs::read_to_string(&out).unwrap().lines().count() - 1;
+    assert!((1_170..=1_200).contains(&n), "{n} rows at every 5th IMU epoch");
 }
