@@ -42,8 +42,9 @@
 //! - `libm`: `no_std` maths through `libm` (build with `--no-default-features --features libm`).
 //! - `serde` (off by default): `Serialize` / `Deserialize` for [`GpsTime`] (GPS week and nanoseconds of
 //!   week, exact), [`Euler`], [`Geodetic`], [`NavState`] and [`ImuSample`] (read back through the same
-//!   checks as their constructors). Works without `std`.
-//! - `hifitime` (off by default): [`GpsTime::to_epoch`] / [`GpsTime::from_epoch`] and `From` / `TryFrom`
+//!   checks as their constructors). Works without `std`. An `f64` comes back from JSON bit for bit with
+//!   serde_json's `float_roundtrip` feature (without it, to within one unit in the last place).
+//! - `hifitime` (off by default): `GpsTime::to_epoch` / `GpsTime::from_epoch` and `From` / `TryFrom`
 //!   with [`hifitime::Epoch`](https://docs.rs/hifitime) in the GPST time scale, exact to the nanosecond
 //!   both ways (hifitime is the Rust ecosystem's time library: UTC with leap seconds, TAI, TT, TDB, GNSS
 //!   scales; gins keeps its own integer GPS time so that the mechanization needs no dependency).
