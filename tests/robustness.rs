@@ -195,8 +195,8 @@ fn an_optimistic_noise_model_does_not_starve_the_filter() {
     );
     // README: 99.3 % of the fixes used (target 90 %; binomial standard error 0.18 %), residual 2.2 x the
     // tuned one (0.153 against 0.070 m; target 1.2 x: missed; jackknife standard error 0.76, one 4-minute
-    // block carries most of it: without it the ratio is 1.48): the fading
-    // memory lets the fixes in but the 10x-too-small IMU noise still shapes the solution between them.
+    // block carries most of it: without it the ratio is 1.48). The fading memory lets the fixes in but the
+    // 10x-too-small IMU noise still shapes the solution between them.
     near("optimistic: share of fixes used", used, 0.993, 0.0054);
     near("optimistic: residual against the tuned one", b / a, 2.19, 2.3);
 }
