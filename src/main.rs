@@ -51,7 +51,7 @@ fixed seeds, so the report is the same on every run).\n\n\
 Writes the report (markdown) to standard output: per drive and pooled, RMS north/east/up end errors of 10 s outages \
 and the horizontal error peak to peak in metres (Tables 7-9, 0 SV with 15 and 18 states, and the 2 SV, 3 SV and \
 wheel variants), attitude standard deviations against the truth in degrees (Table 10), and times to steady state \
-in seconds from first motion (Table 11), each next to the paper's figure. The time taken goes to stderr.")]
+in seconds from first motion (Table 11), each next to the paper's figure. The time taken goes to stderr.\n\nWith --recorded: the same tables on the Kingston 2008 drive with a SiIMU01's errors injected into its recorded IMU (the repository's configs/kingston_siimu01.toml, built into the command, or --config), over --seeds realisations in parallel: drifts against the all-satellite carrier-phase displacement and against INSPVA's velocity, 15 and 18 states, every Table 9 variant, attitude against INSPVA and the time to steady state; then the double differences' residuals by elevation and C/N0. Needs the recordings: GINS_DATA must name their directory, else the command refuses (exit 1). Minutes on two cores.")]
     Paper(PaperArgs),
     /// Process a recording: write the solution CSV and print the comparison with the reference
     #[command(long_about = "Process a recording with the settings of CONFIG.\n\n\
@@ -91,7 +91,20 @@ struct PaperArgs {
     /// Do not draw a progress bar (it is drawn on stderr only when stderr is a terminal)
     #[arg(long)]
     no_progress: bool,
+    /// The tables on the recorded Kingston drive with injected SiIMU01 errors (needs GINS_DATA)
+    #[arg(long)]
+    recorded: bool,
+    /// Injection seeds of the recorded variant: 1 to N, N in [1, 100]
+    #[arg(long, value_name = "N", default_value_t = 10, requires = "recorded", value_parser = clap::value_parser!(u64).range(1..=100))]
+    seeds: u64,
+    /// The recorded variant's configuration instead of the built-in configs/kingston_siimu01.toml (it must
+    /// have an [imu.inject] table)
+    #[arg(long, value_name = "CONFIG", requires = "recorded")]
+    config: Option<PathBuf>,
 }
+
+/// The recorded variant's configuration, built into the command so that it runs from anywhere.
+const KINGSTON_SIIMU01_TOML: &str = include_str!("../configs/kingston_siimu01.toml");
 
 #[derive(clap::Args)]
 struct RunArgs {
@@ -223,7 +236,12 @@ fn parse_states(s: &str) -> Result<u32, String> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command.unwrap_or(Command::Paper(PaperArgs { no_progress: false })) {
+    let result = match cli.command.unwrap_or(Command::Paper(PaperArgs {
+        no_progress: false,
+        recorded: false,
+        seeds: 10,
+        config: None,
+    })) {
         Command::Paper(a) => cmd_paper(&a),
         Command::Run(a) => cmd_run(&a),
         Command::Compare(a) => cmd_compare(&a),
@@ -278,10 +296,57 @@ impl gins::paper::Progress for BarProgress {
 }
 
 fn cmd_paper(a: &PaperArgs) -> Result<(), String> {
+    if a.recorded {
+        return cmd_paper_recorded(a);
+    }
     let bar = BarProgress(progress_bar("paper tables (outages)", !a.no_progress, Some(0)));
     let report = gins::paper::main_job_with_progress(&bar);
     bar.0.finish_and_clear();
     print!("{}", report?);
+    Ok(())
+}
+
+/// `gins paper --recorded`: the tables on the injected Kingston drive.
+fn cmd_paper_recorded(a: &PaperArgs) -> Result<(), String> {
+    let data = std::env::var_os(gins::eval::config::DATA_ENV).filter(|v| !v.is_empty()).ok_or(
+        "`gins paper --recorded` reads the Kingston 2008 recording, and GINS_DATA is not set: set it to the \
+         directory that holds navinst-kingston2008/ (without --recorded, `gins paper` needs no files)",
+    )?;
+    let data = PathBuf::from(data);
+    if !data.is_dir() {
+        return Err(format!("GINS_DATA = {}: not a directory", data.display()));
+    }
+    let cfg = match &a.config {
+        Some(p) => RunConfig::from_file_with_data_dir(p, Some(data)),
+        None => {
+            RunConfig::from_toml_str(KINGSTON_SIIMU01_TOML, Path::new("configs/kingston_siimu01.toml"), Some(&data))
+        }
+    }
+    .map_err(|e| e.to_string())?;
+    if cfg.imu.inject.is_none() {
+        return Err(format!(
+            "{}: no [imu.inject] table: the recorded variant injects IMU errors",
+            cfg.source.display()
+        ));
+    }
+    let mut clean_cfg = cfg.clone();
+    clean_cfg.imu.inject = None;
+    let t = Instant::now();
+    let clean = load::load(&clean_cfg, load::LoadOptions::all()).map_err(|e| e.to_string())?;
+    let rc = gins::paper::recorded::RecordedConfig { seeds: (1..=a.seeds).collect(), ..Default::default() };
+    let bar = BarProgress(progress_bar("recorded paper tables (outages)", !a.no_progress, Some(0)));
+    let runs = gins::paper::recorded::run_recorded(&cfg, &clean, &rc, &bar);
+    bar.0.finish_and_clear();
+    let runs = runs?;
+    let check = gins::paper::recorded::reference_check(&clean.recording, &clean.nav, &rc.sweep)?;
+    let mut md = gins::paper::recorded::recorded_report(&clean.recording.name, &runs, &rc, &check);
+    let res = gins::paper::recorded::dd_residuals(&clean.recording, &clean.nav.dd);
+    md.push_str(&format!(
+        "### Double-difference residuals on the recording (1 s, each pair against the other satellites' displacement)\n\n{}",
+        gins::paper::recorded::dd_residual_table(&res)
+    ));
+    eprintln!("gins: the recorded tables computed in {:.1} s", t.elapsed().as_secs_f64());
+    print!("{md}");
     Ok(())
 }
 

@@ -87,7 +87,7 @@ fn every_subcommand_has_help_naming_its_options() {
         ("compare", &["--solution"]),
         ("sweep", &["--variants", "--states", "--length", "--step", "--warm-up", "--first-outage", "--drift", "--out"]),
         ("budget", &["--at"]),
-        ("paper", &["--no-progress"]),
+        ("paper", &["--no-progress", "--recorded", "--seeds", "--config"]),
     ] {
         let o = gins(&[sub, "--help"]);
         let (out, err) = text(&o);
@@ -226,4 +226,46 @@ fn budget_prints_the_tables_at_the_lengths_asked() {
     assert!(!out.is_empty());
     let o = gins(&["budget", "--at", "0"]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// `gins paper --recorded` reads the Kingston recording through GINS_DATA: without it (or with a directory
+/// that does not hold the recording) it refuses, saying what is missing, and prints no table; its options
+/// alone are usage errors. The default `gins paper` reads no file at all (the main job).
+#[test]
+fn paper_recorded_refuses_without_the_recordings() {
+    let o = gins(&["paper", "--recorded", "--no-progress"]);
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("GINS_DATA is not set"), "{err}");
+    assert!(out.is_empty(), "{out}");
+
+    let missing = temp_dir("no-data").join("absent");
+    let o = Command::new(env!("CARGO_BIN_EXE_gins"))
+        .args(["paper", "--recorded", "--no-progress"])
+        .env("GINS_DATA", &missing)
+        .output()
+        .unwrap();
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("not a directory") && err.contains("absent"), "{err}");
+    assert!(out.is_empty(), "{out}");
+
+    // A directory without the drive: the built-in configuration's first input is named with its path.
+    let empty = temp_dir("empty-data");
+    let o = Command::new(env!("CARGO_BIN_EXE_gins"))
+        .args(["paper", "--recorded", "--no-progress", "--seeds", "1"])
+        .env("GINS_DATA", &empty)
+        .output()
+        .unwrap();
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("navinst-kingston2008"), "{err}");
+    assert!(out.is_empty(), "{out}");
+
+    for args in
+        [&["paper", "--seeds", "3"][..], &["paper", "--recorded", "--seeds", "0"], &["paper", "--config", "x.toml"]]
+    {
+        let o = gins(args);
+        assert_eq!(o.status.code(), Some(2), "gins {args:?}: {}", text(&o).1);
+    }
 }

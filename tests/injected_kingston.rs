@@ -332,3 +332,104 @@ fn injected_siimu01_kingston_ten_seeds() {
     let seeds: Vec<u64> = (1..=10).collect();
     let _ = run_seeds(&seeds, &variants, true);
 }
+
+/// The recorded paper tables (`gins paper --recorded`, the README's tables): 10 seeds, Table 9's variants,
+/// 15 and 18 states, both drift references, Tables 10 and 11, the double-difference residuals.
+#[test]
+#[ignore = "the recorded paper tables over 10 seeds: run by hand for the README figures"]
+fn recorded_paper_tables_ten_seeds() {
+    use gins::paper::recorded;
+    let Some((cfg, clean)) = load_clean() else { return };
+    let seeds: u64 = std::env::var("GINS_SEEDS").ok().and_then(|s| s.parse().ok()).unwrap_or(10);
+    let rc = recorded::RecordedConfig { seeds: (1..=seeds).collect(), ..Default::default() };
+    let t = std::time::Instant::now();
+    let runs = recorded::run_recorded(&cfg, &clean, &rc, &()).expect("recorded job");
+    let check = recorded::reference_check(&clean.recording, &clean.nav, &rc.sweep).expect("reference check");
+    let res = recorded::dd_residuals(&clean.recording, &clean.nav.dd);
+    println!("{}", recorded::recorded_report(&clean.recording.name, &runs, &rc, &check));
+    println!("{}", recorded::dd_residual_table(&res));
+    eprintln!("{:.0} s", t.elapsed().as_secs_f64());
+}
+
+/// Which injected SiIMU01 error dominates the 0 SV drift: each term of the preset injected alone (seeds
+/// 1-3, 15 states, drift against the carrier-phase displacement), beside the recording's own IMU and the
+/// full preset. The navigator keeps the SiIMU01 noise model throughout (the truth changes, not the filter).
+#[test]
+#[ignore = "the injected error budget of the 0 SV drift: run by hand (README)"]
+fn injected_error_budget_zero_sv() {
+    use gins::ins_core::ImuSpec;
+    let Some((_, clean)) = load_clean() else { return };
+    let full = ImuSpec::siimu01();
+    let mut none = full.clone();
+    none.gyro.turn_on_bias_radps = 0.0;
+    none.gyro.bias_instability_radps = Vector3::zeros();
+    none.gyro.arw_rad_per_rts = Vector3::zeros();
+    none.gyro.scale_factor = 0.0;
+    none.gyro.misalignment_rad = 0.0;
+    none.gyro.g_sensitivity_radps_per_mps2 = 0.0;
+    none.accel.turn_on_bias_mps2 = 0.0;
+    none.accel.bias_instability_mps2 = Vector3::zeros();
+    none.accel.vrw_mps_per_rts = Vector3::zeros();
+    none.accel.scale_factor = 0.0;
+    none.accel.misalignment_rad = 0.0;
+    let only = |f: &dyn Fn(&mut ImuSpec)| {
+        let mut s = none.clone();
+        f(&mut s);
+        s
+    };
+    let cases: Vec<(&str, Option<ImuSpec>)> = vec![
+        ("the recording's own IMU (nothing injected)", None),
+        ("the full SiIMU01 preset", Some(full.clone())),
+        ("gyro turn-on bias 100 deg/h", Some(only(&|s| s.gyro.turn_on_bias_radps = full.gyro.turn_on_bias_radps))),
+        (
+            "gyro bias instability 5 deg/h",
+            Some(only(&|s| s.gyro.bias_instability_radps = full.gyro.bias_instability_radps)),
+        ),
+        ("gyro ARW 0.3 deg/rt-h", Some(only(&|s| s.gyro.arw_rad_per_rts = full.gyro.arw_rad_per_rts))),
+        ("gyro scale factor 1500 ppm", Some(only(&|s| s.gyro.scale_factor = full.gyro.scale_factor))),
+        ("gyro misalignment 1 mrad", Some(only(&|s| s.gyro.misalignment_rad = full.gyro.misalignment_rad))),
+        (
+            "gyro g-sensitivity 1 deg/h/g",
+            Some(only(&|s| s.gyro.g_sensitivity_radps_per_mps2 = full.gyro.g_sensitivity_radps_per_mps2)),
+        ),
+        ("accel turn-on bias 10 mg", Some(only(&|s| s.accel.turn_on_bias_mps2 = full.accel.turn_on_bias_mps2))),
+        (
+            "accel bias instability 0.5 mg",
+            Some(only(&|s| s.accel.bias_instability_mps2 = full.accel.bias_instability_mps2)),
+        ),
+        ("accel VRW 1 m/s/rt-h", Some(only(&|s| s.accel.vrw_mps_per_rts = full.accel.vrw_mps_per_rts))),
+        ("accel scale factor 2000 ppm", Some(only(&|s| s.accel.scale_factor = full.accel.scale_factor))),
+        ("accel misalignment 1 mrad", Some(only(&|s| s.accel.misalignment_rad = full.accel.misalignment_rad))),
+    ];
+    let seeds = [1u64, 2, 3];
+    let nav = Navigator::new(clean.nav.clone()).unwrap();
+    let t0 = clean.recording.sweep_t0().unwrap();
+    let jobs: Vec<(usize, u64)> =
+        (0..cases.len()).flat_map(|c| seeds.iter().map(move |&s| (c, s))).filter(|&(c, s)| c > 0 || s == 1).collect();
+    let results: Vec<(usize, Vec<OutageResult>)> = jobs
+        .par_iter()
+        .map(|&(c, seed)| {
+            let mut rec = clean.recording.clone();
+            if let Some(spec) = &cases[c].1 {
+                rec.imu = ins_sim::inject::inject(&clean.recording.imu, spec, seed).expect("inject").samples;
+            }
+            let r = sweep::sweep_with_policy(&rec, nav.clone(), t0, &[Variant::Sv0], &sweep_config(), &clean.policy)
+                .expect("sweep");
+            (c, r.into_iter().next().unwrap().outages)
+        })
+        .collect();
+    println!(
+        "| injected | 0 SV RMS horizontal drift, m (N / E) | above the recording's own, m (root of the difference of squares) |"
+    );
+    println!("|---|---|---|");
+    let own = {
+        let o: Vec<OutageResult> = results.iter().filter(|r| r.0 == 0).flat_map(|r| r.1.clone()).collect();
+        SweepSummary::from_outages(&o, 0, ErrorKind::Drift).rms_horizontal_m
+    };
+    for (c, (name, _)) in cases.iter().enumerate() {
+        let o: Vec<OutageResult> = results.iter().filter(|r| r.0 == c).flat_map(|r| r.1.clone()).collect();
+        let s = SweepSummary::from_outages(&o, 0, ErrorKind::Drift);
+        let above = (s.rms_horizontal_m.powi(2) - own.powi(2)).max(0.0).sqrt();
+        println!("| {name} | {:.3} ({:.3} / {:.3}) | {above:.3} |", s.rms_horizontal_m, s.rms_neu_m[0], s.rms_neu_m[1]);
+    }
+}

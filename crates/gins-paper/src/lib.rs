@@ -28,6 +28,7 @@
 
 #![deny(missing_docs)]
 
+pub mod recorded;
 pub mod sim;
 
 use std::fmt::Write as _;
