@@ -343,7 +343,7 @@ fn cmd_paper_recorded(a: &PaperArgs) -> Result<(), String> {
     let res = gins::paper::recorded::dd_residuals(&clean.recording, &clean.nav.dd);
     md.push_str(&format!(
         "### Double-difference residuals on the recording (1 s, each pair against the other satellites' displacement)\n\n{}",
-        gins::paper::recorded::dd_residual_table(&res)
+        gins::paper::recorded::dd_residual_table(&res, clean.nav.dd.sigma_floor_zenith_m)
     ));
     eprintln!("gins: the recorded tables computed in {:.1} s", t.elapsed().as_secs_f64());
     print!("{md}");

@@ -80,6 +80,7 @@ fn outage(
     t: GpsTime,
     k: usize,
     choice: Choice,
+    start: Start,
 ) -> Option<OutageResult> {
     let cfg = sweep_config();
     let t_end = t.add_seconds(cfg.outage_s);
@@ -88,7 +89,7 @@ fn outage(
     let i1 = rec.carrier.partition_point(|c| c.time <= t_end);
     let epochs: Vec<gnss_obs::ObsEpoch> = rec.carrier[i0..i1].iter().map(|e| (**e).clone()).collect();
     let p0 = cp.nav.antenna_position_e_m()?;
-    let run = |sel: Option<Vec<SvId>>| -> Option<(Vector3<f64>, Vector3<f64>)> {
+    let run = |sel: Option<Vec<SvId>>| -> Option<(Vector3<f64>, Vector3<f64>, Vector3<f64>)> {
         let mut s = cp.clone();
         s.nav.start_drift_clone().ok()?;
         let policy =
@@ -100,14 +101,14 @@ fn outage(
         }
         s.run_until(rec, t_end, &policy, fixes, &mut |_, _| {}).ok()?;
         let _ = s.nav.end_carrier();
-        Some((s.nav.antenna_position_e_m()?, s.nav.drift_sigma_ned_m()?))
+        Some((s.nav.antenna_position_e_m()?, s.nav.drift_sigma_ned_m()?, s.nav.drift_start_position_e_m()?))
     };
     let sel = match choice {
         Choice::Cn0 => gnss_obs::select_satellites(&epochs, k, dd.lock_tolerance_s),
         Choice::Geometry => {
             // The INS-only covariance of the position change over the outage (what the double differences
             // constrain), from a 0 SV run of the same outage: diagonal, NED.
-            let (_, sig0) = run(None)?;
+            let (_, sig0, _) = run(None)?;
             let p = Matrix3::from_diagonal(&sig0.map(|x| x * x));
             gnss_obs::select_satellites_geometry(&epochs, k, dd.lock_tolerance_s, &p0, &p, dd.sigma_floor_zenith_m)
         }
@@ -115,7 +116,8 @@ fn outage(
     if sel.len() < k {
         return None;
     }
-    let (p1, dsig) = run(Some(sel))?;
+    let (p1, dsig, p0_corrected) = run(Some(sel))?;
+    let p0 = if start == Start::Corrected { p0_corrected } else { p0 };
     let r0 = rec.reference_at(t)?;
     let disp = sweep::carrier_displacement_e(rec, t, t_end, &p0, &dd)?;
     let c_en = earth::c_ne(r0.position.lat_rad, r0.position.lon_rad).transpose();
@@ -130,8 +132,28 @@ fn outage(
     })
 }
 
+/// Where the drift is measured from.
+#[derive(Clone, Copy, PartialEq)]
+enum Start {
+    /// The sweep's: the antenna position at the outage start as the navigator had it then.
+    AsThen,
+    /// As the navigator estimates it at the outage end (`Navigator::drift_start_position_e_m`).
+    Corrected,
+}
+
 /// The outages of `k` satellites chosen by `choice`, over the sweep's checkpoints.
 fn by_hand(rec: &Recording, nav: &Navigator, policy: &Policy, k: usize, choice: Choice) -> Vec<OutageResult> {
+    by_hand_from(rec, nav, policy, k, choice, Start::AsThen)
+}
+
+fn by_hand_from(
+    rec: &Recording,
+    nav: &Navigator,
+    policy: &Policy,
+    k: usize,
+    choice: Choice,
+    start: Start,
+) -> Vec<OutageResult> {
     let cfg = sweep_config();
     let fixes = rec.fixes_at_whole_seconds();
     let t0 = rec.sweep_t0().unwrap();
@@ -141,7 +163,7 @@ fn by_hand(rec: &Recording, nav: &Navigator, policy: &Policy, k: usize, choice: 
     let cps = sweep::checkpoints(rec, nav.clone(), &fixes, &starts, &base, &cfg).expect("checkpoints");
     cps.par_iter()
         .zip(starts.par_iter())
-        .filter_map(|(cp, &t)| cp.as_ref().and_then(|cp| outage(cp, rec, &fixes, t, k, choice)))
+        .filter_map(|(cp, &t)| cp.as_ref().and_then(|cp| outage(cp, rec, &fixes, t, k, choice, start)))
         .collect()
 }
 
@@ -324,6 +346,28 @@ fn injected_siimu01_kingston_partial_coverage() {
     }
 }
 
+/// The two drift references and the double differences on the recording itself (no IMU): what the README
+/// says about them, held. Seconds.
+#[test]
+fn the_references_and_the_double_differences_measured() {
+    use gins::paper::recorded;
+    let Some((_, clean)) = load_clean() else { return };
+    let check = recorded::reference_check(&clean.recording, &clean.nav, &sweep_config()).expect("reference check");
+    // Measured: 2491 windows, carrier-phase minus INSPVA-velocity displacement 0.465 m RMS horizontal over
+    // 10 s (INSPVA's: see the README); bounds +-25 %, a change of either reference's computation shows.
+    assert!(check.count > 2000, "{check:?}");
+    assert!((0.35..0.58).contains(&check.rms_horizontal_m), "{check:?}");
+    let res = recorded::dd_residuals(&clean.recording, &clean.nav.dd);
+    let z: Vec<f64> = res.iter().map(|x| x.residual_m / x.model_sigma_m.hypot(x.prediction_sigma_m)).collect();
+    let zrms = (z.iter().map(|x| x * x).sum::<f64>() / z.len() as f64).sqrt();
+    // Measured: 14 007 pairs, normalised RMS 0.298 with the 1 cm floor (the data support 3 mm). Bounds: the
+    // navigator's sigma over-bounds the phases by 2-5x; 1 would mean the floor fits the phases.
+    assert!(res.len() > 10_000, "{} pairs", res.len());
+    assert!((0.2..0.5).contains(&zrms), "normalised RMS {zrms}");
+    // Every residual is finite and the sigmas positive (a pair the model cannot form is left out, not NaN).
+    assert!(res.iter().all(|x| x.residual_m.is_finite() && x.model_sigma_m > 0.0 && x.prediction_sigma_m >= 0.0));
+}
+
 /// The README figure: 10 seeds, with the wheel pickoff variant.
 #[test]
 #[ignore = "10 seeds of the Kingston sweep: run by hand for the README figure"]
@@ -347,7 +391,7 @@ fn recorded_paper_tables_ten_seeds() {
     let check = recorded::reference_check(&clean.recording, &clean.nav, &rc.sweep).expect("reference check");
     let res = recorded::dd_residuals(&clean.recording, &clean.nav.dd);
     println!("{}", recorded::recorded_report(&clean.recording.name, &runs, &rc, &check));
-    println!("{}", recorded::dd_residual_table(&res));
+    println!("{}", recorded::dd_residual_table(&res, clean.nav.dd.sigma_floor_zenith_m));
     eprintln!("{:.0} s", t.elapsed().as_secs_f64());
 }
 
@@ -432,4 +476,105 @@ fn injected_error_budget_zero_sv() {
         let above = (s.rms_horizontal_m.powi(2) - own.powi(2)).max(0.0).sqrt();
         println!("| {name} | {:.3} ({:.3} / {:.3}) | {above:.3} |", s.rms_horizontal_m, s.rms_neu_m[0], s.rms_neu_m[1]);
     }
+}
+
+/// The double differences' phase sigma floor as the data gives it (the spread of each pair's residual
+/// against the other satellites' displacement, `recorded::dd_residuals`, normalised by the navigator's
+/// sigmas, times the configured floor), against the configuration's 1 cm: 2 and 3 SV reductions, seeds 1-3.
+#[test]
+#[ignore = "the double differences' sigma floor from the data against the configured one: run by hand (README)"]
+fn dd_sigma_floor_from_the_data() {
+    use gins::paper::recorded;
+    let Some((cfg, clean)) = load_clean() else { return };
+    let res = recorded::dd_residuals(&clean.recording, &clean.nav.dd);
+    let z: Vec<f64> = res.iter().map(|x| x.residual_m / x.model_sigma_m.hypot(x.prediction_sigma_m)).collect();
+    let zsd = (z.iter().map(|x| x * x).sum::<f64>() / z.len() as f64).sqrt();
+    let floor_cfg = clean.nav.dd.sigma_floor_zenith_m;
+    let floor_data = floor_cfg * zsd;
+    println!(
+        "{} pairs: normalised RMS {zsd:.3}; floor {:.1} mm configured, {:.1} mm from the data",
+        z.len(),
+        1e3 * floor_cfg,
+        1e3 * floor_data
+    );
+    for floor in [floor_cfg, floor_data] {
+        let mut c = clean.clone();
+        c.nav.dd.sigma_floor_zenith_m = floor;
+        let results: Vec<SeedResult> = [1u64, 2, 3]
+            .par_iter()
+            .map(|&s| sweep_seed(&cfg, &c, s, &[Variant::Sv0, Variant::Sv2, Variant::Sv3], false))
+            .collect();
+        println!("floor {:.1} mm:", 1e3 * floor);
+        let _ = report(&results);
+    }
+}
+
+/// A double difference measures the position change, and the filter corrects the start of the change too
+/// (the start position is correlated with the velocity and attitude); the sweep's drift is measured from
+/// the start position as the navigator had it then, which counts that correction as drift. Here the 2 and 3
+/// SV drifts of seeds 1-3 are measured both ways (the navigator's drift sigma is the sigma of the change
+/// from the corrected start, so the 1-sigma shares say which one it describes).
+#[test]
+#[ignore = "the drift from the corrected outage start: run by hand (README)"]
+fn drift_from_the_corrected_start() {
+    let Some((cfg, clean)) = load_clean() else { return };
+    let results: Vec<SeedResult> = [1u64, 2, 3]
+        .par_iter()
+        .map(|&seed| {
+            let mut r = sweep_seed(&cfg, &clean, seed, &[Variant::Sv0, Variant::Sv2, Variant::Sv3], false);
+            let mut rec = clean.recording.clone();
+            rec.imu = by_hand_imu(&cfg, &clean, seed);
+            let nav = Navigator::new(clean.nav.clone()).unwrap();
+            for k in [2, 3] {
+                let o = by_hand_from(&rec, &nav, &clean.policy, k, Choice::Cn0, Start::Corrected);
+                r.variants.push((format!("{k} SV from the corrected start"), o));
+            }
+            r
+        })
+        .collect();
+    let _ = report(&results);
+}
+
+/// How often the all-satellite displacement's outlier screen (5 sigma and 2 cm, gnss-obs `displacement`)
+/// takes out one of the 3 satellites of highest C/N0, which the 2 and 3 SV variants use, and the size of
+/// the post-fit residual it took them out for (a half L1 cycle is 95 mm).
+#[test]
+#[ignore = "the outliers among the satellites of highest C/N0: run by hand (README)"]
+fn outliers_among_the_highest_cn0_satellites() {
+    use gins::gnss_obs::ExclusionReason;
+    use gins::gnss_obs::displacement::{DisplacementOptions, displacement_with};
+    let Some((_, clean)) = load_clean() else { return };
+    let rec = &clean.recording;
+    let mut cfg = clean.nav.dd.clone();
+    cfg.selected = None;
+    let (mut pairs, mut hit, mut hist) = (0usize, 0usize, [0usize; 8]);
+    for k in 1..rec.carrier.len() {
+        let (e1, e2) = (&*rec.carrier[k - 1], &*rec.carrier[k]);
+        if (e2.time.seconds_since(e1.time) - 1.0).abs() > 0.05 {
+            continue;
+        }
+        let (Some(g1), Some(g2)) = (rec.reference_at(e1.time), rec.reference_at(e2.time)) else { continue };
+        let r1 = earth::geodetic_to_ecef(&g1.position);
+        let r2 = earth::geodetic_to_ecef(&g2.position);
+        let Ok(d) = displacement_with(e1, e2, &r1, &r2, &cfg, &DisplacementOptions::default()) else { continue };
+        pairs += 1;
+        let mut top: Vec<_> = e2.sats.iter().map(|s| (s.sv, s.cn0_dbhz)).collect();
+        top.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let top: Vec<SvId> = top.into_iter().take(3).map(|x| x.0).collect();
+        let mut any = false;
+        for x in &d.excluded {
+            if let ExclusionReason::Residual { residual_m, .. } = x.reason
+                && top.contains(&x.sv)
+            {
+                any = true;
+                hist[((residual_m.abs() / 0.025) as usize).min(7)] += 1;
+            }
+        }
+        hit += usize::from(any);
+    }
+    println!(
+        "{pairs} epoch pairs; one of the 3 highest-C/N0 satellites an outlier in {hit} ({:.1} %); \
+         their |residual| in 25 mm bins from 0: {hist:?}",
+        100.0 * hit as f64 / pairs.max(1) as f64
+    );
 }

@@ -424,6 +424,9 @@ pub struct Navigator {
     track_diff: VecDeque<f64>,
     nis_hist: VecDeque<f64>,
     dd_start: Option<DdStart>,
+    /// The antenna position at [`Navigator::start_drift_clone`], ECEF m, with the filter's later corrections
+    /// of the drift clone applied.
+    drift_start_e_m: Option<Vector3<f64>>,
     dd_tag: u32,
     fault: FaultState,
     /// The previous fix (time, antenna ECEF, NED sigmas) for the track between fixes.
@@ -476,6 +479,7 @@ impl Navigator {
             track_diff: VecDeque::new(),
             nis_hist: VecDeque::new(),
             dd_start: None,
+            drift_start_e_m: None,
             dd_tag: 0,
             fault: FaultState::default(),
             prev_fix: None,
@@ -1177,6 +1181,11 @@ impl Navigator {
         {
             start.nav.pos_e_m -= d;
         }
+        if let Some(p) = self.drift_start_e_m.as_mut()
+            && let Some(d) = clone_dx(DRIFT_CLONE_TAG)
+        {
+            *p -= d;
+        }
         if let Some((_, _, nav_prev)) = self.fault.clone.as_mut()
             && let Some(d) = clone_dx(FIX_CLONE_TAG)
         {
@@ -1413,7 +1422,17 @@ impl Navigator {
         if let Some(kf) = self.kf.as_mut() {
             kf.clone_position(DRIFT_CLONE_TAG)?;
         }
+        self.drift_start_e_m = self.antenna_position_e_m();
         Ok(())
+    }
+
+    /// The antenna position at [`Navigator::start_drift_clone`] as the filter now estimates it, ECEF m: the
+    /// position then, minus every correction the filter has since made to the drift clone (a measurement of
+    /// the position change, such as a double difference, also corrects where the change started, through the
+    /// correlation of the start position with the velocity and attitude). `None` before the first call.
+    /// The lever-arm term is the one at the start (its attitude is not re-corrected).
+    pub fn drift_start_position_e_m(&self) -> Option<Vector3<f64>> {
+        self.drift_start_e_m
     }
 
     /// 1-sigma north/east/down of the position change since [`Navigator::start_drift_clone`], m:

@@ -423,30 +423,39 @@ fn robust_std(x: &[f64]) -> f64 {
     1.4826 * percentile_sorted(&d, 0.5)
 }
 
-/// The residuals binned by the row satellite's elevation and C/N0 (markdown).
-pub fn dd_residual_table(res: &[DdResidual]) -> String {
+/// The residuals binned by the row satellite's elevation and C/N0 (markdown). `floor_m` is the navigator's
+/// phase sigma floor at the zenith: where it sets the sigmas (it does on Kingston: the receiver reports 1-2 mm),
+/// the navigator's and the prediction's sigmas both scale with it, so the normalised residual's spread times
+/// the floor is the floor the data supports.
+pub fn dd_residual_table(res: &[DdResidual], floor_m: f64) -> String {
     let mut s = String::from(
-        "| bin | pairs | residual std, mm | robust std, mm | navigator's sigma, mm | prediction sigma, mm | beyond 3 sigma | std / sigma |\n|---|---|---|---|---|---|---|---|\n",
+        "| bin | pairs | residual std, mm | robust std, mm | navigator's sigma, mm | prediction sigma, mm | normalised: std / robust std | floor the data supports: std / robust, mm | beyond 3 robust std |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut row = |label: String, sel: Vec<&DdResidual>| {
         if sel.is_empty() {
             return;
         }
         let r: Vec<f64> = sel.iter().map(|x| x.residual_m).collect();
+        let z: Vec<f64> = sel.iter().map(|x| x.residual_m / x.model_sigma_m.hypot(x.prediction_sigma_m)).collect();
         let (_, sd) = mean_std(&r);
+        let (_, zsd) = mean_std(&z);
+        let (rs, zrs) = (robust_std(&r), robust_std(&z));
         let model = rms(&sel.iter().map(|x| x.model_sigma_m).collect::<Vec<_>>());
         let pred = rms(&sel.iter().map(|x| x.prediction_sigma_m).collect::<Vec<_>>());
-        let out = sel.iter().filter(|x| x.residual_m.abs() > 3.0 * x.model_sigma_m.hypot(x.prediction_sigma_m)).count();
+        let tail = z.iter().filter(|x| x.abs() > 3.0 * zrs).count();
         let _ = writeln!(
             s,
-            "| {label} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} % | {:.2} |",
+            "| {label} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} / {:.2} | {:.1} / {:.1} | {:.1} % |",
             sel.len(),
             1e3 * sd,
-            1e3 * robust_std(&r),
+            1e3 * rs,
             1e3 * model,
             1e3 * pred,
-            100.0 * out as f64 / sel.len() as f64,
-            sd / model.hypot(pred)
+            zsd,
+            zrs,
+            1e3 * floor_m * zsd,
+            1e3 * floor_m * zrs,
+            100.0 * tail as f64 / sel.len() as f64,
         );
     };
     for (lo, hi) in [(10.0, 20.0), (20.0, 30.0), (30.0, 45.0), (45.0, 60.0), (60.0, 90.1)] {
