@@ -404,7 +404,7 @@ fn injected_error_budget_zero_sv() {
     use gins::ins_core::ImuSpec;
     let Some((_, clean)) = load_clean() else { return };
     let full = ImuSpec::siimu01();
-    let mut none = full.clone();
+    let mut none = full;
     none.gyro.turn_on_bias_radps = 0.0;
     none.gyro.bias_instability_radps = Vector3::zeros();
     none.gyro.arw_rad_per_rts = Vector3::zeros();
@@ -417,13 +417,13 @@ fn injected_error_budget_zero_sv() {
     none.accel.scale_factor = 0.0;
     none.accel.misalignment_rad = 0.0;
     let only = |f: &dyn Fn(&mut ImuSpec)| {
-        let mut s = none.clone();
+        let mut s = none;
         f(&mut s);
         s
     };
     let cases: Vec<(&str, Option<ImuSpec>)> = vec![
         ("the recording's own IMU (nothing injected)", None),
-        ("the full SiIMU01 preset", Some(full.clone())),
+        ("the full SiIMU01 preset", Some(full)),
         ("gyro turn-on bias 100 deg/h", Some(only(&|s| s.gyro.turn_on_bias_radps = full.gyro.turn_on_bias_radps))),
         (
             "gyro bias instability 5 deg/h",
