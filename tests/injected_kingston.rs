@@ -10,6 +10,11 @@
 //! geometry-aware choice of `gnss_obs::select_satellites_geometry` (the subset whose double differences leave
 //! the least horizontal variance, given the navigator's predicted 0 SV drift covariance of the outage).
 //!
+//! The ignored tests measure the README's figures and findings: the recorded paper tables over 10 seeds
+//! (`gins paper --recorded`), the injected error budget term by term, the double differences' sigma floor
+//! from the data, the drift from the corrected outage start, the outliers among the satellites of highest
+//! C/N0.
+//!
 //! `GINS_DATA=<data dir> cargo test --test injected_kingston -- --nocapture` runs 3 seeds (the CI test);
 //! `... -- --ignored --nocapture` runs the 10-seed figure of the README. Skipped, saying so, without
 //! `GINS_DATA`.

@@ -2,6 +2,10 @@
 //!
 //! The main job: the paper's Tables 7 to 11 reproduced on simulated drives.
 //!
+//! [`recorded`] runs the same tables on a recording with a MEMS IMU's errors injected into its IMU stream
+//! (`gins paper --recorded`: the Kingston drive as a SiIMU01 would have recorded it, over seeds), with both
+//! drift references, and measures the double differences' own residuals on the data.
+//!
 //! Six drives are simulated with ins-sim, as in the paper: four medium-dynamics (MD, turns every 30 s) and two
 //! low-dynamics (LD, turns every 2 minutes), each from a fixed seed, shortened (see [`PaperConfig`]) so that the
 //! whole job runs in a few seconds. Each drive goes through exactly the code a recording does
