@@ -583,3 +583,62 @@ fn outliers_among_the_highest_cn0_satellites() {
         100.0 * hit as f64 / pairs.max(1) as f64
     );
 }
+
+/// One double-difference epoch: 1 s outages from the sweep's checkpoints (seed 1), the drift against the
+/// carrier-phase displacement with nothing, with the 3 satellites of highest C/N0 and with all satellites.
+/// With all satellites the navigator's position change should approach the reference's own (centimetres).
+#[test]
+#[ignore = "one double-difference epoch with 3 and all satellites: run by hand (README)"]
+fn one_double_difference_epoch() {
+    let Some((cfg, clean)) = load_clean() else { return };
+    let mut rec = clean.recording.clone();
+    rec.imu = by_hand_imu(&cfg, &clean, 1);
+    let nav = Navigator::new(clean.nav.clone()).unwrap();
+    let sc = SweepConfig { outage_s: 1.0, ..sweep_config() };
+    let fixes = rec.fixes_at_whole_seconds();
+    let t0 = rec.sweep_t0().unwrap();
+    let starts = sweep::outage_starts(t0, rec.imu.last().unwrap().t_end, &sc).unwrap();
+    let base = Policy { positions: true, carrier: None, wheel: false, ..clean.policy.clone() };
+    let cps = sweep::checkpoints(&rec, nav, &fixes, &starts, &base, &sc).unwrap();
+    let dd = clean.nav.dd.clone();
+    let rows: Vec<[f64; 6]> = cps
+        .par_iter()
+        .zip(starts.par_iter())
+        .filter_map(|(cp, &t)| {
+            let cp = cp.as_ref()?;
+            let t1 = t.add_seconds(1.0);
+            let p0 = cp.nav.antenna_position_e_m()?;
+            let disp = sweep::carrier_displacement_e(&rec, t, t1, &p0, &dd)?;
+            let r0 = rec.reference_at(t)?;
+            let c_en = earth::c_ne(r0.position.lat_rad, r0.position.lon_rad).transpose();
+            let sats = sweep::outage_satellites(&rec, t, t1, 3, dd.lock_tolerance_s);
+            if sats.len() < 3 {
+                return None;
+            }
+            let run = |carrier: Option<Option<Vec<SvId>>>| -> Option<(f64, f64)> {
+                let mut s = cp.clone();
+                let policy =
+                    Policy { positions: false, velocities: false, carrier: carrier.clone(), wheel: false, nhc: false };
+                if let Some(sel) = &carrier
+                    && let Some(c) = rec.carrier.iter().find(|c| c.time == t)
+                {
+                    s.nav.carrier_epoch(c.clone(), sel.as_deref()).ok()?;
+                }
+                s.run_until(&rec, t1, &policy, &fixes, &mut |_, _| {}).ok()?;
+                let d = c_en * (s.nav.antenna_position_e_m()? - p0 - disp);
+                Some((d.x, d.y))
+            };
+            let (a, b, c) = (run(None)?, run(Some(Some(sats)))?, run(Some(None))?);
+            Some([a.0, a.1, b.0, b.1, c.0, c.1])
+        })
+        .collect();
+    let rms =
+        |i: usize| (rows.iter().map(|r| r[i] * r[i] + r[i + 1] * r[i + 1]).sum::<f64>() / rows.len() as f64).sqrt();
+    println!(
+        "{} 1 s outages: RMS horizontal drift 0 SV {:.3} m, 3 SV {:.3} m, all satellites {:.3} m",
+        rows.len(),
+        rms(0),
+        rms(2),
+        rms(4)
+    );
+}
