@@ -10,6 +10,11 @@
 //! geometry-aware choice of `gnss_obs::select_satellites_geometry` (the subset whose double differences leave
 //! the least horizontal variance, given the navigator's predicted 0 SV drift covariance of the outage).
 //!
+//! The ignored tests measure the README's figures and findings: the recorded paper tables over 10 seeds
+//! (`gins paper --recorded`), the injected error budget term by term, the double differences' sigma floor
+//! from the data, the drift from the corrected outage start, the outliers among the satellites of highest
+//! C/N0.
+//!
 //! `GINS_DATA=<data dir> cargo test --test injected_kingston -- --nocapture` runs 3 seeds (the CI test);
 //! `... -- --ignored --nocapture` runs the 10-seed figure of the README. Skipped, saying so, without
 //! `GINS_DATA`.
@@ -80,6 +85,7 @@ fn outage(
     t: GpsTime,
     k: usize,
     choice: Choice,
+    start: Start,
 ) -> Option<OutageResult> {
     let cfg = sweep_config();
     let t_end = t.add_seconds(cfg.outage_s);
@@ -88,7 +94,7 @@ fn outage(
     let i1 = rec.carrier.partition_point(|c| c.time <= t_end);
     let epochs: Vec<gnss_obs::ObsEpoch> = rec.carrier[i0..i1].iter().map(|e| (**e).clone()).collect();
     let p0 = cp.nav.antenna_position_e_m()?;
-    let run = |sel: Option<Vec<SvId>>| -> Option<(Vector3<f64>, Vector3<f64>)> {
+    let run = |sel: Option<Vec<SvId>>| -> Option<(Vector3<f64>, Vector3<f64>, Vector3<f64>)> {
         let mut s = cp.clone();
         s.nav.start_drift_clone().ok()?;
         let policy =
@@ -100,14 +106,14 @@ fn outage(
         }
         s.run_until(rec, t_end, &policy, fixes, &mut |_, _| {}).ok()?;
         let _ = s.nav.end_carrier();
-        Some((s.nav.antenna_position_e_m()?, s.nav.drift_sigma_ned_m()?))
+        Some((s.nav.antenna_position_e_m()?, s.nav.drift_sigma_ned_m()?, s.nav.drift_start_position_e_m()?))
     };
     let sel = match choice {
         Choice::Cn0 => gnss_obs::select_satellites(&epochs, k, dd.lock_tolerance_s),
         Choice::Geometry => {
             // The INS-only covariance of the position change over the outage (what the double differences
             // constrain), from a 0 SV run of the same outage: diagonal, NED.
-            let (_, sig0) = run(None)?;
+            let (_, sig0, _) = run(None)?;
             let p = Matrix3::from_diagonal(&sig0.map(|x| x * x));
             gnss_obs::select_satellites_geometry(&epochs, k, dd.lock_tolerance_s, &p0, &p, dd.sigma_floor_zenith_m)
         }
@@ -115,7 +121,8 @@ fn outage(
     if sel.len() < k {
         return None;
     }
-    let (p1, dsig) = run(Some(sel))?;
+    let (p1, dsig, p0_corrected) = run(Some(sel))?;
+    let p0 = if start == Start::Corrected { p0_corrected } else { p0 };
     let r0 = rec.reference_at(t)?;
     let disp = sweep::carrier_displacement_e(rec, t, t_end, &p0, &dd)?;
     let c_en = earth::c_ne(r0.position.lat_rad, r0.position.lon_rad).transpose();
@@ -130,8 +137,28 @@ fn outage(
     })
 }
 
+/// Where the drift is measured from.
+#[derive(Clone, Copy, PartialEq)]
+enum Start {
+    /// The sweep's: the antenna position at the outage start as the navigator had it then.
+    AsThen,
+    /// As the navigator estimates it at the outage end (`Navigator::drift_start_position_e_m`).
+    Corrected,
+}
+
 /// The outages of `k` satellites chosen by `choice`, over the sweep's checkpoints.
 fn by_hand(rec: &Recording, nav: &Navigator, policy: &Policy, k: usize, choice: Choice) -> Vec<OutageResult> {
+    by_hand_from(rec, nav, policy, k, choice, Start::AsThen)
+}
+
+fn by_hand_from(
+    rec: &Recording,
+    nav: &Navigator,
+    policy: &Policy,
+    k: usize,
+    choice: Choice,
+    start: Start,
+) -> Vec<OutageResult> {
     let cfg = sweep_config();
     let fixes = rec.fixes_at_whole_seconds();
     let t0 = rec.sweep_t0().unwrap();
@@ -141,7 +168,7 @@ fn by_hand(rec: &Recording, nav: &Navigator, policy: &Policy, k: usize, choice: 
     let cps = sweep::checkpoints(rec, nav.clone(), &fixes, &starts, &base, &cfg).expect("checkpoints");
     cps.par_iter()
         .zip(starts.par_iter())
-        .filter_map(|(cp, &t)| cp.as_ref().and_then(|cp| outage(cp, rec, &fixes, t, k, choice)))
+        .filter_map(|(cp, &t)| cp.as_ref().and_then(|cp| outage(cp, rec, &fixes, t, k, choice, start)))
         .collect()
 }
 
@@ -363,6 +390,28 @@ fn injected_siimu01_kingston_partial_coverage() {
     }
 }
 
+/// The two drift references and the double differences on the recording itself (no IMU): what the README
+/// says about them, held. Seconds.
+#[test]
+fn the_references_and_the_double_differences_measured() {
+    use gins::paper::recorded;
+    let Some((_, clean)) = load_clean() else { return };
+    let check = recorded::reference_check(&clean.recording, &clean.nav, &sweep_config()).expect("reference check");
+    // Measured: 2491 windows, carrier-phase minus INSPVA-velocity displacement 0.465 m RMS horizontal over
+    // 10 s (INSPVA's: see the README); bounds +-25 %, a change of either reference's computation shows.
+    assert!(check.count > 2000, "{check:?}");
+    assert!((0.35..0.58).contains(&check.rms_horizontal_m), "{check:?}");
+    let res = recorded::dd_residuals(&clean.recording, &clean.nav.dd);
+    let z: Vec<f64> = res.iter().map(|x| x.residual_m / x.model_sigma_m.hypot(x.prediction_sigma_m)).collect();
+    let zrms = (z.iter().map(|x| x * x).sum::<f64>() / z.len() as f64).sqrt();
+    // Measured: 14 007 pairs, normalised RMS 0.298 with the 1 cm floor (the data support 3 mm). Bounds: the
+    // navigator's sigma over-bounds the phases by 2-5x; 1 would mean the floor fits the phases.
+    assert!(res.len() > 10_000, "{} pairs", res.len());
+    assert!((0.2..0.5).contains(&zrms), "normalised RMS {zrms}");
+    // Every residual is finite and the sigmas positive (a pair the model cannot form is left out, not NaN).
+    assert!(res.iter().all(|x| x.residual_m.is_finite() && x.model_sigma_m > 0.0 && x.prediction_sigma_m >= 0.0));
+}
+
 /// The README figure: 10 seeds, with the wheel pickoff variant.
 #[test]
 #[ignore = "10 seeds of the Kingston sweep: run by hand for the README figure"]
@@ -388,4 +437,265 @@ fn injected_siimu01_kingston_ten_seeds() {
     for (x, want) in p.iter().zip([0.69, 0.67, 0.66, 0.575, 0.685, 0.675]) {
         near(&format!("{}: within 1 sigma", x.variant), horizontal_within(&x.pooled), want, 0.018);
     }
+}
+
+/// The recorded paper tables (`gins paper --recorded`, the README's tables): 10 seeds, Table 9's variants,
+/// 15 and 18 states, both drift references, Tables 10 and 11, the double-difference residuals.
+#[test]
+#[ignore = "the recorded paper tables over 10 seeds: run by hand for the README figures"]
+fn recorded_paper_tables_ten_seeds() {
+    use gins::paper::recorded;
+    let Some((cfg, clean)) = load_clean() else { return };
+    let seeds: u64 = std::env::var("GINS_SEEDS").ok().and_then(|s| s.parse().ok()).unwrap_or(10);
+    let rc = recorded::RecordedConfig { seeds: (1..=seeds).collect(), ..Default::default() };
+    let t = std::time::Instant::now();
+    let runs = recorded::run_recorded(&cfg, &clean, &rc, &()).expect("recorded job");
+    let check = recorded::reference_check(&clean.recording, &clean.nav, &rc.sweep).expect("reference check");
+    let res = recorded::dd_residuals(&clean.recording, &clean.nav.dd);
+    println!("{}", recorded::recorded_report(&clean.recording.name, &runs, &rc, &check));
+    println!("{}", recorded::dd_residual_table(&res, clean.nav.dd.sigma_floor_zenith_m));
+    eprintln!("{:.0} s", t.elapsed().as_secs_f64());
+}
+
+/// Which injected SiIMU01 error dominates the 0 SV drift: each term of the preset injected alone (seeds
+/// 1-3, 15 states, drift against the carrier-phase displacement), beside the recording's own IMU and the
+/// full preset. The navigator keeps the SiIMU01 noise model throughout (the truth changes, not the filter).
+#[test]
+#[ignore = "the injected error budget of the 0 SV drift: run by hand (README)"]
+fn injected_error_budget_zero_sv() {
+    use gins::ins_core::ImuSpec;
+    let Some((_, clean)) = load_clean() else { return };
+    let full = ImuSpec::siimu01();
+    let mut none = full;
+    none.gyro.turn_on_bias_radps = 0.0;
+    none.gyro.bias_instability_radps = Vector3::zeros();
+    none.gyro.arw_rad_per_rts = Vector3::zeros();
+    none.gyro.scale_factor = 0.0;
+    none.gyro.misalignment_rad = 0.0;
+    none.gyro.g_sensitivity_radps_per_mps2 = 0.0;
+    none.accel.turn_on_bias_mps2 = 0.0;
+    none.accel.bias_instability_mps2 = Vector3::zeros();
+    none.accel.vrw_mps_per_rts = Vector3::zeros();
+    none.accel.scale_factor = 0.0;
+    none.accel.misalignment_rad = 0.0;
+    let only = |f: &dyn Fn(&mut ImuSpec)| {
+        let mut s = none;
+        f(&mut s);
+        s
+    };
+    let cases: Vec<(&str, Option<ImuSpec>)> = vec![
+        ("the recording's own IMU (nothing injected)", None),
+        ("the full SiIMU01 preset", Some(full)),
+        ("gyro turn-on bias 100 deg/h", Some(only(&|s| s.gyro.turn_on_bias_radps = full.gyro.turn_on_bias_radps))),
+        (
+            "gyro bias instability 5 deg/h",
+            Some(only(&|s| s.gyro.bias_instability_radps = full.gyro.bias_instability_radps)),
+        ),
+        ("gyro ARW 0.3 deg/rt-h", Some(only(&|s| s.gyro.arw_rad_per_rts = full.gyro.arw_rad_per_rts))),
+        ("gyro scale factor 1500 ppm", Some(only(&|s| s.gyro.scale_factor = full.gyro.scale_factor))),
+        ("gyro misalignment 1 mrad", Some(only(&|s| s.gyro.misalignment_rad = full.gyro.misalignment_rad))),
+        (
+            "gyro g-sensitivity 1 deg/h/g",
+            Some(only(&|s| s.gyro.g_sensitivity_radps_per_mps2 = full.gyro.g_sensitivity_radps_per_mps2)),
+        ),
+        ("accel turn-on bias 10 mg", Some(only(&|s| s.accel.turn_on_bias_mps2 = full.accel.turn_on_bias_mps2))),
+        (
+            "accel bias instability 0.5 mg",
+            Some(only(&|s| s.accel.bias_instability_mps2 = full.accel.bias_instability_mps2)),
+        ),
+        ("accel VRW 1 m/s/rt-h", Some(only(&|s| s.accel.vrw_mps_per_rts = full.accel.vrw_mps_per_rts))),
+        ("accel scale factor 2000 ppm", Some(only(&|s| s.accel.scale_factor = full.accel.scale_factor))),
+        ("accel misalignment 1 mrad", Some(only(&|s| s.accel.misalignment_rad = full.accel.misalignment_rad))),
+    ];
+    let seeds = [1u64, 2, 3];
+    let nav = Navigator::new(clean.nav.clone()).unwrap();
+    let t0 = clean.recording.sweep_t0().unwrap();
+    let jobs: Vec<(usize, u64)> =
+        (0..cases.len()).flat_map(|c| seeds.iter().map(move |&s| (c, s))).filter(|&(c, s)| c > 0 || s == 1).collect();
+    let results: Vec<(usize, Vec<OutageResult>)> = jobs
+        .par_iter()
+        .map(|&(c, seed)| {
+            let mut rec = clean.recording.clone();
+            if let Some(spec) = &cases[c].1 {
+                rec.imu = ins_sim::inject::inject(&clean.recording.imu, spec, seed).expect("inject").samples;
+            }
+            let r = sweep::sweep_with_policy(&rec, nav.clone(), t0, &[Variant::Sv0], &sweep_config(), &clean.policy)
+                .expect("sweep");
+            (c, r.into_iter().next().unwrap().outages)
+        })
+        .collect();
+    println!(
+        "| injected | 0 SV RMS horizontal drift, m (N / E) | above the recording's own, m (root of the difference of squares) |"
+    );
+    println!("|---|---|---|");
+    let own = {
+        let o: Vec<OutageResult> = results.iter().filter(|r| r.0 == 0).flat_map(|r| r.1.clone()).collect();
+        SweepSummary::from_outages(&o, 0, ErrorKind::Drift).rms_horizontal_m
+    };
+    for (c, (name, _)) in cases.iter().enumerate() {
+        let o: Vec<OutageResult> = results.iter().filter(|r| r.0 == c).flat_map(|r| r.1.clone()).collect();
+        let s = SweepSummary::from_outages(&o, 0, ErrorKind::Drift);
+        let above = (s.rms_horizontal_m.powi(2) - own.powi(2)).max(0.0).sqrt();
+        println!("| {name} | {:.3} ({:.3} / {:.3}) | {above:.3} |", s.rms_horizontal_m, s.rms_neu_m[0], s.rms_neu_m[1]);
+    }
+}
+
+/// The double differences' phase sigma floor as the data gives it (the spread of each pair's residual
+/// against the other satellites' displacement, `recorded::dd_residuals`, normalised by the navigator's
+/// sigmas, times the configured floor), against the configuration's 1 cm: 2 and 3 SV reductions, seeds 1-3.
+#[test]
+#[ignore = "the double differences' sigma floor from the data against the configured one: run by hand (README)"]
+fn dd_sigma_floor_from_the_data() {
+    use gins::paper::recorded;
+    let Some((cfg, clean)) = load_clean() else { return };
+    let res = recorded::dd_residuals(&clean.recording, &clean.nav.dd);
+    let z: Vec<f64> = res.iter().map(|x| x.residual_m / x.model_sigma_m.hypot(x.prediction_sigma_m)).collect();
+    let zsd = (z.iter().map(|x| x * x).sum::<f64>() / z.len() as f64).sqrt();
+    let floor_cfg = clean.nav.dd.sigma_floor_zenith_m;
+    let floor_data = floor_cfg * zsd;
+    println!(
+        "{} pairs: normalised RMS {zsd:.3}; floor {:.1} mm configured, {:.1} mm from the data",
+        z.len(),
+        1e3 * floor_cfg,
+        1e3 * floor_data
+    );
+    for floor in [floor_cfg, floor_data] {
+        let mut c = clean.clone();
+        c.nav.dd.sigma_floor_zenith_m = floor;
+        let results: Vec<SeedResult> = [1u64, 2, 3]
+            .par_iter()
+            .map(|&s| sweep_seed(&cfg, &c, s, &[Variant::Sv0, Variant::Sv2, Variant::Sv3], false))
+            .collect();
+        println!("floor {:.1} mm:", 1e3 * floor);
+        let _ = report(&results);
+    }
+}
+
+/// A double difference measures the position change, and the filter corrects the start of the change too
+/// (the start position is correlated with the velocity and attitude); the sweep's drift is measured from
+/// the start position as the navigator had it then, which counts that correction as drift. Here the 2 and 3
+/// SV drifts of seeds 1-3 are measured both ways (the navigator's drift sigma is the sigma of the change
+/// from the corrected start, so the 1-sigma shares say which one it describes).
+#[test]
+#[ignore = "the drift from the corrected outage start: run by hand (README)"]
+fn drift_from_the_corrected_start() {
+    let Some((cfg, clean)) = load_clean() else { return };
+    let results: Vec<SeedResult> = [1u64, 2, 3]
+        .par_iter()
+        .map(|&seed| {
+            let mut r = sweep_seed(&cfg, &clean, seed, &[Variant::Sv0, Variant::Sv2, Variant::Sv3], false);
+            let mut rec = clean.recording.clone();
+            rec.imu = by_hand_imu(&cfg, &clean, seed);
+            let nav = Navigator::new(clean.nav.clone()).unwrap();
+            for k in [2, 3] {
+                let o = by_hand_from(&rec, &nav, &clean.policy, k, Choice::Cn0, Start::Corrected);
+                r.variants.push((format!("{k} SV from the corrected start"), o));
+            }
+            r
+        })
+        .collect();
+    let _ = report(&results);
+}
+
+/// How often the all-satellite displacement's outlier screen (5 sigma and 2 cm, gnss-obs `displacement`)
+/// takes out one of the 3 satellites of highest C/N0, which the 2 and 3 SV variants use, and the size of
+/// the post-fit residual it took them out for (a half L1 cycle is 95 mm).
+#[test]
+#[ignore = "the outliers among the satellites of highest C/N0: run by hand (README)"]
+fn outliers_among_the_highest_cn0_satellites() {
+    use gins::gnss_obs::ExclusionReason;
+    use gins::gnss_obs::displacement::{DisplacementOptions, displacement_with};
+    let Some((_, clean)) = load_clean() else { return };
+    let rec = &clean.recording;
+    let mut cfg = clean.nav.dd.clone();
+    cfg.selected = None;
+    let (mut pairs, mut hit, mut hist) = (0usize, 0usize, [0usize; 8]);
+    for k in 1..rec.carrier.len() {
+        let (e1, e2) = (&*rec.carrier[k - 1], &*rec.carrier[k]);
+        if (e2.time.seconds_since(e1.time) - 1.0).abs() > 0.05 {
+            continue;
+        }
+        let (Some(g1), Some(g2)) = (rec.reference_at(e1.time), rec.reference_at(e2.time)) else { continue };
+        let r1 = earth::geodetic_to_ecef(&g1.position);
+        let r2 = earth::geodetic_to_ecef(&g2.position);
+        let Ok(d) = displacement_with(e1, e2, &r1, &r2, &cfg, &DisplacementOptions::default()) else { continue };
+        pairs += 1;
+        let mut top: Vec<_> = e2.sats.iter().map(|s| (s.sv, s.cn0_dbhz)).collect();
+        top.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let top: Vec<SvId> = top.into_iter().take(3).map(|x| x.0).collect();
+        let mut any = false;
+        for x in &d.excluded {
+            if let ExclusionReason::Residual { residual_m, .. } = x.reason
+                && top.contains(&x.sv)
+            {
+                any = true;
+                hist[((residual_m.abs() / 0.025) as usize).min(7)] += 1;
+            }
+        }
+        hit += usize::from(any);
+    }
+    println!(
+        "{pairs} epoch pairs; one of the 3 highest-C/N0 satellites an outlier in {hit} ({:.1} %); \
+         their |residual| in 25 mm bins from 0: {hist:?}",
+        100.0 * hit as f64 / pairs.max(1) as f64
+    );
+}
+
+/// One double-difference epoch: 1 s outages from the sweep's checkpoints (seed 1), the drift against the
+/// carrier-phase displacement with nothing, with the 3 satellites of highest C/N0 and with all satellites.
+/// With all satellites the navigator's position change should approach the reference's own (centimetres).
+#[test]
+#[ignore = "one double-difference epoch with 3 and all satellites: run by hand (README)"]
+fn one_double_difference_epoch() {
+    let Some((cfg, clean)) = load_clean() else { return };
+    let mut rec = clean.recording.clone();
+    rec.imu = by_hand_imu(&cfg, &clean, 1);
+    let nav = Navigator::new(clean.nav.clone()).unwrap();
+    let sc = SweepConfig { outage_s: 1.0, ..sweep_config() };
+    let fixes = rec.fixes_at_whole_seconds();
+    let t0 = rec.sweep_t0().unwrap();
+    let starts = sweep::outage_starts(t0, rec.imu.last().unwrap().t_end, &sc).unwrap();
+    let base = Policy { positions: true, carrier: None, wheel: false, ..clean.policy.clone() };
+    let cps = sweep::checkpoints(&rec, nav, &fixes, &starts, &base, &sc).unwrap();
+    let dd = clean.nav.dd.clone();
+    let rows: Vec<[f64; 6]> = cps
+        .par_iter()
+        .zip(starts.par_iter())
+        .filter_map(|(cp, &t)| {
+            let cp = cp.as_ref()?;
+            let t1 = t.add_seconds(1.0);
+            let p0 = cp.nav.antenna_position_e_m()?;
+            let disp = sweep::carrier_displacement_e(&rec, t, t1, &p0, &dd)?;
+            let r0 = rec.reference_at(t)?;
+            let c_en = earth::c_ne(r0.position.lat_rad, r0.position.lon_rad).transpose();
+            let sats = sweep::outage_satellites(&rec, t, t1, 3, dd.lock_tolerance_s);
+            if sats.len() < 3 {
+                return None;
+            }
+            let run = |carrier: Option<Option<Vec<SvId>>>| -> Option<(f64, f64)> {
+                let mut s = cp.clone();
+                let policy =
+                    Policy { positions: false, velocities: false, carrier: carrier.clone(), wheel: false, nhc: false };
+                if let Some(sel) = &carrier
+                    && let Some(c) = rec.carrier.iter().find(|c| c.time == t)
+                {
+                    s.nav.carrier_epoch(c.clone(), sel.as_deref()).ok()?;
+                }
+                s.run_until(&rec, t1, &policy, &fixes, &mut |_, _| {}).ok()?;
+                let d = c_en * (s.nav.antenna_position_e_m()? - p0 - disp);
+                Some((d.x, d.y))
+            };
+            let (a, b, c) = (run(None)?, run(Some(Some(sats)))?, run(Some(None))?);
+            Some([a.0, a.1, b.0, b.1, c.0, c.1])
+        })
+        .collect();
+    let rms =
+        |i: usize| (rows.iter().map(|r| r[i] * r[i] + r[i + 1] * r[i + 1]).sum::<f64>() / rows.len() as f64).sqrt();
+    println!(
+        "{} 1 s outages: RMS horizontal drift 0 SV {:.3} m, 3 SV {:.3} m, all satellites {:.3} m",
+        rows.len(),
+        rms(0),
+        rms(2),
+        rms(4)
+    );
 }
