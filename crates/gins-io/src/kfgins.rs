@@ -15,6 +15,13 @@
 //! - **Truth / solution `.nav`** ([`read_nav`]): 11 fields `week t lat lon h vn ve vd roll pitch yaw` [-, s,
 //!   deg, deg, m, m/s x3 (NED), deg x3].
 //!
+//! Writers ([`write_imu`], [`write_gnss`]) produce the same formats (atomically): times as seconds of week
+//! printed from the integer nanoseconds (`sow.nnnnnnnnn`, so they read back exactly), every other number in
+//! Rust's shortest round-trip form (it reads back to the same `f64`). A file written and read back gives the
+//! same samples and fixes, except the first IMU sample's interval (the format has no start time: the
+//! reader gives it the interval after it) and what the format cannot carry (a fix's quality and satellite
+//! count).
+//!
 //! Ranges checked everywhere: latitude `[-90, 90]`, longitude `[-180, 360]`, height `[-1000, 100000]` m,
 //! speeds up to [`super::MAX_SPEED_MPS`], roll `[-180, 180]`, pitch `[-90, 90]`, yaw `[-180, 360]` deg.
 //!
@@ -28,13 +35,15 @@
 //! is a gap: samples are missing there, the increment after it is taken to cover one nominal interval, and
 //! the gap is reported unbridged.
 
+use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::Path;
 
 use ins_core::{GpsTime, ImuSample};
 
 use super::hygiene::GAP_FACTOR;
 use super::{
-    Error, Gap, GnssFix, HeightDatum, ImuData, ImuReadOptions, Line, ReferencePoint, Sep, check_increasing,
+    AtomicFile, Error, Gap, GnssFix, HeightDatum, ImuData, ImuReadOptions, Line, ReferencePoint, Sep, check_increasing,
     parse_table, read_text,
 };
 
@@ -167,4 +176,88 @@ pub fn read_nav(path: &Path, default_week: u32) -> Result<Vec<ReferencePoint>, E
     })?;
     check_increasing(path, "t", rows.iter().map(|(l, f)| (*l, f.time)))?;
     Ok(rows.into_iter().map(|(_, f)| f).collect())
+}
+
+/// Seconds of week from the integer nanoseconds, 9 decimals: read back exactly.
+fn push_sow(s: &mut String, t: GpsTime) {
+    let r = t.as_nanos().rem_euclid(604_800 * 1_000_000_000);
+    let _ = write!(s, "{}.{:09}", r / 1_000_000_000, r % 1_000_000_000);
+}
+
+/// The times of a file must strictly increase and lie in one GPS week (the format has seconds of week only).
+fn check_times(path: &Path, times: impl Iterator<Item = GpsTime>) -> Result<(), Error> {
+    let mut prev: Option<GpsTime> = None;
+    for (k, t) in times.enumerate() {
+        if let Some(p) = prev {
+            let reason = if t <= p {
+                Some("times must strictly increase")
+            } else if t.week() != p.week() {
+                Some("the format holds seconds of week only: every record must be in the same GPS week")
+            } else {
+                None
+            };
+            if let Some(reason) = reason {
+                return Err(Error::Format {
+                    file: path.to_path_buf(),
+                    reason: format!("record {}: {reason} ({t})", k + 1),
+                });
+            }
+        }
+        prev = Some(t);
+    }
+    Ok(())
+}
+
+fn write_text(path: &Path, text: &str) -> Result<(), Error> {
+    let mut f = AtomicFile::create(path)?;
+    f.write_all(text.as_bytes()).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    f.commit()
+}
+
+/// Write IMU increments as a KF-GINS IMU file (7 fields: `t dtheta_xyz dv_xyz`, increments in the samples'
+/// own frame: body FRD for the navigator's samples, so read it back with an identity `c_sb`), atomically.
+/// Times must strictly increase within one GPS week (an error names the record).
+pub fn write_imu(path: &Path, samples: &[ImuSample]) -> Result<(), Error> {
+    check_times(path, samples.iter().map(|s| s.t_end))?;
+    let mut s = String::with_capacity(samples.len() * 120);
+    for x in samples {
+        push_sow(&mut s, x.t_end);
+        let (a, v) = (x.dtheta_rad, x.dv_mps);
+        let _ = writeln!(s, " {} {} {} {} {} {}", a.x, a.y, a.z, v.x, v.y, v.z);
+    }
+    write_text(path, &s)
+}
+
+/// Write GNSS fixes as a KF-GINS GNSS file, atomically: 13 fields (`t lat lon h v_ned std_ned std_v_ned`)
+/// for a fix with a velocity and its sigmas, 7 (`t lat lon h std_ned`) otherwise, so
+/// `GnssColumns::PositionOnly` writes a position-only file of any fixes. Heights as the fixes hold them
+/// (ellipsoidal); latitude and longitude in degrees. Times must strictly increase within one GPS week.
+pub fn write_gnss(path: &Path, fixes: &[GnssFix], columns: GnssColumns) -> Result<(), Error> {
+    check_times(path, fixes.iter().map(|f| f.time))?;
+    let mut s = String::with_capacity(fixes.len() * 200);
+    for f in fixes {
+        push_sow(&mut s, f.time);
+        let p = &f.position;
+        let _ = write!(s, " {} {} {}", p.lat_rad.to_degrees(), p.lon_rad.to_degrees(), p.height_m);
+        let sig = f.sigma_ned_m;
+        match (columns, f.vel_ned_mps, f.sigma_vel_ned_mps) {
+            (GnssColumns::WithVelocity, Some(v), Some(sv)) => {
+                let _ =
+                    writeln!(s, " {} {} {} {} {} {} {} {} {}", v.x, v.y, v.z, sig.x, sig.y, sig.z, sv.x, sv.y, sv.z);
+            }
+            _ => {
+                let _ = writeln!(s, " {} {} {}", sig.x, sig.y, sig.z);
+            }
+        }
+    }
+    write_text(path, &s)
+}
+
+/// Which KF-GINS GNSS columns [`write_gnss`] writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GnssColumns {
+    /// 13 fields where a fix has a velocity with sigmas, 7 elsewhere.
+    WithVelocity,
+    /// 7 fields for every fix (the velocity is left out).
+    PositionOnly,
 }
