@@ -79,6 +79,19 @@ plots of north, east and up; summary.md (RMS north/east/up and horizontal, p95 a
 used and skipped, share within 1 sigma in %), also printed; summary.json (the same, null where there is no figure).\n\n\
 Fails (exit 1) when a variant has no outage, saying why they were skipped.")]
     Sweep(SweepArgs),
+    /// The generality suite: variants of the shared recordings under minimal configurations, against bounds
+    #[command(long_about = "The generality suite: from each shared recording (Kingston 2008 and drive_0708, \
+in the directory --data or GINS_DATA names) derive variants and run each with a minimal configuration (files and \
+formats, sensor rotation, antenna lever arm, an IMU preset: nothing tuned; configs/minimal/ in the repository): \
+moving starts, position-only fixes, a KF-GINS text round trip, the IMU rate halved and its intervals jittered, \
+wrong initial headings, 10x wrong IMU noise, a fix bias, an IMU gap, a GNSS gap; and the simulated drives' \
+pull-in from a 180 deg heading error.\n\n\
+Prints a markdown table to standard output: per variant the seconds from first motion to the first epoch with a \
+heading, the time to steady state (s), the 0 SV outage sweep's RMS horizontal end error of the full recording and \
+of the variant on their common outages (m, change in %), the share of fixes used, each bound and its measured \
+value, pass or FAIL. Derived files go to a temporary directory, removed afterwards.\n\n\
+Fails (exit 1) when a variant misses a bound or cannot run, naming them; exit 2 without a data directory.")]
+    Suite(SuiteArgs),
     /// The paper's error budget (Tables 5 and 6) next to its printed figures
     #[command(long_about = "The paper's error budget: the closed-form position error of each SiIMU01 sensor error \
 (Tables 3-6) after an outage of the given lengths, in metres, next to the paper's printed figures, with notes \
@@ -157,6 +170,16 @@ struct SweepArgs {
 }
 
 #[derive(clap::Args)]
+struct SuiteArgs {
+    /// The directory of the shared recordings (default: the GINS_DATA environment variable)
+    #[arg(long, value_name = "DIR")]
+    data: Option<PathBuf>,
+    /// Leave out the simulated drives' pull-in
+    #[arg(long)]
+    no_simulated: bool,
+}
+
+#[derive(clap::Args)]
 struct BudgetArgs {
     /// Outage lengths to evaluate, s, comma-separated, each in (0, 3600]
     #[arg(long, value_name = "LIST", value_delimiter = ',', default_value = "10,30", value_parser = parse_length, allow_negative_numbers = true)]
@@ -228,6 +251,7 @@ fn main() -> ExitCode {
         Command::Run(a) => cmd_run(&a),
         Command::Compare(a) => cmd_compare(&a),
         Command::Sweep(a) => cmd_sweep(&a),
+        Command::Suite(a) => cmd_suite(&a),
         Command::Budget(a) => {
             print!("{}", ins_sim::budget_report(&ins_sim::BudgetSpec::siimu01_paper(), &a.at));
             Ok(())
@@ -393,6 +417,11 @@ fn cmd_run(a: &RunArgs) -> Result<(), String> {
     if let Some(t) = out.ttss_imu_track_s(tol, v) {
         println!("time to steady state against the IMU point's track (lever arm x yaw rate removed): {t:.0} s");
     }
+    if let Some(t) = out.ttss_reference_s(&run.recording, tol, v) {
+        println!(
+            "time to steady state against the reference's heading (same test, the reference in place of the track): {t:.0} s"
+        );
+    }
     let from = out.steady_from(tol, run.nav.track_min_speed_mps).unwrap_or_default();
     println!("compared from {from} (steady state)");
     if let Some(c) = report::compare(&out.rows, &run.nav.antenna_lever_b_m, &run.recording, from) {
@@ -553,6 +582,39 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), String> {
         .collect();
     if !empty.is_empty() {
         return Err(format!("no result for every variant:\n  {}", empty.join("\n  ")));
+    }
+    Ok(())
+}
+
+fn cmd_suite(a: &SuiteArgs) -> Result<(), String> {
+    use gins::eval::suite::{self, Source, SuiteOptions};
+    let Some(data) = a.data.clone().or_else(|| std::env::var_os("GINS_DATA").map(PathBuf::from)) else {
+        usage_error("suite", "no data directory: give --data DIR or set GINS_DATA")
+    };
+    if !data.is_dir() {
+        return Err(format!("--data {}: not a directory (the shared recordings)", data.display()));
+    }
+    let work = std::env::temp_dir().join(format!("gins-suite-{}", std::process::id()));
+    let opts = SuiteOptions { data_dir: data, work_dir: work.clone(), sources: Source::ALL.to_vec() };
+    let t = Instant::now();
+    let rows = suite::run_suite(&opts);
+    // The derived files are scratch: removed whatever happened.
+    let _ = std::fs::remove_dir_all(&work);
+    let mut rows = rows.map_err(|e| e.to_string())?;
+    if !a.no_simulated {
+        rows.extend(gins::paper::suite_pull_in(&gins::paper::PaperConfig::default(), &[std::f64::consts::PI])?);
+    }
+    print!("{}", suite::table_markdown(&rows));
+    eprintln!("suite: {} variants in {:.1} s", rows.len(), t.elapsed().as_secs_f64());
+    let missed: Vec<String> =
+        rows.iter().filter(|r| !r.passed()).map(|r| format!("{} / {}", r.recording, r.variant)).collect();
+    if !missed.is_empty() {
+        return Err(format!(
+            "{} of {} variants missed a bound or failed: {}",
+            missed.len(),
+            rows.len(),
+            missed.join(", ")
+        ));
     }
     Ok(())
 }

@@ -87,6 +87,7 @@ fn every_subcommand_has_help_naming_its_options() {
         ("compare", &["--solution"]),
         ("sweep", &["--variants", "--states", "--length", "--step", "--warm-up", "--first-outage", "--drift", "--out"]),
         ("budget", &["--at"]),
+        ("suite", &["--data", "--no-simulated", "GINS_DATA"]),
         ("paper", &["--no-progress"]),
     ] {
         let o = gins(&[sub, "--help"]);
@@ -226,4 +227,25 @@ fn budget_prints_the_tables_at_the_lengths_asked() {
     assert!(!out.is_empty());
     let o = gins(&["budget", "--at", "0"]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn suite_needs_a_data_directory() {
+    // No --data and no GINS_DATA: a usage error, before anything is read.
+    let o = gins(&["suite"]);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--data") && err.contains("GINS_DATA"), "{err}");
+    // A directory that is not there: the work failed, naming it.
+    let o = gins(&["suite", "--data", "/nonexistent/gins-recordings", "--no-simulated"]);
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("/nonexistent/gins-recordings"), "{err}");
+    assert!(out.is_empty(), "{out}");
+    // A directory without the recordings: the minimal configuration names the missing file.
+    let dir = temp_dir("suite-empty");
+    let o = gins(&["suite", "--data", dir.to_str().unwrap(), "--no-simulated"]);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("inputs.imu.path") && err.contains(dir.to_str().unwrap()), "{err}");
 }

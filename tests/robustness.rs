@@ -6,11 +6,10 @@
 use std::path::PathBuf;
 
 use gins::eval::config::RunConfig;
+use gins::eval::faults;
 use gins::eval::load::{self, LoadOptions, LoadedRun};
 use gins::eval::report::{self, RunOutput};
-use gins::io::SolutionRow;
 use gins::nav::{MeasurementKind, Navigator};
-use ins_core::attitude::wrap_pi;
 use ins_core::{GpsTime, earth};
 
 fn load_run() -> Option<LoadedRun> {
@@ -31,20 +30,6 @@ fn run(run: &LoadedRun) -> RunOutput {
     out
 }
 
-/// Largest horizontal distance (m) and heading difference (deg) between two runs' rows at common epochs
-/// within `[from, to]`.
-fn max_difference(a: &[SolutionRow], b: &[SolutionRow], from: GpsTime, to: GpsTime) -> (f64, f64) {
-    let (mut dp, mut dh) = (0.0f64, 0.0f64);
-    for ra in a.iter().filter(|r| r.time >= from && r.time <= to) {
-        let Some(rb) = b.iter().find(|r| r.time == ra.time) else { continue };
-        let d = ra.position.to_ecef() - rb.position.to_ecef();
-        let n = earth::c_ne(rb.position.lat_rad, rb.position.lon_rad).transpose() * d;
-        dp = dp.max(n.xy().norm());
-        dh = dh.max(wrap_pi(ra.euler.heading_rad - rb.euler.heading_rad).abs().to_degrees());
-    }
-    (dp, dh)
-}
-
 /// A time in the middle of the drive, in full navigation, moving.
 fn mid(run: &LoadedRun) -> GpsTime {
     run.recording.sweep_t0().unwrap().add_seconds(250.0)
@@ -56,11 +41,9 @@ fn twenty_seconds_of_fixes_30_m_off_hardly_move_the_solution() {
     let clean = run(&r);
     let t1 = mid(&r);
     let t2 = t1.add_seconds(20.0);
-    for f in r.recording.fixes.iter_mut().filter(|f| f.time >= t1 && f.time < t2) {
-        f.position.lat_rad += 30.0 / earth::A_M; // 30 m north
-    }
+    faults::offset_fixes_north(&mut r.recording, t1, 20.0, 30.0);
     let faulty = run(&r);
-    let (dp, dh) = max_difference(&faulty.rows, &clean.rows, t1, t2.add_seconds(60.0));
+    let (dp, dh) = faults::max_difference(&faulty.rows, &clean.rows, t1, t2.add_seconds(60.0)).expect("common epochs");
     eprintln!("30 m for 20 s: the solution moved {dp:.3} m, the heading {dh:.3} deg\n{}", faulty.counters);
     // The target is 2 m and 1 deg; measured 2.25 m and 2.2 deg (the bridge by fix differences holds the
     // position; the heading wanders while only the GNSS velocity constrains it). Bounds: the measured
@@ -144,9 +127,9 @@ fn imu_and_gnss_gaps_are_survived() {
     let Some(mut r) = load_run() else { return };
     let t1 = mid(&r);
     // A 2 s IMU gap and, later, a 20 s GNSS gap.
-    r.recording.imu.retain(|s| !(s.t_end > t1 && s.t_end <= t1.add_seconds(2.0)));
+    faults::remove_imu(&mut r.recording, t1, 2.0);
     let g1 = t1.add_seconds(60.0);
-    r.recording.fixes.retain(|f| !(f.time > g1 && f.time <= g1.add_seconds(20.0)));
+    faults::remove_gnss(&mut r.recording, g1, 20.0);
     let out = run(&r);
     assert_eq!(out.counters.imu_gaps_reinitialised, 1, "{}", out.counters);
     // Rows before the gap are kept; the navigator is navigating again within 30 s of the gap.

@@ -903,10 +903,11 @@ impl RunConfig {
         }
         if m.velocity
             && self.inputs.gnss_velocity.is_none()
-            && !matches!(self.inputs.gnss.format, GnssFormat::RtklibPos)
+            && !matches!(self.inputs.gnss.format, GnssFormat::RtklibPos | GnssFormat::KfGins)
         {
             return Err(self.bad(
-                "`measurements.velocity` needs `inputs.gnss_velocity` or a GNSS format with velocities (rtklib-pos)"
+                "`measurements.velocity` needs `inputs.gnss_velocity` or a GNSS format with velocities (rtklib-pos, \
+                 13-column kf-gins)"
                     .into(),
             ));
         }

@@ -6,9 +6,11 @@
 #![deny(missing_docs)]
 
 pub mod config;
+pub mod faults;
 pub mod load;
 pub mod metrics;
 pub mod plot;
 pub mod report;
 pub mod stats;
+pub mod suite;
 pub mod sweep;

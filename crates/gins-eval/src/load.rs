@@ -223,6 +223,21 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
     imu.samples = samples;
     let fixes = c.read_gnss()?;
     let velocities = c.read_gnss_velocity()?.unwrap_or_default();
+    // A KF-GINS GNSS file carries velocities only in its 13-column form: asked for, they must be there.
+    if c.measurements.velocity
+        && velocities.is_empty()
+        && c.inputs.gnss.format == config::GnssFormat::KfGins
+        && !fixes.iter().any(|f| f.vel_ned_mps.is_some())
+    {
+        return Err(Error::Config {
+            file: c.source.clone(),
+            reason: format!(
+                "`measurements.velocity = true` but {} has no velocity (7-column KF-GINS lines only; the 13-column \
+                 form carries it)",
+                c.inputs.gnss.path.display()
+            ),
+        });
+    }
     let reference = c.read_reference()?.unwrap_or_default();
     // The wheel time offset is applied once, by the reader call.
     let wheel = if what.wheel { c.read_wheel_speed()?.unwrap_or_default() } else { Vec::new() };

@@ -49,6 +49,23 @@ impl RunOutput {
         metrics::time_to_steady_state_imu_track(&self.headings, self.first_motion?, tolerance_rad, 10, min_speed_mps)
     }
 
+    /// Time to steady state against the reference's heading where the reference has attitude (Kingston's
+    /// INSPVA): the paper's test (2 deg, 10 consecutive epochs above `min_speed_mps`, s from first motion)
+    /// with the reference heading in place of the GNSS track. The track is not the heading in slow tight
+    /// turns: a 1 Hz receiver velocity lags a 20 deg/s turn by several degrees, and the antenna swings
+    /// sideways; the reference has neither error. `None` without reference attitude or if never reached.
+    pub fn ttss_reference_s(&self, rec: &Recording, tolerance_rad: f64, min_speed_mps: f64) -> Option<f64> {
+        let epochs: Vec<HeadingEpoch> = self
+            .headings
+            .iter()
+            .filter_map(|e| {
+                let h = rec.reference_at(e.time)?.euler.heading_rad;
+                h.is_finite().then_some(HeadingEpoch { track_rad: h, imu_track_rad: h, ..*e })
+            })
+            .collect();
+        metrics::time_to_steady_state(&epochs, self.first_motion?, tolerance_rad, 10, min_speed_mps)
+    }
+
     /// Whether the run can be trusted: it produced solutions, left initialisation (a heading was found),
     /// and used most of the position fixes offered. An error says why not.
     pub fn check(&self) -> Result<(), RunFailure> {

@@ -39,6 +39,7 @@ use rayon::prelude::*;
 use gins_eval::metrics::AttitudeComparison;
 use gins_eval::report;
 use gins_eval::stats::{ErrorKind, OutageResult, SweepSummary};
+use gins_eval::suite::{self, SuiteRow};
 use gins_eval::sweep::{self, SweepConfig, Variant};
 use gins_nav::{AlignmentMode, HeadingInit, NavConfig, Navigator};
 use gins_nav::{Policy, Recording};
@@ -343,6 +344,44 @@ pub fn evaluate_with_progress(
         ttss,
         pull_in,
     })
+}
+
+/// The generality suite's simulated part ([`gins_eval::suite`]): the paper's Table 11 pull-in, 9 states
+/// first, from the initial heading `error_rad` wrong (given at the first fix with
+/// [`PaperConfig::heading_sigma_rad`]) on every drive of `cfg`, one row per drive and error, in the drives'
+/// order. Bounds: steady state (the paper's definition) within 30 s of first motion, the suite's bound for a
+/// wrong initial heading on the recordings, and at least 90 % of the fixes used (the suite's bound against
+/// starvation).
+pub fn suite_pull_in(cfg: &PaperConfig, errors_rad: &[f64]) -> Result<Vec<SuiteRow>, String> {
+    let drives = simulate(cfg)?;
+    let jobs: Vec<(usize, f64)> = (0..drives.len()).flat_map(|i| errors_rad.iter().map(move |&e| (i, e))).collect();
+    jobs.par_iter()
+        .map(|&(i, error_rad)| {
+            let (drive, spec) = (&drives[i], &cfg.drives[i]);
+            let rec = drive_recording(drive, spec);
+            let base = crate::sim::nav_config(drive);
+            let t_first = rec.fixes.first().map(|f| f.time).ok_or_else(|| format!("{}: no fixes", spec.label))?;
+            let given = HeadingInit::Given {
+                heading_rad: drive.truth_euler(t_first).heading_rad + error_rad,
+                sigma_rad: cfg.heading_sigma_rad,
+            };
+            let nav = navigator(NavConfig { state_set: StateSet::Bias15, heading: given, ..base.clone() })?;
+            let out =
+                report::run_full(&rec, nav, &Policy::gnss_only()).map_err(|e| format!("{}: run: {e}", rec.name))?;
+            let mut row = SuiteRow::new(
+                "simulated",
+                format!("{}: pull-in from {:+.0} deg, 9 states first", spec.label, error_rad.to_degrees()),
+            );
+            row.ttss_s = out.ttss_s(TTSS_TOLERANCE_RAD, TTSS_MIN_SPEED_MPS);
+            row.aligned_s = suite::aligned_s(&out, t_first);
+            row.fixes_used = suite::fixes_used(&out);
+            row.check_at_most("TTSS", row.ttss_s.unwrap_or(f64::INFINITY), 30.0, "s");
+            // A heading that agrees with the track is not enough: the position must be back on the fixes
+            // (a run that rejects most of them afterwards is not a solution).
+            row.check_at_least("fixes used", 100.0 * row.fixes_used.unwrap_or(0.0), 90.0, "%");
+            Ok(row)
+        })
+        .collect()
 }
 
 /// Simulate and evaluate every drive (in parallel; the result is in the drives' order and deterministic).
