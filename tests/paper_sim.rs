@@ -147,3 +147,16 @@ fn the_report_is_deterministic() {
     let b = paper::report(&paper::run(&cfg).unwrap(), &cfg);
     assert_eq!(a, b);
 }
+
+#[test]
+fn a_heading_180_deg_wrong_is_pulled_in_and_the_fixes_are_used_again() {
+    // The generality suite's simulated rows: steady state within 30 s of first motion on all six drives,
+    // and the position back on the fixes (at least 90 % used; measured 98.2-98.9 %). Before the re-seed
+    // reset the velocity and opened the position covariance, the heading agreed in 9 s but 10-76 % of the
+    // fixes were used: a heading that matches the track is not yet a solution.
+    let rows = paper::suite_pull_in(&config(), &[std::f64::consts::PI]).expect("the simulated drives run");
+    assert_eq!(rows.len(), 6);
+    for r in &rows {
+        assert!(r.passed(), "{}: {:?}", r.variant, r.checks);
+    }
+}

@@ -137,7 +137,8 @@ fn a_wrong_initial_heading_reaches_steady_state_within_30_s() {
         let h = find(rows, src.name(), "initial heading");
         assert_eq!(h.len(), 3);
         for r in h {
-            // Measured: Kingston 15 / 0 / 2 s against INSPVA, drive_0708 17 / 17 / 14 s against the track.
+            // Measured (+90 / -90 / 180 deg): Kingston 9 / 0 / 2 s against INSPVA, drive_0708 3 / 17 / 17 s
+            // against the track.
             assert!(value(r, "TTSS") <= 30.0, "{}: {:?}", r.variant, r.checks);
         }
     }
@@ -192,12 +193,10 @@ fn a_fix_bias_is_reported_with_its_effect() {
 fn the_simulated_drives_pull_in_from_180_deg() {
     let Some(rows) = rows() else { return };
     for r in rows.iter().filter(|r| r.recording == "simulated") {
-        // Steady state on all six (measured 9 s each).
+        // Steady state on all six (measured 9 / 9 / 26 / 26 / 9 / 9 s), and the position back on the fixes:
+        // at least 98.2 % of them used. (Before the re-seed reset the velocity and opened the position
+        // covariance, 10-76 % were used: the suite's first finding.)
         assert!(value(r, "TTSS") <= 30.0, "{}: {:?}", r.variant, r.checks);
-        // Missed: the heading is right 9 s after first motion but the fixes used are 10-76 % (measured
-        // 61 / 10 / 10 / 59 / 76 / 36 %): the re-seed turns the heading and keeps the position and velocity
-        // integrated with the wrong one, whose covariance is too small for the fixes to pass the gate.
-        // Bound: at least what was measured, less a tenth.
-        assert!(value(r, "fixes used") >= 9.0, "{}: {:?}", r.variant, r.fixes_used);
+        assert!(value(r, "fixes used") >= 90.0, "{}: {:?}", r.variant, r.fixes_used);
     }
 }

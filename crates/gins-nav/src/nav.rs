@@ -27,7 +27,9 @@
 //!    accepted with a mean NIS per degree of freedom below 3, and the median of |INS heading - GNSS track|
 //!    over the last `validation_epochs` moving epochs is within `heading_tolerance_rad`. A heading the track
 //!    contradicts for the whole window (median beyond `reseed_heading_rad`) is re-seeded from the track,
-//!    whatever its first source, so any initial heading error, up to 180 deg, is recovered. During this phase
+//!    whatever its first source, so any initial heading error, up to 180 deg, is recovered; the velocity is
+//!    re-seeded with it and the horizontal position variance opened by what the wrong velocity can have
+//!    moved the position, so that the fixes pull the position back in. During this phase
 //!    the attitude and velocity process noise also cover the unestimated turn-on biases. Then the bias and
 //!    extra blocks join with their priors (*Navigating*). [`AlignmentMode::AllStates`] estimates every state
 //!    from the start (the paper's Table 11 comparison).
@@ -442,6 +444,8 @@ pub struct Navigator {
     last_report: EpochReport,
     counters: NavCounters,
     first_motion: Option<GpsTime>,
+    /// The last heading re-seed, if any.
+    reseeded_at: Option<GpsTime>,
 }
 
 impl Navigator {
@@ -488,6 +492,7 @@ impl Navigator {
             last_report: EpochReport::default(),
             counters: NavCounters::default(),
             first_motion: None,
+            reseeded_at: None,
         })
     }
 
@@ -1265,7 +1270,7 @@ impl Navigator {
                 && self.track_diff.len() >= self.cfg.validation_epochs.max(1)
                 && median(&self.track_diff) > self.cfg.reseed_heading_rad
             {
-                self.reseed_heading(track)?;
+                self.reseed_heading(time, track, vel_ned_mps)?;
             }
         }
         if as_update && self.cfg.use_gnss_velocity && self.moving_or_aligned() {
@@ -1278,35 +1283,56 @@ impl Navigator {
         Ok(Outcome::NotUsed)
     }
 
-    /// Set the heading to `heading_rad`, keeping roll, pitch, position and velocity, with the heading
-    /// variance of a track-derived heading and its correlations cleared.
-    fn reseed_heading(&mut self, heading_rad: f64) -> Result<(), NavError> {
+    /// Set the heading to `heading_rad` and the velocity to the track's `vel_ned_mps`, keeping roll, pitch and
+    /// position, with the heading variance of a track-derived heading and its correlations cleared.
+    ///
+    /// The INS velocity was integrated with the wrong heading, and so was the position: neither error is in
+    /// the covariance, and a filter that keeps them rejects the fixes from then on (measured on the
+    /// simulated drives from a 180 deg error: 10-76 % of the fixes used). So the velocity takes the track's
+    /// (0.5 m/s sigma: the antenna's velocity, or the change between fixes, against the IMU point's) and the
+    /// horizontal position variance grows by `(|v_ins - v_track| T)^2`, `T` the time since first motion or
+    /// the previous re-seed: the most the wrong velocity can have moved the position since.
+    fn reseed_heading(&mut self, time: GpsTime, heading_rad: f64, vel_ned_mps: &Vector3<f64>) -> Result<(), NavError> {
         let sigma_rad = self.track_heading_sigma();
+        let since_s = self.reseeded_at.or(self.first_motion).map_or(0.0, |t| time.seconds_since(t)).max(1.0);
         let (Some(mech), Some(kf)) = (self.mech.as_mut(), self.kf.as_mut()) else { return Ok(()) };
         let mut nav = *mech.state();
         let e = nav.euler();
         let q_ne = nav.q_ne();
-        nav.att_be = q_ne * Euler::new(e.roll_rad, e.pitch_rad, heading_rad).to_quaternion();
-        mech.correct(nav)?;
-        // Attitude covariance: the tilt part kept, heading (about local down) replaced.
-        let (o, _) =
-            kf.layout().range(BlockId::Attitude).ok_or(ins_kf::Error::UnknownBlock { block: BlockId::Attitude })?;
         let c_ne = q_ne.to_rotation_matrix().into_inner();
+        let dv_mps = (c_ne.transpose() * nav.vel_e_mps - vel_ned_mps).xy().norm();
+        nav.att_be = q_ne * Euler::new(e.roll_rad, e.pitch_rad, heading_rad).to_quaternion();
+        nav.vel_e_mps = c_ne * vel_ned_mps;
+        mech.correct(nav)?;
+        let range = |b: BlockId| kf.layout().range(b).map(|r| r.0).ok_or(ins_kf::Error::UnknownBlock { block: b });
+        let (o, ov, op) = (range(BlockId::Attitude)?, range(BlockId::Velocity)?, range(BlockId::Position)?);
         let mut p = kf.covariance().clone();
+        // Attitude covariance: the tilt part kept, heading (about local down) replaced.
         let pa = c_ne.transpose() * p.fixed_view::<3, 3>(o, o) * c_ne;
         let pn =
             Matrix3::new(pa[(0, 0)], pa[(0, 1)], 0.0, pa[(1, 0)], pa[(1, 1)], 0.0, 0.0, 0.0, sigma_rad * sigma_rad);
-        for i in 0..p.nrows() {
-            for k in 0..3 {
-                if !(o..o + 3).contains(&i) {
-                    p[(i, o + k)] = 0.0;
-                    p[(o + k, i)] = 0.0;
+        // Attitude and velocity: their correlations with everything else cleared (a principal submatrix of
+        // a PSD matrix with new PSD diagonal blocks stays PSD).
+        for b in [o, ov] {
+            for i in 0..p.nrows() {
+                for k in 0..3 {
+                    if !(b..b + 3).contains(&i) {
+                        p[(i, b + k)] = 0.0;
+                        p[(b + k, i)] = 0.0;
+                    }
                 }
             }
         }
         p.fixed_view_mut::<3, 3>(o, o).copy_from(&(c_ne * pn * c_ne.transpose()));
+        p.fixed_view_mut::<3, 3>(ov, ov).copy_from(&(Matrix3::identity() * 0.25));
+        // Position: a PSD term added, horizontal only.
+        let grow = (dv_mps * since_s).powi(2);
+        let add = c_ne * Matrix3::from_diagonal(&Vector3::new(grow, grow, 0.0)) * c_ne.transpose();
+        let pp = p.fixed_view::<3, 3>(op, op) + add;
+        p.fixed_view_mut::<3, 3>(op, op).copy_from(&pp);
         kf.set_covariance(p)?;
         self.track_diff.clear();
+        self.reseeded_at = Some(time);
         self.counters.heading_reseeds += 1;
         Ok(())
     }
