@@ -359,6 +359,29 @@ solution = "out.csv"
     }
 
     #[test]
+    fn kf_gins_velocity_comes_from_the_13_column_form_only() {
+        let dir = std::env::temp_dir().join(format!("gins-eval-kfvel-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let imu: String = (1..=300).map(|k| format!("{}.{:02} 0 0 0 0 0 -0.098\n", 100 + k / 100, k % 100)).collect();
+        std::fs::write(dir.join("imu.txt"), imu).unwrap();
+        let seven = "100.00 30.5 114.3 20.0 0.5 0.5 1.0\n101.00 30.5 114.3 20.0 0.5 0.5 1.0\n";
+        let thirteen = "100.00 30.5 114.3 20.0 1 2 0 0.5 0.5 1.0 0.1 0.1 0.1\n101.00 30.5 114.3 20.0 1 2 0 0.5 0.5 1.0 0.1 0.1 0.1\n";
+        let text = TEXT
+            .replace("[imu.inject]\npreset = \"siimu01\"\nseed = 4\n", "")
+            .replace("[measurements]\nposition = true", "[measurements]\nposition = true\nvelocity = true");
+        let path = dir.join("run.toml");
+        std::fs::write(&path, &text).unwrap();
+        std::fs::write(dir.join("gnss.txt"), seven).unwrap();
+        let c = RunConfig::from_toml_str(&text, &path, None).unwrap();
+        let e = load(&c, LoadOptions { carrier: false, wheel: false }).unwrap_err().to_string();
+        assert!(e.contains("gnss.txt") && e.contains("no velocity"), "{e}");
+        std::fs::write(dir.join("gnss.txt"), thirteen).unwrap();
+        let run = load(&c, LoadOptions { carrier: false, wheel: false }).unwrap();
+        assert!(run.nav.use_gnss_velocity);
+        assert_eq!(run.recording.fixes[0].vel_ned_mps, Some(Vector3::new(1.0, 2.0, 0.0)));
+    }
+
+    #[test]
     fn inject_key_errors_name_the_key() {
         let e = config(&TEXT.replace("seed = 4", "sead = 4")).unwrap_err().to_string();
         assert!(e.contains("sead"), "{e}");

@@ -2,7 +2,9 @@
 //! may differ in? From each shared recording (Kingston 2008, drive_0708) the suite derives variants and runs
 //! each with a **minimal configuration**: the files and their formats, the sensor-to-body rotation, the
 //! antenna lever arm and an IMU preset by name, nothing else ([`minimal_config_text`]; no tuned noise, no
-//! time offset, no measurement switches beyond the GNSS the files carry, no alignment thresholds). Every
+//! time offset, no measurement switches beyond the GNSS the files carry, no alignment thresholds), with one
+//! switch: the noise adapts to the innovations (a preset is a class's figures, not the unit's; without the
+//! adaptation the consumer-MEMS preset starves the filter on drive_0708 and the run fails). Every
 //! variant is compared with the full recording under the same configuration and checked against a bound:
 //!
 //! | variant | what changes | bound |
@@ -952,10 +954,11 @@ mod tests {
         assert!(conservation_error(&s, &h) < 1e-14);
         // Samples on both sides of a gap are not paired across it.
         let mut g = stream(6, 10_000_000);
-        g.remove(2);
+        g.remove(1);
         let h = halve_rate(&g);
         assert_eq!(h.len(), 3);
-        assert_eq!(h[1], g[2]);
+        assert_eq!(h[0], g[0]);
+        assert_eq!((h[1].t_end, h[2].t_end), (g[2].t_end, g[4].t_end));
     }
 
     #[test]
