@@ -1110,6 +1110,18 @@ solution = "out/solution.csv"
     }
 
     #[test]
+    fn velocity_needs_a_source_that_can_carry_it() {
+        // A KF-GINS GNSS file may carry velocities (its 13-column form; a 7-column file asked for velocity
+        // is refused when loaded, naming the file); a Kingston BESTGPSPOS file never does.
+        let with_velocity = TEXT.replacen("position = true", "position = true\nvelocity = true", 1);
+        assert!(parse("velocity-kf", &with_velocity).is_ok());
+        let kingston =
+            with_velocity.replacen("format = \"kf-gins\", heights", "format = \"kingston-bestgpspos\", heights", 1);
+        let e = parse("velocity-kingston", &kingston).unwrap_err().to_string();
+        assert!(e.contains("inputs.gnss_velocity"), "{e}");
+    }
+
+    #[test]
     fn unknown_and_out_of_range_keys_are_named() {
         let t = "named";
         for (from, to, key) in [
@@ -1124,7 +1136,6 @@ solution = "out/solution.csv"
             ("heights = \"ellipsoid\"", "heights = \"msl\"", "inputs.geoid_undulation_m"),
             ("gps_week = 2200\n", "", "inputs.gps_week"),
             ("position = true", "position = true\ndouble_differences = true", "inputs.raw_obs"),
-            ("position = true", "position = true\nvelocity = true", "inputs.gnss_velocity"),
             ("mode = \"nine-first\"", "mode = \"gnss-velocity-heading\"", "gnss-velocity-heading"),
             ("[gnss]", "[gnss]\nantena_offset_m = 1.0", "antena_offset_m"),
             ("imu.txt", "nothing-here.txt", "inputs.imu.path"),
