@@ -183,7 +183,8 @@ fn a_fix_bias_is_reported_with_its_effect() {
         // Missed (the issue: 2 m, 1 deg): Kingston 10.2 m / 0.37 deg, drive_0708 30.1 m / 7.8 deg. The
         // minimal configuration adapts the noise to the innovations (without it drive_0708 starves), and
         // the adaptation takes a 20 s fault for noise and lets it in; the tuned configuration, without
-        // adaptation, holds it to 2.25 m (tests/robustness.rs). Bounds: measured with a fifth more.
+        // adaptation, holds it to 1.47 m on average, 2.25 m at worst (tests/robustness.rs). Bounds: measured
+        // with a fifth more.
         let (p, h) = if src == Source::Kingston { (12.5, 1.0) } else { (37.0, 9.5) };
         assert!(dp <= p && dh <= h, "{}: {dp} m, {dh} deg", src.name());
     }
