@@ -12,11 +12,11 @@
 use std::path::PathBuf;
 
 use gins::eval::config::RunConfig;
+use gins::eval::faults;
 use gins::eval::load::{self, LoadOptions, LoadedRun};
 use gins::eval::report::{self, RunOutput};
 use gins::io::SolutionRow;
 use gins::nav::{MeasurementKind, Navigator};
-use ins_core::attitude::wrap_pi;
 use ins_core::{GpsTime, earth};
 
 fn load_run() -> Option<LoadedRun> {
@@ -35,20 +35,6 @@ fn run(run: &LoadedRun) -> RunOutput {
     let out = report::run_full(&run.recording, Navigator::new(run.nav.clone()).unwrap(), &run.policy).unwrap();
     out.check().expect("a trustworthy run");
     out
-}
-
-/// Largest horizontal distance (m) and heading difference (deg) between two runs' rows at common epochs
-/// within `[from, to]`.
-fn max_difference(a: &[SolutionRow], b: &[SolutionRow], from: GpsTime, to: GpsTime) -> (f64, f64) {
-    let (mut dp, mut dh) = (0.0f64, 0.0f64);
-    for ra in a.iter().filter(|r| r.time >= from && r.time <= to) {
-        let Some(rb) = b.iter().find(|r| r.time == ra.time) else { continue };
-        let d = ra.position.to_ecef() - rb.position.to_ecef();
-        let n = earth::c_ne(rb.position.lat_rad, rb.position.lon_rad).transpose() * d;
-        dp = dp.max(n.xy().norm());
-        dh = dh.max(wrap_pi(ra.euler.heading_rad - rb.euler.heading_rad).abs().to_degrees());
-    }
-    (dp, dh)
 }
 
 /// The five fault starts: in the middle of the drive, in full navigation, moving.
@@ -81,11 +67,10 @@ fn twenty_seconds_of_fixes_30_m_off_hardly_move_the_solution() {
     for t1 in starts(&r) {
         let mut f = r.clone();
         let t2 = t1.add_seconds(20.0);
-        for x in f.recording.fixes.iter_mut().filter(|x| x.time >= t1 && x.time < t2) {
-            x.position.lat_rad += 30.0 / earth::A_M; // 30 m north
-        }
+        faults::offset_fixes_north(&mut f.recording, t1, 20.0, 30.0);
         let faulty = run(&f);
-        let (dp, dh) = max_difference(&faulty.rows, &clean.rows, t1, t2.add_seconds(60.0));
+        let (dp, dh) =
+            faults::max_difference(&faulty.rows, &clean.rows, t1, t2.add_seconds(60.0)).expect("common epochs");
         eprintln!("30 m for 20 s from {t1}: the solution moved {dp:.3} m, the heading {dh:.3} deg");
         dps.push(dp);
         dhs.push(dh);
@@ -208,9 +193,9 @@ fn imu_and_gnss_gaps_are_survived() {
     for t1 in starts(&r) {
         let mut f = r.clone();
         // A 2 s IMU gap and, 60 s later, a 20 s GNSS gap.
-        f.recording.imu.retain(|s| !(s.t_end > t1 && s.t_end <= t1.add_seconds(2.0)));
+        faults::remove_imu(&mut f.recording, t1, 2.0);
         let g1 = t1.add_seconds(60.0);
-        f.recording.fixes.retain(|x| !(x.time > g1 && x.time <= g1.add_seconds(20.0)));
+        faults::remove_gnss(&mut f.recording, g1, 20.0);
         let out = run(&f);
         assert_eq!(out.counters.imu_gaps_reinitialised, 1, "{}", out.counters);
         // Rows before the gap are kept.
