@@ -165,6 +165,8 @@ enum Jac {
 #[derive(Clone, Debug)]
 struct Accumulator {
     sensors: Vec<SensorState>,
+    /// The full-state index of each core column (the nine navigation states, then the sensor states).
+    core: Vec<usize>,
     /// Which (block slot, first core sensor column) pairs are coupled, to call `sensor_jacobian`.
     coupled_blocks: Vec<(Arc<dyn StateBlock>, usize)>,
     /// Columns of Phi's nine navigation rows over the core columns (9 nav + sensors).
@@ -212,8 +214,10 @@ impl Accumulator {
             }
         }
         let m = sensors.len();
+        let core = (0..NAV_STATES).chain(sensors.iter().map(|s| s.index)).collect();
         let mut a = Self {
             sensors,
+            core,
             coupled_blocks,
             nav_rows: vec![SVector::zeros(); NAV_STATES + m],
             sensor_diag: vec![1.0; m],
@@ -389,6 +393,8 @@ pub struct ErrorStateFilter {
     // Work buffers for the propagation.
     phi: DMatrix<f64>,
     tmp: DMatrix<f64>,
+    /// The diagonal of `phi`.
+    diag: Vec<f64>,
 }
 
 fn check_finite_slice(what: &'static str, v: &[f64]) -> Result<(), Error> {
@@ -421,6 +427,7 @@ impl ErrorStateFilter {
             acc,
             phi: DMatrix::zeros(n, n),
             tmp: DMatrix::zeros(n, n),
+            diag: vec![0.0; n],
         })
     }
 
@@ -546,26 +553,54 @@ impl ErrorStateFilter {
         // P <- Phi P Phi^T, using Phi's structure: dense only in the nine navigation rows over the k core
         // columns (navigation + coupled sensor states), diagonal elsewhere. 2 * 9 k n multiply-adds instead
         // of 2 n^3 (18 states: 5.8k instead of 11.7k; 30 states with 18 in the core: 9.7k instead of 54k).
-        let k = NAV_STATES + self.acc.sensors.len();
-        let core = |a: usize, sensors: &[SensorState]| if a < NAV_STATES { a } else { sensors[a - NAV_STATES].index };
-        let phic = DMatrix::from_fn(NAV_STATES, k, |r, c| self.acc.nav_rows[c][r]);
-        let diag: Vec<f64> = (0..n).map(|i| self.phi[(i, i)]).collect();
-        // A = Phi P: scaled rows below the navigation block, Phi_c P_core above.
-        let pc = DMatrix::from_fn(k, n, |a, j| self.p[(core(a, &self.acc.sensors), j)]);
-        for j in 0..n {
-            for i in NAV_STATES..n {
-                self.tmp[(i, j)] = diag[i] * self.p[(i, j)];
+        // Plain loops over the column-major storage: at these sizes a general matrix product spends more
+        // time packing its operands than multiplying (measured: a third of a whole run went there), and the
+        // gathers of the core rows and columns need no copies.
+        let core = &self.acc.core;
+        let phic = &self.acc.nav_rows;
+        for (i, d) in self.diag.iter_mut().enumerate() {
+            *d = self.phi[(i, i)];
+        }
+        {
+            // A = Phi P (in `tmp`): the navigation rows are Phi_c P_core, the others scaled rows of P.
+            let p = self.p.as_slice();
+            let a = self.tmp.as_mut_slice();
+            for j in 0..n {
+                let pj = &p[j * n..(j + 1) * n];
+                let aj = &mut a[j * n..(j + 1) * n];
+                let mut acc = SVector::<f64, NAV_STATES>::zeros();
+                for (c, phi_c) in core.iter().zip(phic) {
+                    acc += phi_c * pj[*c];
+                }
+                aj[..NAV_STATES].copy_from_slice(acc.as_slice());
+                for i in NAV_STATES..n {
+                    aj[i] = self.diag[i] * pj[i];
+                }
             }
         }
-        self.tmp.rows_mut(0, NAV_STATES).gemm(1.0, &phic, &pc, 0.0);
-        // P' = A Phi^T: scaled columns right of the navigation block, A_core Phi_c^T on the left.
-        let ac = DMatrix::from_fn(n, k, |i, a| self.tmp[(i, core(a, &self.acc.sensors))]);
-        for j in NAV_STATES..n {
-            for i in 0..n {
-                self.p[(i, j)] = diag[j] * self.tmp[(i, j)];
+        {
+            // P' = A Phi^T: the navigation columns are A_core Phi_c^T, the others scaled columns of A.
+            let a = self.tmp.as_slice();
+            let p = self.p.as_mut_slice();
+            for j in NAV_STATES..n {
+                let d = self.diag[j];
+                for (x, y) in p[j * n..(j + 1) * n].iter_mut().zip(&a[j * n..(j + 1) * n]) {
+                    *x = d * y;
+                }
+            }
+            p[..NAV_STATES * n].fill(0.0);
+            for (c, phi_c) in core.iter().zip(phic) {
+                let ac = &a[c * n..(c + 1) * n];
+                for (j, f) in phi_c.iter().enumerate() {
+                    if *f == 0.0 {
+                        continue;
+                    }
+                    for (x, y) in p[j * n..(j + 1) * n].iter_mut().zip(ac) {
+                        *x += y * f;
+                    }
+                }
             }
         }
-        self.p.columns_mut(0, NAV_STATES).gemm(1.0, &ac, &phic.transpose(), 0.0);
         // + (Phi Q_c Phi^T + Q_c) T/2, Q_c diagonal: a rank-one term per noisy state, over the non-zero
         // entries of its column of Phi (at most the nine navigation rows and itself).
         let mut support = [0usize; NAV_STATES + 1];
@@ -591,7 +626,15 @@ impl ErrorStateFilter {
             self.p[(k, k)] += w;
         }
         symmetrize(&mut self.p);
-        self.dx = &self.phi * &self.dx;
+        // dx <- Phi dx, with the same structure.
+        let mut nav_dx = SVector::<f64, NAV_STATES>::zeros();
+        for (c, phi_c) in self.acc.core.iter().zip(&self.acc.nav_rows) {
+            nav_dx += phi_c * self.dx[*c];
+        }
+        for i in NAV_STATES..n {
+            self.dx[i] *= self.diag[i];
+        }
+        self.dx.rows_mut(0, NAV_STATES).copy_from(&nav_dx);
         self.acc.restart();
     }
 
@@ -712,20 +755,36 @@ impl ErrorStateFilter {
         gate: Gate,
     ) -> Result<UpdateReport, Error> {
         // Measurement Jacobians are block-sparse (a position fix touches 3 of 18 columns): every product
-        // with H runs over its non-zero column ranges only.
-        let ranges = column_ranges(h);
+        // with H runs over its non-zero columns only. Plain loops over the column-major storage (at these
+        // sizes a general matrix product costs more in packing than in arithmetic).
+        let cols = nonzero_columns(h);
         let (m, n) = (h.nrows(), self.dim());
-        let mut hdx = DVector::zeros(m);
-        let mut hp = DMatrix::zeros(m, n);
-        for &(o, d) in &ranges {
-            hdx.gemv(1.0, &h.columns(o, d), &self.dx.rows(o, d), 1.0);
-            hp.gemm(1.0, &h.columns(o, d), &self.p.rows(o, d), 1.0);
+        let hs = h.as_slice();
+        let mut hdx = DVector::<f64>::zeros(m);
+        let mut hp = DMatrix::<f64>::zeros(m, n);
+        {
+            let p = self.p.as_slice();
+            for &l in &cols {
+                let hl = &hs[l * m..(l + 1) * m];
+                for (a, x) in hl.iter().enumerate() {
+                    hdx[a] += x * self.dx[l];
+                }
+            }
+            let hpm = hp.as_mut_slice();
+            for j in 0..n {
+                let pj = &p[j * n..(j + 1) * n];
+                for (a, out) in hpm[j * m..(j + 1) * m].iter_mut().enumerate() {
+                    *out = cols.iter().map(|&l| hs[l * m + a] * pj[l]).sum();
+                }
+            }
         }
         let r = innovation - hdx;
         // H P (m x n); S = H P H^T + R.
-        let mut hph = DMatrix::zeros(m, m);
-        for &(o, d) in &ranges {
-            hph.gemm(1.0, &hp.columns(o, d), &h.columns(o, d).transpose(), 1.0);
+        let mut hph = DMatrix::<f64>::zeros(m, m);
+        for a in 0..m {
+            for b in 0..m {
+                hph[(a, b)] = cols.iter().map(|&l| hp[(a, l)] * hs[l * m + b]).sum();
+            }
         }
         let mut s = &hph + noise_cov;
         symmetrize(&mut s);
@@ -762,20 +821,43 @@ impl ErrorStateFilter {
         };
         // K^T = S^-1 H P.
         let k_t = chol.solve(&hp);
-        let k = k_t.transpose();
-        let ddx = &k * &r;
+        let kt = k_t.as_slice();
+        let ddx = DVector::from_fn(n, |i, _| (0..m).map(|a| kt[i * m + a] * r[a]).sum());
         // Joseph form through the low-rank factors: Y = (I - K H) P = P - K (H P);
         // P' = Y (I - K H)^T + K R K^T = Y - (Y H^T) K^T + (K R) K^T.
-        self.tmp.copy_from(&self.p);
-        self.tmp.gemm(-1.0, &k, &hp, 1.0);
-        let mut yht = DMatrix::zeros(n, m);
-        for &(o, d) in &ranges {
-            yht.gemm(1.0, &self.tmp.columns(o, d), &h.columns(o, d).transpose(), 1.0);
+        let hpm = hp.as_slice();
+        {
+            let (p, y) = (self.p.as_slice(), self.tmp.as_mut_slice());
+            for j in 0..n {
+                for i in 0..n {
+                    let kh: f64 = (0..m).map(|a| kt[i * m + a] * hpm[j * m + a]).sum();
+                    y[j * n + i] = p[j * n + i] - kh;
+                }
+            }
         }
-        let kr = &k * noise_cov;
-        self.p.copy_from(&self.tmp);
-        self.p.gemm(-1.0, &yht, &k_t, 1.0);
-        self.p.gemm(1.0, &kr, &k_t, 1.0);
+        let y = self.tmp.as_slice();
+        let mut yht = DMatrix::<f64>::zeros(n, m);
+        let mut kr = DMatrix::<f64>::zeros(n, m);
+        for b in 0..m {
+            for i in 0..n {
+                yht[(i, b)] = cols.iter().map(|&l| y[l * n + i] * hs[l * m + b]).sum();
+                kr[(i, b)] = (0..m).map(|a| kt[i * m + a] * noise_cov[(a, b)]).sum();
+            }
+        }
+        let p = self.p.as_mut_slice();
+        for j in 0..n {
+            let ktj = &kt[j * m..(j + 1) * m];
+            for i in 0..n {
+                let mut v = y[j * n + i];
+                for (b, k) in ktj.iter().enumerate() {
+                    v -= yht[(i, b)] * k;
+                }
+                for (b, k) in ktj.iter().enumerate() {
+                    v += kr[(i, b)] * k;
+                }
+                p[j * n + i] = v;
+            }
+        }
         symmetrize(&mut self.p);
         self.dx += &ddx;
         Ok(UpdateReport { label, innovation: r, innovation_cov: s, nis, threshold, rejected: false, weight, dx: ddx })
@@ -837,6 +919,7 @@ impl ErrorStateFilter {
         self.dx = dx;
         self.phi = DMatrix::zeros(n, n);
         self.tmp = DMatrix::zeros(n, n);
+        self.diag = vec![0.0; n];
     }
 
     /// Remove blocks (not the navigation blocks); the covariance among the remaining states is kept
@@ -934,18 +1017,9 @@ impl ErrorStateFilter {
     }
 }
 
-/// The contiguous runs `(first, len)` of columns of `h` that have a non-zero entry.
-fn column_ranges(h: &DMatrix<f64>) -> Vec<(usize, usize)> {
-    let mut out: Vec<(usize, usize)> = Vec::new();
-    for j in 0..h.ncols() {
-        if h.column(j).iter().any(|v| *v != 0.0) {
-            match out.last_mut() {
-                Some((o, d)) if *o + *d == j => *d += 1,
-                _ => out.push((j, 1)),
-            }
-        }
-    }
-    out
+/// The columns of `h` that have a non-zero entry.
+fn nonzero_columns(h: &DMatrix<f64>) -> Vec<usize> {
+    (0..h.ncols()).filter(|&j| h.column(j).iter().any(|v| *v != 0.0)).collect()
 }
 
 fn decoupled_decay(layout: &StateLayout) -> Vec<(usize, f64)> {
