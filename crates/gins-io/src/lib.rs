@@ -454,11 +454,15 @@ pub(crate) fn split_into<'a>(line: &'a str, sep: Sep, buf: &mut Vec<&'a str>) {
     buf.clear();
     match sep {
         Sep::Comma => {
+            // A byte loop, not `memchr_iter`: fields are a few bytes apart, and a SIMD search restarted
+            // at every comma costs more than it saves (measured: a fifth of the IMU read).
             let mut start = 0;
-            for i in memchr::memchr_iter(b',', line.as_bytes()) {
-                // ',' is ASCII: `start` and `i` are char boundaries.
-                buf.push(line[start..i].trim_ascii());
-                start = i + 1;
+            for (i, &b) in line.as_bytes().iter().enumerate() {
+                if b == b',' {
+                    // ',' is ASCII: `start` and `i` are char boundaries.
+                    buf.push(line[start..i].trim_ascii());
+                    start = i + 1;
+                }
             }
             buf.push(line[start..].trim_ascii());
         }
@@ -622,6 +626,9 @@ impl<'a> Line<'a> {
     /// A finite number.
     pub fn f64(&self, i: usize, field: &'static str) -> Result<f64, Error> {
         let s = self.raw(i, field)?;
+        if let Some(v) = exact_decimal(s) {
+            return Ok(v);
+        }
         match s.parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(v),
             Ok(_) => Err(self.parse_error(field, s, "not a finite number")),
@@ -632,6 +639,9 @@ impl<'a> Line<'a> {
     /// A number that may be `nan` (missing): `None` then. Infinities are errors.
     pub fn f64_or_nan(&self, i: usize, field: &'static str) -> Result<Option<f64>, Error> {
         let s = self.raw(i, field)?;
+        if let Some(v) = exact_decimal(s) {
+            return Ok(Some(v));
+        }
         match s.parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(Some(v)),
             Ok(v) if v.is_nan() => Ok(None),
@@ -675,6 +685,116 @@ impl<'a> Line<'a> {
             source: e,
         })
     }
+}
+
+/// Exact powers of ten, `10^0 ..= 10^22` (the largest exactly representable in an f64).
+const EXACT_POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20,
+    1e21, 1e22,
+];
+
+/// A plain decimal number (`[+-]digits[.digits][(e|E)[+-]digits]`) whose significand has at most 18 digits
+/// and is at most 2^53, and whose decimal exponent is within +-22, converted with one exact multiplication or division
+/// (Clinger 1990, "How to read floating point numbers accurately": both operands are exact in an f64, so
+/// the one IEEE operation rounds correctly and the result is the one `str::parse` gives, bit for bit).
+/// `None` for anything else (longer significands, other syntax, errors), which the caller hands to
+/// `str::parse`. Every number in the recordings takes this path; it is several times cheaper than the
+/// general algorithm's parsing and dispatch (measured: the number parsing was a sixth of a whole run).
+pub(crate) fn exact_decimal(s: &str) -> Option<f64> {
+    let b = s.as_bytes();
+    let mut i = 0;
+    let neg = match b.first() {
+        Some(b'-') => {
+            i = 1;
+            true
+        }
+        Some(b'+') => {
+            i = 1;
+            false
+        }
+        _ => false,
+    };
+    // The significand's digits, leading zeros included (at most 18: no overflow of the u64; below 2^53
+    // checked after).
+    let mut mant: u64 = 0;
+    let int_start = i;
+    while i < b.len() {
+        let d = b[i].wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        mant = mant * 10 + u64::from(d);
+        i += 1;
+        if i - int_start > 18 {
+            return None;
+        }
+    }
+    let mut ndigits = i - int_start;
+    let mut frac = 0i32;
+    if i < b.len() && b[i] == b'.' {
+        i += 1;
+        let frac_start = i;
+        while i < b.len() {
+            let d = b[i].wrapping_sub(b'0');
+            if d > 9 {
+                break;
+            }
+            mant = mant * 10 + u64::from(d);
+            i += 1;
+            if ndigits + (i - frac_start) > 18 {
+                return None;
+            }
+        }
+        frac = (i - frac_start) as i32;
+        ndigits += i - frac_start;
+    }
+    if ndigits == 0 || mant > 1 << 53 {
+        return None;
+    }
+    let mut exp = 0i32;
+    if matches!(b.get(i), Some(b'e' | b'E')) {
+        i += 1;
+        let eneg = match b.get(i) {
+            Some(b'-') => {
+                i += 1;
+                true
+            }
+            Some(b'+') => {
+                i += 1;
+                false
+            }
+            _ => false,
+        };
+        let start = i;
+        while let Some(&c) = b.get(i) {
+            if !c.is_ascii_digit() || exp > 1000 {
+                break;
+            }
+            exp = exp * 10 + i32::from(c - b'0');
+            i += 1;
+        }
+        if i == start {
+            return None;
+        }
+        if eneg {
+            exp = -exp;
+        }
+    }
+    if i != b.len() {
+        return None;
+    }
+    let m = mant as f64;
+    let e = exp - frac;
+    let v = if mant == 0 {
+        0.0
+    } else if (0..=22).contains(&e) {
+        m * EXACT_POW10[e as usize]
+    } else if (-22..0).contains(&e) {
+        m / EXACT_POW10[(-e) as usize]
+    } else {
+        return None;
+    };
+    Some(if neg { -v } else { v })
 }
 
 /// Check the first line of a CSV against the expected header (the same names in the same order, trimmed,
@@ -904,4 +1024,87 @@ pub(crate) fn seconds_to_ns(s: &str) -> Option<i64> {
         ns += 1;
     }
     w.checked_mul(1_000_000_000)?.checked_add(ns)
+}
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+
+    use super::exact_decimal;
+
+    /// The fast path either declines or gives exactly what `str::parse` gives.
+    fn agrees(s: &str) -> Result<(), TestCaseError> {
+        if let Some(v) = exact_decimal(s) {
+            let std: f64 = s.parse().map_err(|_| TestCaseError::fail(format!("{s}: std refuses it")))?;
+            prop_assert_eq!(v.to_bits(), std.to_bits(), "{}", s);
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn the_recordings_numbers_take_the_fast_path_and_agree_bit_for_bit() {
+        for s in [
+            "3.798168172e-02",
+            "-6.118521072e-02",
+            "9.814637732e+00",
+            "44.23249141201",
+            "-76.46649456837",
+            "152143.090",
+            "1752003261.8540",
+            "-0.0",
+            "0",
+            "1601.4740000",
+            "0.0098995",
+            "+1.5",
+            "1.",
+            ".5",
+            "1E3",
+        ] {
+            assert!(exact_decimal(s).is_some(), "{s} should take the fast path");
+            agrees(s).unwrap();
+        }
+        for s in [
+            "",
+            "-",
+            ".",
+            "e5",
+            "1e",
+            "1e+",
+            "nan",
+            "inf",
+            "1,5",
+            "1.5.2",
+            "0x10",
+            "12345678901234567890",
+            "9007199254740993",
+            "1e23",
+        ] {
+            assert!(exact_decimal(s).is_none(), "{s} is not for the fast path");
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn decimal_text_parses_as_std_does(
+            neg in any::<bool>(),
+            whole in 0u64..10_000_000_000,
+            frac in proptest::option::of((0u64..100_000_000, 0usize..10)),
+            exp in proptest::option::of(-30i32..30),
+        ) {
+            let mut s = if neg { "-".to_string() } else { String::new() };
+            s += &whole.to_string();
+            if let Some((f, zeros)) = frac {
+                s += &format!(".{}{f}", "0".repeat(zeros));
+            }
+            if let Some(e) = exp {
+                s += &format!("e{e}");
+            }
+            agrees(&s)?;
+        }
+
+        #[test]
+        fn any_text_never_disagrees(s in "[-+0-9.eE]{0,24}") {
+            agrees(&s)?;
+        }
+    }
 }

@@ -175,17 +175,26 @@ fn num(s: &mut String, v: f64, prec: usize) {
         return;
     }
     // Fixed point through integers where the scaled value is exact in an i64 (|v| 10^prec < 2^53): the
-    // standard formatter's exact-digits path (Dragon4 on bignums) is a tenth of a full run otherwise.
+    // standard formatter's exact-digits path (Dragon4 on bignums) is a tenth of a full run otherwise; the
+    // digits by `itoa` rather than `write!` (the formatting machinery was most of the writer's cost).
     let scaled = if prec < POW10.len() { (v * POW10[prec]).round() } else { f64::INFINITY };
     if scaled.abs() < 9.0e15 {
         let n = scaled as i64;
-        let p = POW10[prec] as i64;
-        let (whole, frac) = (n.unsigned_abs() / p as u64, n.unsigned_abs() % p as u64);
-        let sign = if n < 0 { "-" } else { "" };
-        if prec == 0 {
-            let _ = write!(s, ",{sign}{whole}");
-        } else {
-            let _ = write!(s, ",{sign}{whole}.{frac:0prec$}");
+        let p = POW10[prec] as u64;
+        let (whole, frac) = (n.unsigned_abs() / p, n.unsigned_abs() % p);
+        s.push(',');
+        if n < 0 {
+            s.push('-');
+        }
+        let mut b = itoa::Buffer::new();
+        s.push_str(b.format(whole));
+        if prec > 0 {
+            s.push('.');
+            let f = b.format(frac);
+            for _ in f.len()..prec {
+                s.push('0');
+            }
+            s.push_str(f);
         }
     } else {
         let _ = write!(s, ",{v:.prec$}");
@@ -195,7 +204,16 @@ fn num(s: &mut String, v: f64, prec: usize) {
 /// Append one row (with its newline) to `s`.
 pub fn format_row(s: &mut String, r: &SolutionRow) {
     let ns = r.time.as_nanos().rem_euclid(NS_PER_WEEK);
-    let _ = write!(s, "{},{}.{:09}", r.time.week(), ns / 1_000_000_000, ns % 1_000_000_000);
+    let mut b = itoa::Buffer::new();
+    s.push_str(b.format(r.time.week()));
+    s.push(',');
+    s.push_str(b.format(ns / 1_000_000_000));
+    s.push('.');
+    let f = b.format(ns % 1_000_000_000);
+    for _ in f.len()..9 {
+        s.push('0');
+    }
+    s.push_str(f);
     // 1e-9 deg is 0.1 mm on the ground; 0.1 mm, 0.1 mm/s, 1e-5 deg are below anything gins resolves.
     num(s, r.position.lat_rad.to_degrees(), 10);
     num(s, r.position.lon_rad.to_degrees(), 10);

@@ -617,13 +617,14 @@ impl ErrorStateFilter {
             // Phi's column k is non-zero only in the navigation rows and (for k >= 9) its own row.
             support[NAV_STATES] = k;
             let len = if k < NAV_STATES { NAV_STATES } else { NAV_STATES + 1 };
+            let p = self.p.as_mut_slice();
             for &j in &support[..len] {
                 let cj = c[j] * w;
                 for &i in &support[..len] {
-                    self.p[(i, j)] += c[i] * cj;
+                    p[j * n + i] += c[i] * cj;
                 }
             }
-            self.p[(k, k)] += w;
+            p[k * n + k] += w;
         }
         symmetrize(&mut self.p);
         // dx <- Phi dx, with the same structure.
@@ -755,35 +756,28 @@ impl ErrorStateFilter {
         gate: Gate,
     ) -> Result<UpdateReport, Error> {
         // Measurement Jacobians are block-sparse (a position fix touches 3 of 18 columns): every product
-        // with H runs over its non-zero columns only. Plain loops over the column-major storage (at these
-        // sizes a general matrix product costs more in packing than in arithmetic).
+        // with H runs over its non-zero columns only. Plain loops over contiguous columns of the
+        // column-major storage: at these sizes a general matrix product costs more in packing its operands
+        // than in arithmetic (measured: the update and the propagation were a third of a whole run).
         let cols = nonzero_columns(h);
         let (m, n) = (h.nrows(), self.dim());
-        let hs = h.as_slice();
+        // P H^T (n x m) = (H P)^T, P being exactly symmetric (every operation symmetrises it).
+        let mut pht = DMatrix::<f64>::zeros(n, m);
         let mut hdx = DVector::<f64>::zeros(m);
-        let mut hp = DMatrix::<f64>::zeros(m, n);
-        {
-            let p = self.p.as_slice();
-            for &l in &cols {
-                let hl = &hs[l * m..(l + 1) * m];
-                for (a, x) in hl.iter().enumerate() {
-                    hdx[a] += x * self.dx[l];
-                }
-            }
-            let hpm = hp.as_mut_slice();
-            for j in 0..n {
-                let pj = &p[j * n..(j + 1) * n];
-                for (a, out) in hpm[j * m..(j + 1) * m].iter_mut().enumerate() {
-                    *out = cols.iter().map(|&l| hs[l * m + a] * pj[l]).sum();
-                }
+        for &l in &cols {
+            let pl = self.p.column(l);
+            for a in 0..m {
+                let hal = h[(a, l)];
+                axpy(pht.column_mut(a).as_mut_slice(), hal, pl.as_slice());
+                hdx[a] += hal * self.dx[l];
             }
         }
         let r = innovation - hdx;
-        // H P (m x n); S = H P H^T + R.
+        // S = H P H^T + R.
         let mut hph = DMatrix::<f64>::zeros(m, m);
-        for a in 0..m {
-            for b in 0..m {
-                hph[(a, b)] = cols.iter().map(|&l| hp[(a, l)] * hs[l * m + b]).sum();
+        for b in 0..m {
+            for a in 0..m {
+                hph[(a, b)] = cols.iter().map(|&l| h[(a, l)] * pht[(l, b)]).sum();
             }
         }
         let mut s = &hph + noise_cov;
@@ -808,57 +802,40 @@ impl ErrorStateFilter {
             });
         }
         let weight = weight.unwrap_or(1.0);
-        // A down-weighted measurement: R / w in the gain and in the Joseph form.
-        let inflated;
-        let noise_cov = if weight < 1.0 {
-            inflated = noise_cov / weight;
-            s = &hph + &inflated;
+        // A down-weighted measurement: R / w in the gain and in the Joseph form (through S).
+        if weight < 1.0 {
+            s = &hph + noise_cov / weight;
             symmetrize(&mut s);
             chol = Cholesky::new(s.clone()).ok_or(Error::NotPositiveDefinite { quantity: "innovation covariance" })?;
-            &inflated
-        } else {
-            noise_cov
-        };
-        // K^T = S^-1 H P.
-        let k_t = chol.solve(&hp);
-        let kt = k_t.as_slice();
-        let ddx = DVector::from_fn(n, |i, _| (0..m).map(|a| kt[i * m + a] * r[a]).sum());
-        // Joseph form through the low-rank factors: Y = (I - K H) P = P - K (H P);
-        // P' = Y (I - K H)^T + K R K^T = Y - (Y H^T) K^T + (K R) K^T.
-        let hpm = hp.as_slice();
-        {
-            let (p, y) = (self.p.as_slice(), self.tmp.as_mut_slice());
-            for j in 0..n {
-                for i in 0..n {
-                    let kh: f64 = (0..m).map(|a| kt[i * m + a] * hpm[j * m + a]).sum();
-                    y[j * n + i] = p[j * n + i] - kh;
-                }
-            }
         }
-        let y = self.tmp.as_slice();
-        let mut yht = DMatrix::<f64>::zeros(n, m);
-        let mut kr = DMatrix::<f64>::zeros(n, m);
+        // K^T = S^-1 H P.
+        let k_t = chol.solve(&pht.transpose());
+        let k = k_t.transpose();
+        let ddx = &k * &r;
+        // Joseph form, expanded: (I - K H) P (I - K H)^T + K R K^T = P - K H P - P H^T K^T + K S K^T with
+        // S = H P H^T + R, which holds for any gain K (what makes Joseph's form robust to a gain off its
+        // optimum); with W = K S - P H^T, P' = P - K (P H^T)^T + W K^T. It is symmetric term by term, so only
+        // the lower triangle is formed and mirrored: m (n^2 + n m) multiply-adds instead of 3 n^2 m + 2 n m k
+        // for Y = (I - K H) P, Y H^T and the two products with K^T.
+        let mut w = -&pht;
         for b in 0..m {
-            for i in 0..n {
-                yht[(i, b)] = cols.iter().map(|&l| y[l * n + i] * hs[l * m + b]).sum();
-                kr[(i, b)] = (0..m).map(|a| kt[i * m + a] * noise_cov[(a, b)]).sum();
+            for a in 0..m {
+                axpy(w.column_mut(b).as_mut_slice(), s[(a, b)], k.column(a).as_slice());
             }
         }
         let p = self.p.as_mut_slice();
         for j in 0..n {
-            let ktj = &kt[j * m..(j + 1) * m];
-            for i in 0..n {
-                let mut v = y[j * n + i];
-                for (b, k) in ktj.iter().enumerate() {
-                    v -= yht[(i, b)] * k;
-                }
-                for (b, k) in ktj.iter().enumerate() {
-                    v += kr[(i, b)] * k;
-                }
-                p[j * n + i] = v;
+            let pj = &mut p[j * n + j..(j + 1) * n];
+            for a in 0..m {
+                axpy(pj, -pht[(j, a)], &k.column(a).as_slice()[j..]);
+                axpy(pj, k[(j, a)], &w.column(a).as_slice()[j..]);
             }
         }
-        symmetrize(&mut self.p);
+        for j in 0..n {
+            for i in j + 1..n {
+                p[i * n + j] = p[j * n + i];
+            }
+        }
         self.dx += &ddx;
         Ok(UpdateReport { label, innovation: r, innovation_cov: s, nis, threshold, rejected: false, weight, dx: ddx })
     }
@@ -1044,13 +1021,21 @@ fn noise_psds(layout: &StateLayout) -> Vec<f64> {
     q
 }
 
+/// `y += a x`.
+fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    for (y, x) in y.iter_mut().zip(x) {
+        *y += a * x;
+    }
+}
+
 fn symmetrize(p: &mut DMatrix<f64>) {
     let n = p.nrows();
-    for i in 0..n {
-        for j in 0..i {
-            let v = 0.5 * (p[(i, j)] + p[(j, i)]);
-            p[(i, j)] = v;
-            p[(j, i)] = v;
+    let s = p.as_mut_slice();
+    for j in 0..n {
+        for i in j + 1..n {
+            let v = 0.5 * (s[j * n + i] + s[i * n + j]);
+            s[j * n + i] = v;
+            s[i * n + j] = v;
         }
     }
 }
