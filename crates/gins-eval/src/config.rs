@@ -387,17 +387,27 @@ pub struct ImuNoiseSi {
 /// m/s^2 per milli-g.
 pub const MPS2_PER_MG: f64 = 9.80665e-3;
 
+/// Radians per degree.
+const RAD_PER_DEG: f64 = core::f64::consts::PI / 180.0;
+/// The navigator's limits ([`gins_nav::MAX_ARW_RAD_PER_SQRT_S`], [`gins_nav::MAX_VRW_MPS_PER_SQRT_S`],
+/// [`gins_nav::MAX_GYRO_BIAS_RADPS`], [`gins_nav::MAX_ACCEL_BIAS_MPS2`]) in the keys' units (100 deg/sqrt(h),
+/// 60 (m/s)/sqrt(h), 36 000 deg/h, 200 mg; the conversions are exact for these values).
+const MAX_ARW_DEG_PER_SQRT_H: f64 = gins_nav::MAX_ARW_RAD_PER_SQRT_S * 60.0 / RAD_PER_DEG;
+const MAX_VRW_MPS_PER_SQRT_H: f64 = gins_nav::MAX_VRW_MPS_PER_SQRT_S * 60.0;
+const MAX_GYRO_BIAS_DEG_PER_H: f64 = gins_nav::MAX_GYRO_BIAS_RADPS * 3600.0 / RAD_PER_DEG;
+const MAX_ACCEL_BIAS_MG: f64 = gins_nav::MAX_ACCEL_BIAS_MPS2 / MPS2_PER_MG;
+
 /// The ranges a noise figure may take, in its key's unit: beyond them no IMU class exists, so the value is
-/// a typo or a unit mix-up.
+/// a typo or a unit mix-up. The upper limits of the noise densities and bias sigmas are the navigator's.
 const NOISE_RANGES: [(&str, f64, f64); 11] = [
-    ("gyro_arw_deg_per_sqrt_h", 1e-4, 100.0),
-    ("accel_vrw_mps_per_sqrt_h", 1e-5, 60.0),
-    ("gyro_bias_instability_deg_per_h", 1e-5, 36_000.0),
+    ("gyro_arw_deg_per_sqrt_h", 1e-4, MAX_ARW_DEG_PER_SQRT_H),
+    ("accel_vrw_mps_per_sqrt_h", 1e-5, MAX_VRW_MPS_PER_SQRT_H),
+    ("gyro_bias_instability_deg_per_h", 1e-5, MAX_GYRO_BIAS_DEG_PER_H),
     ("gyro_bias_tau_s", 1.0, 1e7),
-    ("accel_bias_instability_mg", 1e-5, 200.0),
+    ("accel_bias_instability_mg", 1e-5, MAX_ACCEL_BIAS_MG),
     ("accel_bias_tau_s", 1.0, 1e7),
-    ("initial_gyro_bias_sigma_deg_per_h", 1e-4, 36_000.0),
-    ("initial_accel_bias_sigma_mg", 1e-4, 200.0),
+    ("initial_gyro_bias_sigma_deg_per_h", 1e-4, MAX_GYRO_BIAS_DEG_PER_H),
+    ("initial_accel_bias_sigma_mg", 1e-4, MAX_ACCEL_BIAS_MG),
     ("initial_gyro_z_column_sigma_ppm", 0.1, 1e5),
     ("initial_gyro_scale_sigma_ppm", 0.1, 1e5),
     ("initial_accel_scale_sigma_ppm", 0.1, 1e5),

@@ -302,7 +302,7 @@ impl NavConfig {
             return bad("imu.gyro_bias.sigma", n.gyro_bias.sigma, "over 10 deg/s: no IMU class has that");
         }
         if n.accel_bias.sigma > MAX_ACCEL_BIAS_MPS2 {
-            return bad("imu.accel_bias.sigma", n.accel_bias.sigma, "over 2 m/s^2: no IMU class has that");
+            return bad("imu.accel_bias.sigma", n.accel_bias.sigma, "over 0.2 g (1.96 m/s^2): no IMU class has that");
         }
         let (value, sigma_rad) = match self.heading {
             HeadingInit::Given { heading_rad, sigma_rad } => (heading_rad, sigma_rad),
@@ -328,7 +328,7 @@ impl NavConfig {
         }
         for v in i.accel_bias_mps2.iter() {
             if !v.is_finite() || v.abs() > MAX_ACCEL_BIAS_MPS2 {
-                return bad("initial.accel_bias_mps2", *v, "must be finite and within 2 m/s^2");
+                return bad("initial.accel_bias_mps2", *v, "must be finite and within 0.2 g (1.96 m/s^2)");
             }
         }
         if let Some((v, s)) = i.velocity_ned_mps {
@@ -357,6 +357,9 @@ impl NavConfig {
     }
 }
 
+// The physical limits below are the one source for every check of these quantities: the run-config checks
+// (gins-eval) take theirs from here, in their keys' units.
+
 /// The longest lever arm component accepted, m (a vehicle is not 100 m long).
 pub const MAX_LEVER_ARM_M: f64 = 100.0;
 /// The largest angle random walk accepted, rad/sqrt(s) (100 deg/sqrt(h): worse than any MEMS gyro sold).
@@ -365,5 +368,5 @@ pub const MAX_ARW_RAD_PER_SQRT_S: f64 = 100.0 * DEG / 60.0;
 pub const MAX_VRW_MPS_PER_SQRT_S: f64 = 1.0;
 /// The largest gyro bias sigma accepted, rad/s (10 deg/s).
 pub const MAX_GYRO_BIAS_RADPS: f64 = 10.0 * DEG;
-/// The largest accelerometer bias sigma accepted, m/s^2 (about 0.2 g).
-pub const MAX_ACCEL_BIAS_MPS2: f64 = 2.0;
+/// The largest accelerometer bias sigma accepted, m/s^2 (0.2 g, 200 mg).
+pub const MAX_ACCEL_BIAS_MPS2: f64 = 0.2 * 9.806_65;

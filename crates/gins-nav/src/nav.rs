@@ -806,22 +806,21 @@ impl Navigator {
     /// the attitude and velocity noise also cover the unestimated turn-on biases: a constant bias `b` grows
     /// the error by `b t`, which a random walk of PSD `b^2 * 1 s` matches over the 1 s filter interval.
     /// Without it a 10 mg accelerometer bias drives the 9-state filter off the fixes.
-    fn layout_config(&self, pos_sigma_m: f64, vel_sigma_mps: f64, consider_biases: bool) -> LayoutConfig {
+    fn layout_config(
+        &self,
+        pos_sigma_m: f64,
+        vel_sigma_mps: f64,
+        consider_biases: bool,
+    ) -> Result<LayoutConfig, NavError> {
         let imu = &self.cfg.imu;
         let (ga, va) =
             if consider_biases { (imu.gyro_bias.sigma.powi(2), imu.accel_bias.sigma.powi(2)) } else { (0.0, 0.0) };
-        LayoutConfig {
-            position_sigma_m: pos_sigma_m,
-            velocity_sigma_mps: vel_sigma_mps,
-            attitude_sigma_rad: Vector3::repeat(0.01),
-            arw_psd_rad2ps: imu.gyro_arw_rad_per_sqrt_s.powi(2) + ga,
-            vrw_psd_m2ps3: imu.accel_vrw_mps_per_sqrt_s.powi(2) + va,
-            gyro_bias: imu.gyro_bias,
-            accel_bias: imu.accel_bias,
-            gyro_z_column: imu.gyro_z_column,
-            gyro_scale: imu.gyro_scale,
-            accel_scale: imu.accel_scale,
-        }
+        let arw = imu.gyro_arw_rad_per_sqrt_s.powi(2) + ga;
+        let vrw = imu.accel_vrw_mps_per_sqrt_s.powi(2) + va;
+        Ok(LayoutConfig::new(pos_sigma_m, vel_sigma_mps, Vector3::repeat(0.01), arw, vrw)?
+            .with_biases(imu.gyro_bias, imu.accel_bias)
+            .with_gyro_z_column(imu.gyro_z_column)
+            .with_scale_factors(imu.gyro_scale, imu.accel_scale))
     }
 
     fn extra_blocks(&self) -> Result<Vec<Arc<dyn StateBlock>>, NavError> {
@@ -860,7 +859,7 @@ impl Navigator {
             AlignmentMode::NineFirst => StateSet::Nav9,
             AlignmentMode::AllStates => self.cfg.state_set,
         };
-        let lc = self.layout_config(pos_sigma, sp.vel_sigma_mps, set == StateSet::Nav9);
+        let lc = self.layout_config(pos_sigma, sp.vel_sigma_mps, set == StateSet::Nav9)?;
         let mut blocks = lc.blocks(set)?;
         if set != StateSet::Nav9 {
             blocks.extend(self.extra_blocks()?);
@@ -1323,7 +1322,7 @@ impl Navigator {
         if consistent && agree {
             // The full layout with the ordinary noise (no bias consideration any more), the 9 states'
             // covariance kept and the new blocks' priors.
-            let lc = self.layout_config(1.0, 1.0, false);
+            let lc = self.layout_config(1.0, 1.0, false)?;
             let mut all = lc.blocks(self.cfg.state_set)?;
             all.extend(self.extra_blocks()?);
             if let Some(kf) = self.kf.as_mut() {

@@ -19,18 +19,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     start.pos_e_m += Vector3::new(2.0, -2.0, 1.0); // 3 m off
     let mut ins = Mechanizer::new(start)?;
     let (mut imu, mut aux) = (ImuCompensation::default(), AuxParams::default());
-    let cfg = LayoutConfig {
-        position_sigma_m: 5.0,
-        velocity_sigma_mps: 0.5,
-        attitude_sigma_rad: Vector3::new(1.0, 1.0, 5.0) * deg,
-        arw_psd_rad2ps: (0.3 * deg / 60.0).powi(2),
-        vrw_psd_m2ps3: (0.05 / 60.0f64).powi(2),
-        gyro_bias: ErrorModel::random_constant(100.0 * deg / 3600.0),
-        accel_bias: ErrorModel::random_constant(0.01),
-        gyro_z_column: ErrorModel::random_constant(1e-3),
-        gyro_scale: ErrorModel::random_constant(1e-3),
-        accel_scale: ErrorModel::random_constant(1e-3),
-    };
+    let cfg = LayoutConfig::new(
+        5.0,
+        0.5,
+        Vector3::new(1.0, 1.0, 5.0) * deg,
+        (0.3 * deg / 60.0).powi(2),
+        (0.05 / 60.0f64).powi(2),
+    )
+    .expect("a valid layout configuration")
+    .with_biases(ErrorModel::random_constant(100.0 * deg / 3600.0), ErrorModel::random_constant(0.01))
+    .with_gyro_z_column(ErrorModel::random_constant(1e-3))
+    .with_scale_factors(ErrorModel::random_constant(1e-3), ErrorModel::random_constant(1e-3));
     let layout = StateLayout::standard(StateSet::Bias15, &cfg)?;
     let mut kf = ErrorStateFilter::new(layout, FilterConfig::default())?;
     let mut last = None;

@@ -20,18 +20,11 @@ use nalgebra::Vector3;
 use proptest::prelude::*;
 
 fn layout() -> StateLayout {
-    let cfg = LayoutConfig {
-        position_sigma_m: 1.0,
-        velocity_sigma_mps: 0.1,
-        attitude_sigma_rad: Vector3::repeat(0.01),
-        arw_psd_rad2ps: 1e-8,
-        vrw_psd_m2ps3: 1e-6,
-        gyro_bias: ErrorModel::random_constant(1e-4),
-        accel_bias: ErrorModel::random_constant(1e-2),
-        gyro_z_column: ErrorModel::random_constant(1e-3),
-        gyro_scale: ErrorModel::random_constant(1e-3),
-        accel_scale: ErrorModel::random_constant(1e-3),
-    };
+    let cfg = LayoutConfig::new(1.0, 0.1, Vector3::repeat(0.01), 1e-8, 1e-6)
+        .expect("a valid layout configuration")
+        .with_biases(ErrorModel::random_constant(1e-4), ErrorModel::random_constant(1e-2))
+        .with_gyro_z_column(ErrorModel::random_constant(1e-3))
+        .with_scale_factors(ErrorModel::random_constant(1e-3), ErrorModel::random_constant(1e-3));
     let mut blocks = cfg.blocks(StateSet::ZColumn18).unwrap();
     blocks.push(Arc::new(ParamBlock::lever_arm(ErrorModel::random_constant(0.1)).unwrap()));
     blocks.push(Arc::new(ParamBlock::odometer_scale(ErrorModel::random_constant(0.01)).unwrap()));

@@ -583,6 +583,60 @@ pub struct LayoutConfig {
 }
 
 impl LayoutConfig {
+    /// The navigation priors (position and velocity sigma per ECEF axis, attitude sigma per axis) and the
+    /// IMU white noise (angle and velocity random walk PSDs), checked: sigmas finite and positive, PSDs
+    /// finite and non-negative; the error names the quantity. The sensor error models get no default (a
+    /// default would be a tuning nobody chose): give them with [`LayoutConfig::with_biases`],
+    /// [`LayoutConfig::with_gyro_z_column`] and [`LayoutConfig::with_scale_factors`] for the state sets
+    /// that estimate them; a set that needs a model not given fails in [`LayoutConfig::blocks`] (its prior
+    /// sigma is zero).
+    pub fn new(
+        position_sigma_m: f64,
+        velocity_sigma_mps: f64,
+        attitude_sigma_rad: Vector3<f64>,
+        arw_psd_rad2ps: f64,
+        vrw_psd_m2ps3: f64,
+    ) -> Result<Self, Error> {
+        check_sigmas("prior position sigma [m]", &[position_sigma_m])?;
+        check_sigmas("prior velocity sigma [m/s]", &[velocity_sigma_mps])?;
+        check_sigmas("prior attitude sigma [rad]", attitude_sigma_rad.as_slice())?;
+        check_psd("angle random walk PSD [rad^2/s]", &[arw_psd_rad2ps])?;
+        check_psd("velocity random walk PSD [m^2/s^3]", &[vrw_psd_m2ps3])?;
+        let unset = ErrorModel { sigma: 0.0, tau_s: None, psd: 0.0 };
+        Ok(Self {
+            position_sigma_m,
+            velocity_sigma_mps,
+            attitude_sigma_rad,
+            arw_psd_rad2ps,
+            vrw_psd_m2ps3,
+            gyro_bias: unset,
+            accel_bias: unset,
+            gyro_z_column: unset,
+            gyro_scale: unset,
+            accel_scale: unset,
+        })
+    }
+
+    /// With the gyro (rad/s) and accelerometer (m/s^2) bias models (the 15-state set and above).
+    pub fn with_biases(mut self, gyro_bias: ErrorModel, accel_bias: ErrorModel) -> Self {
+        self.gyro_bias = gyro_bias;
+        self.accel_bias = accel_bias;
+        self
+    }
+
+    /// With the gyro z-column model (dimensionless; the 18-state set).
+    pub fn with_gyro_z_column(mut self, gyro_z_column: ErrorModel) -> Self {
+        self.gyro_z_column = gyro_z_column;
+        self
+    }
+
+    /// With the gyro and accelerometer scale-factor models (dimensionless, each axis; the 21-state set).
+    pub fn with_scale_factors(mut self, gyro_scale: ErrorModel, accel_scale: ErrorModel) -> Self {
+        self.gyro_scale = gyro_scale;
+        self.accel_scale = accel_scale;
+        self
+    }
+
     /// The blocks of a standard set (use them to build a layout or to expand a running filter).
     pub fn blocks(&self, set: StateSet) -> Result<Vec<Arc<dyn StateBlock>>, Error> {
         let mut b: Vec<Arc<dyn StateBlock>> = vec![

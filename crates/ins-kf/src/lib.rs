@@ -80,18 +80,13 @@
 //! let mut aux = AuxParams::default();
 //!
 //! let deg = std::f64::consts::PI / 180.0;
-//! let cfg = LayoutConfig {
-//!     position_sigma_m: 10.0,
-//!     velocity_sigma_mps: 1.0,
-//!     attitude_sigma_rad: Vector3::new(1.0, 1.0, 5.0) * deg,
-//!     arw_psd_rad2ps: (0.3 * deg / 60.0).powi(2),          // 0.3 deg/sqrt(h)
-//!     vrw_psd_m2ps3: (0.05 / 60.0f64).powi(2),              // 0.05 m/s/sqrt(h)
-//!     gyro_bias: ErrorModel::gauss_markov(100.0 * deg / 3600.0, 3600.0),  // 100 deg/h, 1 h
-//!     accel_bias: ErrorModel::random_constant(0.01),        // 1 mg
-//!     gyro_z_column: ErrorModel::random_constant(1e-3),
-//!     gyro_scale: ErrorModel::random_constant(1.5e-3),     // 1500 ppm
-//!     accel_scale: ErrorModel::random_constant(2e-3),      // 2000 ppm
-//! };
+//! // Position 10 m, velocity 1 m/s, attitude 1/1/5 deg; ARW 0.3 deg/sqrt(h), VRW 0.05 m/s/sqrt(h).
+//! let cfg = LayoutConfig::new(10.0, 1.0, Vector3::new(1.0, 1.0, 5.0) * deg, (0.3 * deg / 60.0).powi(2), (0.05 / 60.0f64).powi(2))?
+//!     // Gyro bias 100 deg/h over 1 h, accelerometer bias 1 mg.
+//!     .with_biases(ErrorModel::gauss_markov(100.0 * deg / 3600.0, 3600.0), ErrorModel::random_constant(0.01))
+//!     .with_gyro_z_column(ErrorModel::random_constant(1e-3))
+//!     // 1500 ppm, 2000 ppm.
+//!     .with_scale_factors(ErrorModel::random_constant(1.5e-3), ErrorModel::random_constant(2e-3));
 //! let layout = StateLayout::standard(StateSet::Bias15, &cfg)?;
 //! let mut kf = ErrorStateFilter::new(layout, FilterConfig::default())?;
 //!

@@ -11,18 +11,11 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 fn layout18() -> StateLayout {
     let deg = std::f64::consts::PI / 180.0;
-    let cfg = LayoutConfig {
-        position_sigma_m: 5.0,
-        velocity_sigma_mps: 0.5,
-        attitude_sigma_rad: Vector3::new(2.0, 2.0, 10.0) * deg,
-        arw_psd_rad2ps: 0.0,
-        vrw_psd_m2ps3: 0.0,
-        gyro_bias: ErrorModel::random_constant(100.0 * deg / 3600.0),
-        accel_bias: ErrorModel::random_constant(0.05),
-        gyro_z_column: ErrorModel::random_constant(5e-3),
-        gyro_scale: ErrorModel::random_constant(1e-3),
-        accel_scale: ErrorModel::random_constant(1e-3),
-    };
+    let cfg = LayoutConfig::new(5.0, 0.5, Vector3::new(2.0, 2.0, 10.0) * deg, 0.0, 0.0)
+        .expect("a valid layout configuration")
+        .with_biases(ErrorModel::random_constant(100.0 * deg / 3600.0), ErrorModel::random_constant(0.05))
+        .with_gyro_z_column(ErrorModel::random_constant(5e-3))
+        .with_scale_factors(ErrorModel::random_constant(1e-3), ErrorModel::random_constant(1e-3));
     StateLayout::standard(StateSet::ZColumn18, &cfg).unwrap()
 }
 
@@ -255,18 +248,11 @@ fn refused_correction_changes_nothing() {
 #[test]
 fn layout_correction_applies_any_dx_block_by_block() {
     use ins_kf::{CorrectionTarget, Error as KfError};
-    let cfg = ins_kf::LayoutConfig {
-        position_sigma_m: 1.0,
-        velocity_sigma_mps: 0.1,
-        attitude_sigma_rad: nalgebra::Vector3::repeat(0.01),
-        arw_psd_rad2ps: 1e-8,
-        vrw_psd_m2ps3: 1e-6,
-        gyro_bias: ins_kf::ErrorModel::random_constant(1e-4),
-        accel_bias: ins_kf::ErrorModel::random_constant(1e-2),
-        gyro_z_column: ins_kf::ErrorModel::random_constant(1e-3),
-        gyro_scale: ins_kf::ErrorModel::random_constant(1e-3),
-        accel_scale: ins_kf::ErrorModel::random_constant(1e-3),
-    };
+    let cfg = ins_kf::LayoutConfig::new(1.0, 0.1, nalgebra::Vector3::repeat(0.01), 1e-8, 1e-6)
+        .expect("a valid layout configuration")
+        .with_biases(ins_kf::ErrorModel::random_constant(1e-4), ins_kf::ErrorModel::random_constant(1e-2))
+        .with_gyro_z_column(ins_kf::ErrorModel::random_constant(1e-3))
+        .with_scale_factors(ins_kf::ErrorModel::random_constant(1e-3), ins_kf::ErrorModel::random_constant(1e-3));
     let layout = ins_kf::StateLayout::standard(ins_kf::StateSet::Bias15, &cfg).unwrap();
     let t0 = ins_core::GpsTime::from_week_sow(2000, 0.0).unwrap();
     let mut nav = ins_core::NavState::from_geodetic(

@@ -12,18 +12,17 @@ use proptest::prelude::*;
 
 fn cfg() -> LayoutConfig {
     let deg = std::f64::consts::PI / 180.0;
-    LayoutConfig {
-        position_sigma_m: 10.0,
-        velocity_sigma_mps: 0.5,
-        attitude_sigma_rad: Vector3::new(1.0, 1.0, 10.0) * deg,
-        arw_psd_rad2ps: (0.3 * deg / 60.0).powi(2),
-        vrw_psd_m2ps3: (0.1f64 / 60.0).powi(2),
-        gyro_bias: ErrorModel::gauss_markov(100.0 * deg / 3600.0, 600.0),
-        accel_bias: ErrorModel::gauss_markov(0.02, 300.0),
-        gyro_z_column: ErrorModel::random_constant(2e-3),
-        gyro_scale: ErrorModel::random_constant(1e-3),
-        accel_scale: ErrorModel::random_constant(1e-3),
-    }
+    LayoutConfig::new(
+        10.0,
+        0.5,
+        Vector3::new(1.0, 1.0, 10.0) * deg,
+        (0.3 * deg / 60.0).powi(2),
+        (0.1f64 / 60.0).powi(2),
+    )
+    .expect("a valid layout configuration")
+    .with_biases(ErrorModel::gauss_markov(100.0 * deg / 3600.0, 600.0), ErrorModel::gauss_markov(0.02, 300.0))
+    .with_gyro_z_column(ErrorModel::random_constant(2e-3))
+    .with_scale_factors(ErrorModel::random_constant(1e-3), ErrorModel::random_constant(1e-3))
 }
 
 /// Blocks that may join a running filter.

@@ -19,18 +19,17 @@ use proptest::test_runner::{Config, TestRunner};
 
 fn layout() -> StateLayout {
     let deg = std::f64::consts::PI / 180.0;
-    let cfg = LayoutConfig {
-        position_sigma_m: 2.0,
-        velocity_sigma_mps: 0.2,
-        attitude_sigma_rad: Vector3::new(0.5, 0.5, 2.0) * deg,
-        arw_psd_rad2ps: (0.3 * deg / 60.0).powi(2),
-        vrw_psd_m2ps3: (0.1f64 / 60.0).powi(2),
-        gyro_bias: ErrorModel::random_constant(10.0 * deg / 3600.0),
-        accel_bias: ErrorModel::random_constant(0.05),
-        gyro_z_column: ErrorModel::random_constant(1e-3),
-        gyro_scale: ErrorModel::random_constant(1e-3),
-        accel_scale: ErrorModel::random_constant(1e-3),
-    };
+    let cfg = LayoutConfig::new(
+        2.0,
+        0.2,
+        Vector3::new(0.5, 0.5, 2.0) * deg,
+        (0.3 * deg / 60.0).powi(2),
+        (0.1f64 / 60.0).powi(2),
+    )
+    .expect("a valid layout configuration")
+    .with_biases(ErrorModel::random_constant(10.0 * deg / 3600.0), ErrorModel::random_constant(0.05))
+    .with_gyro_z_column(ErrorModel::random_constant(1e-3))
+    .with_scale_factors(ErrorModel::random_constant(1e-3), ErrorModel::random_constant(1e-3));
     let mut blocks = cfg.blocks(StateSet::Bias15).unwrap();
     blocks.push(Arc::new(BaroBias));
     StateLayout::new(blocks).unwrap()
