@@ -12,7 +12,10 @@ fn bad_priors_and_noise_are_named_errors() {
     let att = Vector3::repeat(0.01);
     assert!(matches!(LayoutConfig::new(-1.0, 0.1, att, 1e-8, 1e-6), Err(Error::NonPositive { .. })));
     assert!(matches!(LayoutConfig::new(1.0, f64::NAN, att, 1e-8, 1e-6), Err(Error::NonFinite { .. })));
-    assert!(matches!(LayoutConfig::new(1.0, 0.1, Vector3::new(0.01, 0.0, 0.01), 1e-8, 1e-6), Err(_)));
+    assert!(matches!(
+        LayoutConfig::new(1.0, 0.1, Vector3::new(0.01, 0.0, 0.01), 1e-8, 1e-6),
+        Err(Error::NonPositive { .. })
+    ));
     assert!(matches!(LayoutConfig::new(1.0, 0.1, att, -1e-8, 1e-6), Err(Error::NonPositive { .. })));
     // A zero PSD is allowed (a noise-free axis), a zero sigma is not.
     assert!(LayoutConfig::new(1.0, 0.1, att, 0.0, 0.0).is_ok());
