@@ -95,8 +95,8 @@ fn config_resolves_paths_and_converts_units() {
     assert_eq!(c.alignment.mode, AlignmentMode::NineFirst);
     let si = c.imu.noise.to_si(c.imu.preset).unwrap();
     // 0.2 deg/sqrt(h) = 0.2 * (pi/180) / 60 rad/sqrt(s)
-    assert_relative_eq!(si.gyro_arw_rad_per_sqrt_s, 0.2f64.to_radians() / 60.0);
-    assert_relative_eq!(si.accel_bias_sigma_mps2, 0.3 * 9.80665e-3);
+    assert_relative_eq!(si.gyro_arw_rad_per_sqrt_s, Vector3::repeat(0.2f64.to_radians() / 60.0));
+    assert_relative_eq!(si.accel_bias_sigma_mps2, Vector3::repeat(0.3 * 9.80665e-3));
     // RFU -> FRD: sensor up is body -down, sensor forward (y) is body x
     let c_sb = c.imu.sensor_to_body.to_c_sb();
     assert_relative_eq!(c_sb * Vector3::z(), -Vector3::z(), epsilon = 1e-12);

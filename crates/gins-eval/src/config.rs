@@ -304,7 +304,7 @@ impl ImuPreset {
         }
     }
 
-    /// The preset's figures in this file's datasheet units (per-axis figures as their largest).
+    /// The preset's figures in this file's datasheet units (per axis where the preset has axes).
     pub fn noise(self) -> ImuNoise {
         let s = self.spec();
         let (g, a) = (&s.gyro, &s.accel);
@@ -312,11 +312,11 @@ impl ImuPreset {
         let per_h = |radps: f64| radps / deg * 3600.0;
         let mg = |mps2: f64| mps2 / MPS2_PER_MG;
         ImuNoise {
-            gyro_arw_deg_per_sqrt_h: Some(g.arw_rad_per_rts.max() / deg * 60.0),
-            accel_vrw_mps_per_sqrt_h: Some(a.vrw_mps_per_rts.max() * 60.0),
-            gyro_bias_instability_deg_per_h: Some(per_h(g.bias_instability_radps.max())),
+            gyro_arw_deg_per_sqrt_h: Some(PerAxis::from(g.arw_rad_per_rts / deg * 60.0)),
+            accel_vrw_mps_per_sqrt_h: Some(PerAxis::from(a.vrw_mps_per_rts * 60.0)),
+            gyro_bias_instability_deg_per_h: Some(PerAxis::from(g.bias_instability_radps.map(per_h))),
             gyro_bias_tau_s: Some(g.bias_corr_time_s),
-            accel_bias_instability_mg: Some(mg(a.bias_instability_mps2.max())),
+            accel_bias_instability_mg: Some(PerAxis::from(a.bias_instability_mps2.map(mg))),
             accel_bias_tau_s: Some(a.bias_corr_time_s),
             initial_gyro_bias_sigma_deg_per_h: Some(per_h(g.turn_on_bias_radps)),
             initial_accel_bias_sigma_mg: Some(mg(a.turn_on_bias_mps2)),
@@ -327,21 +327,94 @@ impl ImuPreset {
     }
 }
 
+/// A value per body axis (x, y, z), written as one number (the same on every axis) or exactly three.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PerAxis {
+    /// One value for the three axes.
+    All(f64),
+    /// Body x, y, z.
+    Axes([f64; 3]),
+}
+
+impl PerAxis {
+    /// The three values, x, y, z.
+    pub fn to_vector(self) -> Vector3<f64> {
+        match self {
+            PerAxis::All(v) => Vector3::repeat(v),
+            PerAxis::Axes(a) => Vector3::from(a),
+        }
+    }
+}
+
+impl From<Vector3<f64>> for PerAxis {
+    /// Three equal values become [`PerAxis::All`].
+    fn from(v: Vector3<f64>) -> Self {
+        if v.x == v.y && v.y == v.z { PerAxis::All(v.x) } else { PerAxis::Axes([v.x, v.y, v.z]) }
+    }
+}
+
+impl std::fmt::Display for PerAxis {
+    /// As it is written in the file: `2.6` or `[2.6, 16.3, 0.59]`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PerAxis::All(v) => write!(f, "{v}"),
+            PerAxis::Axes([x, y, z]) => write!(f, "[{x}, {y}, {z}]"),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for PerAxis {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = PerAxis;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a number, or exactly 3 numbers (body x, y, z)")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<PerAxis, E> {
+                Ok(PerAxis::All(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<PerAxis, E> {
+                Ok(PerAxis::All(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<PerAxis, E> {
+                Ok(PerAxis::All(v as f64))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<PerAxis, A::Error> {
+                let mut v = Vec::new();
+                while let Some(x) = seq.next_element::<f64>()? {
+                    v.push(x);
+                }
+                <[f64; 3]>::try_from(v.as_slice()).map(PerAxis::Axes).map_err(|_| {
+                    serde::de::Error::custom(format!(
+                        "expected one number or exactly 3 numbers (body x, y, z), found {}",
+                        v.len()
+                    ))
+                })
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
 /// The IMU noise and error model, in datasheet units (the names say which). Each key is optional when
-/// `imu.preset` is set (the preset's value serves) and required otherwise.
+/// `imu.preset` is set (the preset's value serves) and required otherwise. The white noise and the bias
+/// instabilities are per body axis (FRD, after `sensor_to_body`): one number for all three axes or three
+/// (`gyro_arw_deg_per_sqrt_h = [2.6, 16.3, 0.59]`).
 #[derive(Clone, Copy, Debug, PartialEq, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ImuNoise {
-    /// Gyro angle random walk, deg/sqrt(h).
-    pub gyro_arw_deg_per_sqrt_h: Option<f64>,
-    /// Accelerometer velocity random walk, (m/s)/sqrt(h).
-    pub accel_vrw_mps_per_sqrt_h: Option<f64>,
-    /// Gyro bias instability (1-sigma of the Gauss-Markov bias), deg/h.
-    pub gyro_bias_instability_deg_per_h: Option<f64>,
+    /// Gyro angle random walk, deg/sqrt(h), per body axis.
+    pub gyro_arw_deg_per_sqrt_h: Option<PerAxis>,
+    /// Accelerometer velocity random walk, (m/s)/sqrt(h), per body axis.
+    pub accel_vrw_mps_per_sqrt_h: Option<PerAxis>,
+    /// Gyro bias instability (1-sigma of the Gauss-Markov bias), deg/h, per body axis.
+    pub gyro_bias_instability_deg_per_h: Option<PerAxis>,
     /// Correlation time of the gyro bias, s.
     pub gyro_bias_tau_s: Option<f64>,
-    /// Accelerometer bias instability (1-sigma of the Gauss-Markov bias), milli-g (1 mg = 9.80665e-3 m/s^2).
-    pub accel_bias_instability_mg: Option<f64>,
+    /// Accelerometer bias instability (1-sigma of the Gauss-Markov bias), milli-g (1 mg = 9.80665e-3 m/s^2),
+    /// per body axis.
+    pub accel_bias_instability_mg: Option<PerAxis>,
     /// Correlation time of the accelerometer bias, s.
     pub accel_bias_tau_s: Option<f64>,
     /// Prior 1-sigma of the gyro bias when its states come in (turn-on repeatability), deg/h.
@@ -357,19 +430,19 @@ pub struct ImuNoise {
     pub initial_accel_scale_sigma_ppm: Option<f64>,
 }
 
-/// [`ImuNoise`] in SI, every value present.
+/// [`ImuNoise`] in SI, every value present (per body axis x, y, z where the file has axes).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ImuNoiseSi {
     /// Gyro angle random walk, rad/sqrt(s) (the square root of the rate-noise PSD, rad^2/s).
-    pub gyro_arw_rad_per_sqrt_s: f64,
+    pub gyro_arw_rad_per_sqrt_s: Vector3<f64>,
     /// Accelerometer velocity random walk, (m/s)/sqrt(s).
-    pub accel_vrw_mps_per_sqrt_s: f64,
+    pub accel_vrw_mps_per_sqrt_s: Vector3<f64>,
     /// Gyro bias instability 1-sigma, rad/s.
-    pub gyro_bias_sigma_radps: f64,
+    pub gyro_bias_sigma_radps: Vector3<f64>,
     /// Gyro bias correlation time, s.
     pub gyro_bias_tau_s: f64,
     /// Accelerometer bias instability 1-sigma, m/s^2.
-    pub accel_bias_sigma_mps2: f64,
+    pub accel_bias_sigma_mps2: Vector3<f64>,
     /// Accelerometer bias correlation time, s.
     pub accel_bias_tau_s: f64,
     /// Prior gyro bias 1-sigma, rad/s.
@@ -404,26 +477,27 @@ const NOISE_RANGES: [(&str, f64, f64); 11] = [
 ];
 
 impl ImuNoise {
-    fn values(&self) -> [Option<f64>; 11] {
+    fn values(&self) -> [Option<PerAxis>; 11] {
+        let one = |v: Option<f64>| v.map(PerAxis::All);
         [
             self.gyro_arw_deg_per_sqrt_h,
             self.accel_vrw_mps_per_sqrt_h,
             self.gyro_bias_instability_deg_per_h,
-            self.gyro_bias_tau_s,
+            one(self.gyro_bias_tau_s),
             self.accel_bias_instability_mg,
-            self.accel_bias_tau_s,
-            self.initial_gyro_bias_sigma_deg_per_h,
-            self.initial_accel_bias_sigma_mg,
-            self.initial_gyro_z_column_sigma_ppm,
-            self.initial_gyro_scale_sigma_ppm,
-            self.initial_accel_scale_sigma_ppm,
+            one(self.accel_bias_tau_s),
+            one(self.initial_gyro_bias_sigma_deg_per_h),
+            one(self.initial_accel_bias_sigma_mg),
+            one(self.initial_gyro_z_column_sigma_ppm),
+            one(self.initial_gyro_scale_sigma_ppm),
+            one(self.initial_accel_scale_sigma_ppm),
         ]
     }
 
     /// The model in SI, with the preset's values where a key is not given: deg -> rad, h -> s
-    /// (`1/sqrt(h) = 1/60 /sqrt(s)`), mg -> m/s^2, ppm -> 1. Errors name the missing or out-of-range key.
-    /// The first eight keys are always needed; the z-column and scale-factor priors only by the state sets
-    /// that estimate them (the loader checks).
+    /// (`1/sqrt(h) = 1/60 /sqrt(s)`), mg -> m/s^2, ppm -> 1. Errors name the missing or out-of-range key
+    /// (and the axis of a per-axis key). The first eight keys are always needed; the z-column and
+    /// scale-factor priors only by the state sets that estimate them (the loader checks).
     pub fn to_si(&self, preset: Option<ImuPreset>) -> Result<ImuNoiseSi, String> {
         let base = preset.map(ImuPreset::noise).unwrap_or_default().values();
         let mut v = [None; 11];
@@ -437,28 +511,38 @@ impl ImuNoise {
                 }
                 continue;
             };
-            if !(x.is_finite() && x >= *lo && x <= *hi) {
-                return Err(format!("`imu.noise.{name}` = {x}: outside [{lo}, {hi}], no IMU class has that"));
-            }
-            v[k] = Some(x);
+            v[k] = Some(per_axis_in_range(&format!("imu.noise.{name}"), x, *lo, *hi)?);
         }
-        let a: Vec<f64> = v[..8].iter().map(|x| x.unwrap_or_default()).collect();
-        let b = [v[8], v[9], v[10]];
+        let a: Vec<Vector3<f64>> = v[..8].iter().map(|x| x.unwrap_or_default()).collect();
+        let b = [v[8], v[9], v[10]].map(|x| x.map(|x| x.x * 1e-6));
         let deg = core::f64::consts::PI / 180.0;
         Ok(ImuNoiseSi {
             gyro_arw_rad_per_sqrt_s: a[0] * deg / 60.0,
             accel_vrw_mps_per_sqrt_s: a[1] / 60.0,
             gyro_bias_sigma_radps: a[2] * deg / 3600.0,
-            gyro_bias_tau_s: a[3],
+            gyro_bias_tau_s: a[3].x,
             accel_bias_sigma_mps2: a[4] * MPS2_PER_MG,
-            accel_bias_tau_s: a[5],
-            initial_gyro_bias_sigma_radps: a[6] * deg / 3600.0,
-            initial_accel_bias_sigma_mps2: a[7] * MPS2_PER_MG,
-            initial_gyro_z_column_sigma: b[0].map(|x| x * 1e-6),
-            initial_gyro_scale_sigma: b[1].map(|x| x * 1e-6),
-            initial_accel_scale_sigma: b[2].map(|x| x * 1e-6),
+            accel_bias_tau_s: a[5].x,
+            initial_gyro_bias_sigma_radps: a[6].x * deg / 3600.0,
+            initial_accel_bias_sigma_mps2: a[7].x * MPS2_PER_MG,
+            initial_gyro_z_column_sigma: b[0],
+            initial_gyro_scale_sigma: b[1],
+            initial_accel_scale_sigma: b[2],
         })
     }
+}
+
+/// The three values of a per-axis key, each finite and in `[lo, hi]`; the error names the key, the axis
+/// and the value.
+pub fn per_axis_in_range(key: &str, v: PerAxis, lo: f64, hi: f64) -> Result<Vector3<f64>, String> {
+    let x = v.to_vector();
+    for (axis, x) in ["x", "y", "z"].iter().zip(x.iter()) {
+        if !(x.is_finite() && *x >= lo && *x <= hi) {
+            let which = if matches!(v, PerAxis::All(_)) { String::new() } else { format!(" (body {axis})") };
+            return Err(format!("`{key}` = {v}: {x}{which} outside [{lo}, {hi}], no IMU class has that"));
+        }
+    }
+    Ok(x)
 }
 
 /// What is known at the start (all optional; the position always comes from the first fix).

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use gnss_obs::PhaseSign;
 use gnss_obs::tdcp::{ObsEpoch, SatObs, SatStateEpoch};
 use ins_core::{GpsTime, ImuSample};
-use ins_kf::{ErrorModel, StateSet as KfStateSet};
+use ins_kf::{ErrorModel, StateSet as KfStateSet, TriadModel};
 use ins_sim::inject::InjectionReport;
 
 use crate::config::{self, AlignmentMode as CfgAlign, ExtraState, RunConfig, StateSet};
@@ -83,16 +83,18 @@ pub fn nav_config(c: &RunConfig) -> Result<NavConfig, Error> {
     // Turn-on bias as the prior of a random walk whose PSD is the Gauss-Markov instability's
     // (2 sigma^2 / tau): a decaying Gauss-Markov state would forget the turn-on uncertainty it cannot
     // observe yet and make the filter overconfident.
+    // Per body axis: white noise and instability as the file (or preset) gives them.
+    let gm_psd = |sigma: &Vector3<f64>, tau_s: f64| sigma.map(|s| 2.0 * s * s / tau_s);
     let imu = ImuNoise {
         gyro_arw_rad_per_sqrt_s: si.gyro_arw_rad_per_sqrt_s,
         accel_vrw_mps_per_sqrt_s: si.accel_vrw_mps_per_sqrt_s,
-        gyro_bias: ErrorModel::random_walk(
-            si.initial_gyro_bias_sigma_radps,
-            2.0 * si.gyro_bias_sigma_radps.powi(2) / si.gyro_bias_tau_s,
+        gyro_bias: TriadModel::random_walk(
+            Vector3::repeat(si.initial_gyro_bias_sigma_radps),
+            gm_psd(&si.gyro_bias_sigma_radps, si.gyro_bias_tau_s),
         ),
-        accel_bias: ErrorModel::random_walk(
-            si.initial_accel_bias_sigma_mps2,
-            2.0 * si.accel_bias_sigma_mps2.powi(2) / si.accel_bias_tau_s,
+        accel_bias: TriadModel::random_walk(
+            Vector3::repeat(si.initial_accel_bias_sigma_mps2),
+            gm_psd(&si.accel_bias_sigma_mps2, si.accel_bias_tau_s),
         ),
         gyro_z_column: ErrorModel::random_constant(z_col),
         gyro_scale: ErrorModel::random_constant(g_scale),

@@ -56,7 +56,7 @@ fn the_base_configuration_is_accepted_and_the_preset_fills_the_noise() {
     let c = parse(&d, BASE).unwrap();
     let n = load::nav_config(&c).unwrap();
     // The SiIMU01 preset: 0.3 deg/sqrt(h) ARW.
-    assert!((n.imu.gyro_arw_rad_per_sqrt_s - 0.3f64.to_radians() / 60.0).abs() < 1e-12);
+    assert!((n.imu.gyro_arw_rad_per_sqrt_s.add_scalar(-0.3f64.to_radians() / 60.0)).amax() < 1e-12);
 }
 
 #[test]

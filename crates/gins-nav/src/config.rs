@@ -1,25 +1,26 @@
 //! The navigator's settings, in SI units.
 
 use gnss_obs::tdcp::{PhaseSign, SatStateEpoch, TdcpConfig};
-use ins_kf::{ErrorModel, FilterConfig, Gate, StateSet};
+use ins_kf::{ErrorModel, FilterConfig, Gate, StateSet, TriadModel};
 use nalgebra::Vector3;
 
 use crate::NavError;
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
-/// IMU noise and error model, in SI units (the same white noise on each axis: the filter's attitude and
-/// velocity states are resolved in ECEF, where body-axis noise mixes).
+/// IMU noise and error model, in SI units, per body axis (FRD) where a triad's axes differ: the filter
+/// resolves the white noise of each sensor axis in ECEF with the attitude (`C_b^e diag(q) C_e^b`), and its
+/// bias states are body-resolved, one per axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ImuNoise {
-    /// Gyro angle random walk, rad/sqrt(s).
-    pub gyro_arw_rad_per_sqrt_s: f64,
-    /// Accelerometer velocity random walk, (m/s)/sqrt(s).
-    pub accel_vrw_mps_per_sqrt_s: f64,
-    /// Gyro bias model (rad/s): turn-on sigma as prior, instability as its driving noise.
-    pub gyro_bias: ErrorModel,
-    /// Accelerometer bias model (m/s^2).
-    pub accel_bias: ErrorModel,
+    /// Gyro angle random walk per body axis x, y, z, rad/sqrt(s).
+    pub gyro_arw_rad_per_sqrt_s: Vector3<f64>,
+    /// Accelerometer velocity random walk per body axis, (m/s)/sqrt(s).
+    pub accel_vrw_mps_per_sqrt_s: Vector3<f64>,
+    /// Gyro bias model per body axis (rad/s): turn-on sigma as prior, instability as its driving noise.
+    pub gyro_bias: TriadModel,
+    /// Accelerometer bias model per body axis (m/s^2).
+    pub accel_bias: TriadModel,
     /// Gyro z-column (z scale, x/y into z) model, dimensionless.
     pub gyro_z_column: ErrorModel,
     /// Gyro scale-factor model per axis (the 21-state set), dimensionless.
@@ -35,18 +36,18 @@ impl ImuNoise {
         Self::from_spec(&ins_core::ImuSpec::siimu01())
     }
 
-    /// The filter's noise model of an IMU specification: white noise and bias instability per axis enter
-    /// as their largest (the filter's noise is the same on the three axes); the turn-on biases are the prior
-    /// of a random walk with the PSD of the Gauss-Markov instability (`2 sigma^2 / tau`), which keeps the
-    /// turn-on variance instead of letting a decaying model forget it; the z column and the scale factors
-    /// get the scale-factor figure (the z column: the larger of it and the misalignment).
+    /// The filter's noise model of an IMU specification: white noise and bias instability per axis as the
+    /// specification gives them; the turn-on biases are the prior of a random walk with the PSD of the
+    /// Gauss-Markov instability (`2 sigma^2 / tau`, per axis), which keeps the turn-on variance instead of
+    /// letting a decaying model forget it; the z column and the scale factors get the scale-factor figure
+    /// (the z column: the larger of it and the misalignment).
     pub fn from_spec(s: &ins_core::ImuSpec) -> Self {
         let (g, a) = (&s.gyro, &s.accel);
         Self {
-            gyro_arw_rad_per_sqrt_s: g.arw_rad_per_rts.max(),
-            accel_vrw_mps_per_sqrt_s: a.vrw_mps_per_rts.max(),
-            gyro_bias: ErrorModel::random_walk(g.turn_on_bias_radps, g.bias_psd_rad2ps3().max()),
-            accel_bias: ErrorModel::random_walk(a.turn_on_bias_mps2, a.bias_psd_m2ps5().max()),
+            gyro_arw_rad_per_sqrt_s: g.arw_rad_per_rts,
+            accel_vrw_mps_per_sqrt_s: a.vrw_mps_per_rts,
+            gyro_bias: TriadModel::random_walk(Vector3::repeat(g.turn_on_bias_radps), g.bias_psd_rad2ps3()),
+            accel_bias: TriadModel::random_walk(Vector3::repeat(a.turn_on_bias_mps2), a.bias_psd_m2ps5()),
             gyro_z_column: ErrorModel::random_constant(g.scale_factor.max(g.misalignment_rad)),
             gyro_scale: ErrorModel::random_constant(g.scale_factor),
             accel_scale: ErrorModel::random_constant(a.scale_factor),
@@ -290,19 +291,39 @@ impl NavConfig {
             return bad("robust.reject_from", k.reject_from, "need 0 < downweight_from < reject_from");
         }
         let n = &self.imu;
-        let v = n.gyro_arw_rad_per_sqrt_s;
-        if !v.is_finite() || v <= 0.0 || v > MAX_ARW_RAD_PER_SQRT_S {
-            return bad("imu.gyro_arw_rad_per_sqrt_s", v, "must be positive and below 100 deg/sqrt(h)");
-        }
-        let v = n.accel_vrw_mps_per_sqrt_s;
-        if !v.is_finite() || v <= 0.0 || v > MAX_VRW_MPS_PER_SQRT_S {
-            return bad("imu.accel_vrw_mps_per_sqrt_s", v, "must be positive and below 60 (m/s)/sqrt(h)");
-        }
-        if n.gyro_bias.sigma > MAX_GYRO_BIAS_RADPS {
-            return bad("imu.gyro_bias.sigma", n.gyro_bias.sigma, "over 10 deg/s: no IMU class has that");
-        }
-        if n.accel_bias.sigma > MAX_ACCEL_BIAS_MPS2 {
-            return bad("imu.accel_bias.sigma", n.accel_bias.sigma, "over 2 m/s^2: no IMU class has that");
+        // (field per axis x, y, z; values; largest; reason)
+        let per_axis: [([&'static str; 3], Vector3<f64>, f64, &'static str); 4] = [
+            (
+                ["imu.gyro_arw_rad_per_sqrt_s.x", "imu.gyro_arw_rad_per_sqrt_s.y", "imu.gyro_arw_rad_per_sqrt_s.z"],
+                n.gyro_arw_rad_per_sqrt_s,
+                MAX_ARW_RAD_PER_SQRT_S,
+                "must be positive and below 100 deg/sqrt(h)",
+            ),
+            (
+                ["imu.accel_vrw_mps_per_sqrt_s.x", "imu.accel_vrw_mps_per_sqrt_s.y", "imu.accel_vrw_mps_per_sqrt_s.z"],
+                n.accel_vrw_mps_per_sqrt_s,
+                MAX_VRW_MPS_PER_SQRT_S,
+                "must be positive and below 60 (m/s)/sqrt(h)",
+            ),
+            (
+                ["imu.gyro_bias.sigma.x", "imu.gyro_bias.sigma.y", "imu.gyro_bias.sigma.z"],
+                n.gyro_bias.sigma,
+                MAX_GYRO_BIAS_RADPS,
+                "must be positive and at most 10 deg/s: no IMU class has more",
+            ),
+            (
+                ["imu.accel_bias.sigma.x", "imu.accel_bias.sigma.y", "imu.accel_bias.sigma.z"],
+                n.accel_bias.sigma,
+                MAX_ACCEL_BIAS_MPS2,
+                "must be positive and at most 2 m/s^2: no IMU class has more",
+            ),
+        ];
+        for (fields, v, max, reason) in per_axis {
+            for (field, x) in fields.into_iter().zip(v.iter()) {
+                if !x.is_finite() || *x <= 0.0 || *x > max {
+                    return bad(field, *x, reason);
+                }
+            }
         }
         let (value, sigma_rad) = match self.heading {
             HeadingInit::Given { heading_rad, sigma_rad } => (heading_rad, sigma_rad),

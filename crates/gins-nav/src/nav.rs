@@ -808,14 +808,18 @@ impl Navigator {
     /// Without it a 10 mg accelerometer bias drives the 9-state filter off the fixes.
     fn layout_config(&self, pos_sigma_m: f64, vel_sigma_mps: f64, consider_biases: bool) -> LayoutConfig {
         let imu = &self.cfg.imu;
-        let (ga, va) =
-            if consider_biases { (imu.gyro_bias.sigma.powi(2), imu.accel_bias.sigma.powi(2)) } else { (0.0, 0.0) };
+        let sq = |v: &Vector3<f64>| v.component_mul(v);
+        let (ga, va) = if consider_biases {
+            (sq(&imu.gyro_bias.sigma), sq(&imu.accel_bias.sigma))
+        } else {
+            (Vector3::zeros(), Vector3::zeros())
+        };
         LayoutConfig {
             position_sigma_m: pos_sigma_m,
             velocity_sigma_mps: vel_sigma_mps,
             attitude_sigma_rad: Vector3::repeat(0.01),
-            arw_psd_rad2ps: imu.gyro_arw_rad_per_sqrt_s.powi(2) + ga,
-            vrw_psd_m2ps3: imu.accel_vrw_mps_per_sqrt_s.powi(2) + va,
+            arw_psd_rad2ps: sq(&imu.gyro_arw_rad_per_sqrt_s) + ga,
+            vrw_psd_m2ps3: sq(&imu.accel_vrw_mps_per_sqrt_s) + va,
             gyro_bias: imu.gyro_bias,
             accel_bias: imu.accel_bias,
             gyro_z_column: imu.gyro_z_column,

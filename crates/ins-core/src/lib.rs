@@ -74,6 +74,9 @@ mod mech;
 mod spec;
 mod time;
 
+/// Static segments, Allan deviation, and the white noise and bias instability read from it (`std`).
+#[cfg(feature = "std")]
+pub mod allan;
 pub mod attitude;
 pub mod earth;
 pub mod frames;

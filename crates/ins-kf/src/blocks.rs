@@ -95,9 +95,14 @@ pub trait StateBlock: fmt::Debug + Send + Sync {
     fn correlation_time_s(&self) -> Option<f64> {
         None
     }
-    /// Driving white-noise power spectral density per state (unit^2 / s); zeros by default.
+    /// Driving white-noise power spectral density per state (unit^2 / s); zeros by default. With
+    /// [`NoiseFrame::Body`] the three values are along the body axes instead (see there).
     fn noise_psd(&self) -> Vec<f64> {
         vec![0.0; self.dim()]
+    }
+    /// The axes [`StateBlock::noise_psd`] refers to (default [`NoiseFrame::State`]: each state's own).
+    fn noise_frame(&self) -> NoiseFrame {
+        NoiseFrame::State
     }
     /// How the block enters the INS error equations.
     fn coupling(&self) -> Coupling {
@@ -188,6 +193,55 @@ impl ErrorModel {
     }
 }
 
+/// The axes in which a block's driving white noise ([`StateBlock::noise_psd`]) is uncorrelated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NoiseFrame {
+    /// Each state has its own independent driving noise: `Q_c` is diagonal over the block.
+    State,
+    /// The three PSDs `q` are along the body FRD axes, and the block's three states are an ECEF-resolved
+    /// vector driven by that noise through `C_b^e`: `Q_c = C_b^e diag(q) C_e^b`, a full 3x3 block that turns
+    /// with the attitude. This is how the gyro and accelerometer white noise (angle and velocity random walk,
+    /// per sensor axis) drive the attitude and velocity errors (Groves 2nd ed. §14.2.6). Only the velocity
+    /// and attitude blocks may use it. When the three PSDs are equal the block is `q I` for every attitude
+    /// and the filter uses the diagonal path.
+    Body,
+}
+
+/// The stochastic model of a sensor triad's error states, per body axis (a bias triad): prior sigma and
+/// driving-noise PSD per axis, one correlation time. [`ErrorModel`] converts into the isotropic case.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TriadModel {
+    /// Prior standard deviation per body axis (x, y, z), in the state's unit.
+    pub sigma: Vector3<f64>,
+    /// Gauss-Markov correlation time of all three axes, s; `None` for a random constant / random walk.
+    pub tau_s: Option<f64>,
+    /// Driving white-noise PSD per body axis, unit^2/s.
+    pub psd: Vector3<f64>,
+}
+
+impl TriadModel {
+    /// The same model on the three axes.
+    pub fn isotropic(m: ErrorModel) -> Self {
+        Self { sigma: Vector3::repeat(m.sigma), tau_s: m.tau_s, psd: Vector3::repeat(m.psd) }
+    }
+    /// A random walk per axis: prior sigma and PSD per axis (the turn-on bias as prior, the instability as
+    /// the PSD).
+    pub fn random_walk(sigma: Vector3<f64>, psd: Vector3<f64>) -> Self {
+        Self { sigma, tau_s: None, psd }
+    }
+    fn validate(&self) -> Result<(), Error> {
+        check_sigmas("prior sigma", self.sigma.as_slice())?;
+        check_tau(self.tau_s)?;
+        check_psd("noise PSD", self.psd.as_slice())
+    }
+}
+
+impl From<ErrorModel> for TriadModel {
+    fn from(m: ErrorModel) -> Self {
+        Self::isotropic(m)
+    }
+}
+
 /// Which navigation block.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum NavKind {
@@ -197,33 +251,46 @@ enum NavKind {
 }
 
 /// Position, velocity or attitude error (3 states each). Their dynamics are the INS error equations,
-/// built into the filter; velocity and attitude carry the accelerometer and gyro white noise.
+/// built into the filter; velocity and attitude carry the accelerometer and gyro white noise, given per
+/// body axis ([`NoiseFrame::Body`]: the filter resolves it in ECEF with the attitude).
 #[derive(Clone, Debug, PartialEq)]
 pub struct NavBlock {
     kind: NavKind,
     sigma: Vector3<f64>,
-    psd: f64,
+    /// Per body axis for velocity and attitude; zero for position.
+    psd: Vector3<f64>,
 }
 
 impl NavBlock {
     /// Position error block, prior sigma per ECEF axis (m). No process noise.
     pub fn position(sigma_m: Vector3<f64>) -> Result<Self, Error> {
         check_sigmas("position prior sigma [m]", sigma_m.as_slice())?;
-        Ok(Self { kind: NavKind::Position, sigma: sigma_m, psd: 0.0 })
+        Ok(Self { kind: NavKind::Position, sigma: sigma_m, psd: Vector3::zeros() })
     }
     /// Velocity error block: prior sigma per ECEF axis (m/s) and the accelerometer velocity random walk PSD
-    /// (m^2/s^3, isotropic: the same on the three axes, so the body-to-ECEF rotation leaves it unchanged).
+    /// (m^2/s^3), the same on the three body axes ([`NavBlock::velocity_per_axis`] with three equal values).
     pub fn velocity(sigma_mps: Vector3<f64>, vrw_psd_m2ps3: f64) -> Result<Self, Error> {
-        check_sigmas("velocity prior sigma [m/s]", sigma_mps.as_slice())?;
-        check_psd("velocity random walk PSD [m^2/s^3]", &[vrw_psd_m2ps3])?;
-        Ok(Self { kind: NavKind::Velocity, sigma: sigma_mps, psd: vrw_psd_m2ps3 })
+        Self::velocity_per_axis(sigma_mps, Vector3::repeat(vrw_psd_m2ps3))
     }
-    /// Attitude error block: prior sigma per ECEF axis (rad) and the gyro angle random walk PSD (rad^2/s,
-    /// isotropic).
+    /// Velocity error block: prior sigma per ECEF axis (m/s) and the accelerometer velocity random walk PSD
+    /// per body axis x, y, z (m^2/s^3); the filter adds `C_b^e diag(q) C_e^b` to the velocity error's
+    /// process noise.
+    pub fn velocity_per_axis(sigma_mps: Vector3<f64>, vrw_psd_b_m2ps3: Vector3<f64>) -> Result<Self, Error> {
+        check_sigmas("velocity prior sigma [m/s]", sigma_mps.as_slice())?;
+        check_psd("velocity random walk PSD [m^2/s^3]", vrw_psd_b_m2ps3.as_slice())?;
+        Ok(Self { kind: NavKind::Velocity, sigma: sigma_mps, psd: vrw_psd_b_m2ps3 })
+    }
+    /// Attitude error block: prior sigma per ECEF axis (rad) and the gyro angle random walk PSD (rad^2/s),
+    /// the same on the three body axes.
     pub fn attitude(sigma_rad: Vector3<f64>, arw_psd_rad2ps: f64) -> Result<Self, Error> {
+        Self::attitude_per_axis(sigma_rad, Vector3::repeat(arw_psd_rad2ps))
+    }
+    /// Attitude error block: prior sigma per ECEF axis (rad) and the gyro angle random walk PSD per body
+    /// axis x, y, z (rad^2/s); the filter adds `C_b^e diag(q) C_e^b` to the attitude error's process noise.
+    pub fn attitude_per_axis(sigma_rad: Vector3<f64>, arw_psd_b_rad2ps: Vector3<f64>) -> Result<Self, Error> {
         check_sigmas("attitude prior sigma [rad]", sigma_rad.as_slice())?;
-        check_psd("angle random walk PSD [rad^2/s]", &[arw_psd_rad2ps])?;
-        Ok(Self { kind: NavKind::Attitude, sigma: sigma_rad, psd: arw_psd_rad2ps })
+        check_psd("angle random walk PSD [rad^2/s]", arw_psd_b_rad2ps.as_slice())?;
+        Ok(Self { kind: NavKind::Attitude, sigma: sigma_rad, psd: arw_psd_b_rad2ps })
     }
 }
 
@@ -242,7 +309,13 @@ impl StateBlock for NavBlock {
         self.sigma.as_slice().to_vec()
     }
     fn noise_psd(&self) -> Vec<f64> {
-        vec![self.psd; 3]
+        self.psd.as_slice().to_vec()
+    }
+    fn noise_frame(&self) -> NoiseFrame {
+        match self.kind {
+            NavKind::Position => NoiseFrame::State,
+            NavKind::Velocity | NavKind::Attitude => NoiseFrame::Body,
+        }
     }
     fn apply_correction(&self, dx: &[f64], t: &mut CorrectionTarget<'_>) -> Result<(), Error> {
         let d = Vector3::new(dx[0], dx[1], dx[2]);
@@ -266,16 +339,21 @@ pub enum Sensor {
 }
 
 /// Residual bias of a sensor triad (3 states, rad/s or m/s^2, body): `dw = db_g` or `df = db_a`.
-/// The closed loop adds the estimate to the compensation's bias (`b_g += db_g`).
+/// The states are body-resolved, one per sensor axis, each with its own prior and driving noise
+/// ([`TriadModel`]). The closed loop adds the estimate to the compensation's bias (`b_g += db_g`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct BiasBlock {
     sensor: Sensor,
-    model: ErrorModel,
+    model: TriadModel,
 }
 
 impl BiasBlock {
     /// A bias block with the same model on the three axes.
     pub fn new(sensor: Sensor, model: ErrorModel) -> Result<Self, Error> {
+        Self::per_axis(sensor, TriadModel::isotropic(model))
+    }
+    /// A bias block with a prior and a driving-noise PSD per body axis.
+    pub fn per_axis(sensor: Sensor, model: TriadModel) -> Result<Self, Error> {
         model.validate()?;
         Ok(Self { sensor, model })
     }
@@ -292,13 +370,13 @@ impl StateBlock for BiasBlock {
         3
     }
     fn prior_sigma(&self) -> Vec<f64> {
-        vec![self.model.sigma; 3]
+        self.model.sigma.as_slice().to_vec()
     }
     fn correlation_time_s(&self) -> Option<f64> {
         self.model.tau_s
     }
     fn noise_psd(&self) -> Vec<f64> {
-        vec![self.model.psd; 3]
+        self.model.psd.as_slice().to_vec()
     }
     fn coupling(&self) -> Coupling {
         match self.sensor {
@@ -566,14 +644,15 @@ pub struct LayoutConfig {
     pub velocity_sigma_mps: f64,
     /// Prior attitude sigma per ECEF axis, rad.
     pub attitude_sigma_rad: Vector3<f64>,
-    /// Gyro angle random walk PSD, rad^2/s (e.g. `(0.3 deg/sqrt(h))^2 = (0.3 * PI/180 / 60)^2`).
-    pub arw_psd_rad2ps: f64,
-    /// Accelerometer velocity random walk PSD, m^2/s^3.
-    pub vrw_psd_m2ps3: f64,
-    /// Gyro bias model, rad/s.
-    pub gyro_bias: ErrorModel,
-    /// Accelerometer bias model, m/s^2.
-    pub accel_bias: ErrorModel,
+    /// Gyro angle random walk PSD per body axis x, y, z, rad^2/s (e.g. `(0.3 deg/sqrt(h))^2 =
+    /// (0.3 * PI/180 / 60)^2`; `Vector3::repeat` for one figure per triad).
+    pub arw_psd_rad2ps: Vector3<f64>,
+    /// Accelerometer velocity random walk PSD per body axis, m^2/s^3.
+    pub vrw_psd_m2ps3: Vector3<f64>,
+    /// Gyro bias model per body axis, rad/s (`ErrorModel::...into()` for the same on every axis).
+    pub gyro_bias: TriadModel,
+    /// Accelerometer bias model per body axis, m/s^2.
+    pub accel_bias: TriadModel,
     /// Gyro z-column model (dimensionless).
     pub gyro_z_column: ErrorModel,
     /// Gyro scale-factor model (dimensionless, each axis), for [`StateSet::Scale21`].
@@ -587,12 +666,12 @@ impl LayoutConfig {
     pub fn blocks(&self, set: StateSet) -> Result<Vec<Arc<dyn StateBlock>>, Error> {
         let mut b: Vec<Arc<dyn StateBlock>> = vec![
             Arc::new(NavBlock::position(Vector3::repeat(self.position_sigma_m))?),
-            Arc::new(NavBlock::velocity(Vector3::repeat(self.velocity_sigma_mps), self.vrw_psd_m2ps3)?),
-            Arc::new(NavBlock::attitude(self.attitude_sigma_rad, self.arw_psd_rad2ps)?),
+            Arc::new(NavBlock::velocity_per_axis(Vector3::repeat(self.velocity_sigma_mps), self.vrw_psd_m2ps3)?),
+            Arc::new(NavBlock::attitude_per_axis(self.attitude_sigma_rad, self.arw_psd_rad2ps)?),
         ];
         if set != StateSet::Nav9 {
-            b.push(Arc::new(BiasBlock::new(Sensor::Gyro, self.gyro_bias)?));
-            b.push(Arc::new(BiasBlock::new(Sensor::Accel, self.accel_bias)?));
+            b.push(Arc::new(BiasBlock::per_axis(Sensor::Gyro, self.gyro_bias)?));
+            b.push(Arc::new(BiasBlock::per_axis(Sensor::Accel, self.accel_bias)?));
         }
         match set {
             StateSet::Nav9 | StateSet::Bias15 => {}
@@ -663,6 +742,9 @@ impl StateLayout {
             return Err(Error::Dimension { quantity: "noise PSD length", expected: b.dim(), found: q.len() });
         }
         check_psd("noise PSD", &q)?;
+        if b.noise_frame() == NoiseFrame::Body && !matches!(b.id(), BlockId::Velocity | BlockId::Attitude) {
+            return Err(Error::BodyNoise { block: b.id() });
+        }
         check_tau(b.correlation_time_s())
     }
 

@@ -56,6 +56,13 @@ pub enum Error {
         /// Which matrix.
         quantity: &'static str,
     },
+    /// A block declares body-axis noise ([`crate::NoiseFrame::Body`]) but is not the velocity or attitude
+    /// block, the only ECEF-resolved vectors driven by the sensors' white noise.
+    #[error("block {block:?}: body-axis noise is defined for the velocity and attitude blocks only")]
+    BodyNoise {
+        /// The block.
+        block: BlockId,
+    },
     /// A probability outside (0, 1).
     #[error("probability must lie in (0, 1), got {value}")]
     BadProbability {

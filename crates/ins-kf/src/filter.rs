@@ -7,7 +7,7 @@ use ins_core::{ImuCompensation, ImuSample, NavState, earth, skew};
 use nalgebra::{Cholesky, DMatrix, DVector, Matrix3, SVector, Vector3};
 
 use crate::blocks::{
-    AuxParams, CloneBlock, CorrectionTarget, Coupling, NAV_STATES, SensorStructure, StateBlock, StateLayout,
+    AuxParams, CloneBlock, CorrectionTarget, Coupling, NAV_STATES, NoiseFrame, SensorStructure, StateBlock, StateLayout,
 };
 use crate::chi2::chi_square_quantile;
 use crate::{BlockId, Error, Measurement};
@@ -181,6 +181,31 @@ struct Accumulator {
     sub_b_t: Vec<Vector3<f64>>,
     sub_pos: Vector3<f64>,
     scratch: Vec<Vector3<f64>>,
+    /// The blocks with anisotropic body-axis noise ([`NoiseFrame::Body`], PSDs not all equal): their first
+    /// state, their body PSDs `q`, and `integral of C_b^e diag(q) C_e^b dt` since the last propagation.
+    body_noise: Vec<(usize, Vector3<f64>, Matrix3<f64>)>,
+}
+
+/// The blocks whose body-axis noise is anisotropic: `(first state, PSDs along body x, y, z)`. Equal PSDs
+/// give `C q I C^T = q I` for every attitude, so those stay on the diagonal path (bit-identical numbers).
+fn anisotropic_body_noise(layout: &StateLayout) -> Vec<(usize, Vector3<f64>)> {
+    layout
+        .slots()
+        .iter()
+        .filter(|s| s.block.noise_frame() == NoiseFrame::Body)
+        .filter_map(|s| {
+            let q = s.block.noise_psd();
+            (q.len() == 3 && !(q[0] == q[1] && q[1] == q[2])).then(|| (s.offset, Vector3::new(q[0], q[1], q[2])))
+        })
+        .collect()
+}
+
+/// White noise of PSD `q` (per body axis x, y, z) resolved in ECEF: `C_b^e diag(q) C_e^b` (`c_be` = `C_b^e`),
+/// the continuous process-noise block of the attitude (gyro angle random walk) or velocity (accelerometer
+/// velocity random walk) error for a sensor triad with a different noise density per axis (Groves 2nd ed.
+/// §14.2.6, eq. 14.82 with per-axis densities). Equal PSDs give `q I` whatever the attitude.
+pub fn body_noise_ecef(c_be: &Matrix3<f64>, psd_b: &Vector3<f64>) -> Matrix3<f64> {
+    c_be * Matrix3::from_diagonal(psd_b) * c_be.transpose()
 }
 
 impl Accumulator {
@@ -225,6 +250,7 @@ impl Accumulator {
             sub_b_t: vec![Vector3::zeros(); m],
             sub_pos: Vector3::zeros(),
             scratch: vec![Vector3::zeros(); maxd],
+            body_noise: anisotropic_body_noise(layout).into_iter().map(|(o, q)| (o, q, Matrix3::zeros())).collect(),
         };
         a.restart();
         a
@@ -238,6 +264,7 @@ impl Accumulator {
             }
         }
         self.sensor_diag.iter_mut().for_each(|d| *d = 1.0);
+        self.body_noise.iter_mut().for_each(|b| b.2 = Matrix3::zeros());
         self.elapsed_s = 0.0;
     }
 
@@ -247,7 +274,8 @@ impl Accumulator {
         // delta-v with the start attitude plus the rotation term dtheta x dv / 2, and a gyro error enters the
         // attitude update through the same half-step rotation (0.5 % of the psi-to-velocity response in a
         // 0.25 rad/s turn at 100 Hz if left out, measured).
-        let c = nav.att_be.to_rotation_matrix().into_inner() * (Matrix3::identity() + skew(&(0.5 * s.dtheta_rad)));
+        let c_start = nav.att_be.to_rotation_matrix().into_inner();
+        let c = c_start * (Matrix3::identity() + skew(&(0.5 * s.dtheta_rad)));
         if self.sub_dt == 0.0 {
             self.sub_pos = nav.pos_e_m;
         }
@@ -257,6 +285,12 @@ impl Accumulator {
         let fe = c * s.dv_mps;
         self.sub_fe += fe;
         self.sub_fe_t += fe * t_mid;
+        // Anisotropic sensor noise turns with the vehicle: integrate C diag(q) C^T over the step, with the
+        // step's start attitude (orthonormal, so equal densities give exactly q I dt; the mid-step matrix
+        // above is orthonormal only to |dtheta|^2 / 4, which shows as 2e-9 relative at 0.01 rad/s).
+        for (_, q, m) in &mut self.body_noise {
+            *m += body_noise_ecef(&c_start, &(*q * dt));
+        }
         // Built-in shapes: C e_i dt (bias), C e_i (input_k dt) (matrix element), with input dt = dtheta or dv.
         for (j, st) in self.sensors.iter().enumerate() {
             let input = if st.coupling == Coupling::Gyro { &s.dtheta_rad } else { &s.dv_mps };
@@ -589,6 +623,19 @@ impl ErrorStateFilter {
                 }
             }
             self.p[(k, k)] += w;
+        }
+        // Body-axis noise of the velocity / attitude errors: with M = integral of C_b^e diag(q) C_e^b dt over
+        // the interval (the time-varying Q_c T), the same trapezoid: (Phi_col M Phi_col^T + M) / 2, where
+        // Phi_col is the block's three columns of Phi (non-zero in the navigation rows only). Equal to the
+        // diagonal path above when the three PSDs are equal.
+        for (o, _, m) in &self.acc.body_noise {
+            let g = self.phi.view((0, *o), (NAV_STATES, 3));
+            let gm = g * (0.5 * m);
+            let add = &gm * g.transpose();
+            let mut nav = self.p.view_mut((0, 0), (NAV_STATES, NAV_STATES));
+            nav += add;
+            let mut own = self.p.view_mut((*o, *o), (3, 3));
+            own += 0.5 * m;
         }
         symmetrize(&mut self.p);
         self.dx = &self.phi * &self.dx;
@@ -960,9 +1007,15 @@ fn decoupled_decay(layout: &StateLayout) -> Vec<(usize, f64)> {
     out
 }
 
+/// The diagonal of `Q_c`; the anisotropic body-noise blocks are left at zero (the accumulator integrates
+/// their rotating full block).
 fn noise_psds(layout: &StateLayout) -> Vec<f64> {
     let mut q = vec![0.0; layout.dim()];
+    let body: Vec<usize> = anisotropic_body_noise(layout).into_iter().map(|(o, _)| o).collect();
     for s in layout.slots() {
+        if body.contains(&s.offset) {
+            continue;
+        }
         for (k, v) in s.block.noise_psd().into_iter().enumerate() {
             q[s.offset + k] = v;
         }

@@ -41,9 +41,13 @@
 //! - [`ErrorStateFilter::propagate_covariance`] (automatically per [`FilterConfig::propagation`], default
 //!   every 1 s, and always before an update, a layout change or a correction) applies
 //!   `P <- Phi P Phi^T + Q_d`, `dx <- Phi dx`, with `Q_d = (Phi Q_c Phi^T + Q_c) T / 2` (trapezoid on the
-//!   accumulated transition, not `Q_c T`). `Q_c` is diagonal: angle / velocity random walk on the attitude /
-//!   velocity error (isotropic, so resolving the body-frame noise in ECEF changes nothing) and each block's
-//!   driving noise (`2 sigma^2 / tau` for a Gauss-Markov process of steady-state `sigma`).
+//!   accumulated transition, not `Q_c T`). `Q_c` holds each block's driving noise (`2 sigma^2 / tau` for a
+//!   Gauss-Markov process of steady-state `sigma`) on its diagonal, and the angle / velocity random walk on
+//!   the attitude / velocity error per body axis ([`NoiseFrame::Body`]): the ECEF block
+//!   `C_b^e diag(q_x, q_y, q_z) C_e^b` ([`body_noise_ecef`]), integrated over the interval at IMU rate
+//!   because it turns with the vehicle, so `Q_c T` becomes that integral `M` and the trapezoid
+//!   `(Phi M Phi^T + M) / 2`. With three equal densities it is `q I` and stays on the diagonal path
+//!   (the same numbers as a filter that never heard of axes).
 //! - [`ErrorStateFilter::update`]: all rows at once, Joseph form (through its low-rank factors), Cholesky of
 //!   `S`, NIS, an optional chi-square [`Gate`] (own quantile function, [`chi_square_quantile`]); returns an
 //!   [`UpdateReport`]. [`ErrorStateFilter::update_sequential`]: row by row after decorrelating with
@@ -84,10 +88,11 @@
 //!     position_sigma_m: 10.0,
 //!     velocity_sigma_mps: 1.0,
 //!     attitude_sigma_rad: Vector3::new(1.0, 1.0, 5.0) * deg,
-//!     arw_psd_rad2ps: (0.3 * deg / 60.0).powi(2),          // 0.3 deg/sqrt(h)
-//!     vrw_psd_m2ps3: (0.05 / 60.0f64).powi(2),              // 0.05 m/s/sqrt(h)
-//!     gyro_bias: ErrorModel::gauss_markov(100.0 * deg / 3600.0, 3600.0),  // 100 deg/h, 1 h
-//!     accel_bias: ErrorModel::random_constant(0.01),        // 1 mg
+//!     // 0.3 deg/sqrt(h) on x and y, 0.5 on z (per body axis)
+//!     arw_psd_rad2ps: Vector3::new(0.3, 0.3, 0.5).map(|a: f64| (a * deg / 60.0).powi(2)),
+//!     vrw_psd_m2ps3: Vector3::repeat((0.05 / 60.0f64).powi(2)),  // 0.05 m/s/sqrt(h)
+//!     gyro_bias: ErrorModel::gauss_markov(100.0 * deg / 3600.0, 3600.0).into(),  // 100 deg/h, 1 h
+//!     accel_bias: ErrorModel::random_constant(0.01).into(), // 1 mg
 //!     gyro_z_column: ErrorModel::random_constant(1e-3),
 //!     gyro_scale: ErrorModel::random_constant(1.5e-3),     // 1500 ppm
 //!     accel_scale: ErrorModel::random_constant(2e-3),      // 2000 ppm
@@ -200,11 +205,13 @@ mod filter;
 
 pub use blocks::{
     AuxParams, BiasBlock, CorrectionTarget, Coupling, ErrorModel, LayoutConfig, MatrixBlock, NAV_STATES, NavBlock,
-    ParamBlock, Sensor, SensorStructure, Slot, StateBlock, StateLayout, StateSet,
+    NoiseFrame, ParamBlock, Sensor, SensorStructure, Slot, StateBlock, StateLayout, StateSet, TriadModel,
 };
 pub use chi2::{chi_square_cdf, chi_square_quantile};
 pub use error::Error;
-pub use filter::{ErrorStateFilter, FilterConfig, Gate, PropagationInterval, UpdateReport, gravity_gradient};
+pub use filter::{
+    ErrorStateFilter, FilterConfig, Gate, PropagationInterval, UpdateReport, body_noise_ecef, gravity_gradient,
+};
 
 use nalgebra::{DMatrix, DVector};
 

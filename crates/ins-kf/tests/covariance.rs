@@ -16,10 +16,10 @@ fn cfg() -> LayoutConfig {
         position_sigma_m: 10.0,
         velocity_sigma_mps: 0.5,
         attitude_sigma_rad: Vector3::new(1.0, 1.0, 10.0) * deg,
-        arw_psd_rad2ps: (0.3 * deg / 60.0).powi(2),
-        vrw_psd_m2ps3: (0.1f64 / 60.0).powi(2),
-        gyro_bias: ErrorModel::gauss_markov(100.0 * deg / 3600.0, 600.0),
-        accel_bias: ErrorModel::gauss_markov(0.02, 300.0),
+        arw_psd_rad2ps: Vector3::repeat((0.3 * deg / 60.0).powi(2)),
+        vrw_psd_m2ps3: Vector3::repeat((0.1f64 / 60.0).powi(2)),
+        gyro_bias: ErrorModel::gauss_markov(100.0 * deg / 3600.0, 600.0).into(),
+        accel_bias: ErrorModel::gauss_markov(0.02, 300.0).into(),
         gyro_z_column: ErrorModel::random_constant(2e-3),
         gyro_scale: ErrorModel::random_constant(1e-3),
         accel_scale: ErrorModel::random_constant(1e-3),
@@ -30,8 +30,8 @@ fn cfg() -> LayoutConfig {
 fn candidate(k: usize) -> Arc<dyn StateBlock> {
     let c = cfg();
     match k % 6 {
-        0 => Arc::new(BiasBlock::new(Sensor::Gyro, c.gyro_bias).unwrap()),
-        1 => Arc::new(BiasBlock::new(Sensor::Accel, c.accel_bias).unwrap()),
+        0 => Arc::new(BiasBlock::per_axis(Sensor::Gyro, c.gyro_bias).unwrap()),
+        1 => Arc::new(BiasBlock::per_axis(Sensor::Accel, c.accel_bias).unwrap()),
         2 => Arc::new(MatrixBlock::gyro_z_column(c.gyro_z_column).unwrap()),
         3 => Arc::new(
             MatrixBlock::new(
@@ -375,10 +375,10 @@ fn sequential_update_equals_batch() {
 #[test]
 fn structured_propagation_equals_dense() {
     let mut c = cfg();
-    c.arw_psd_rad2ps = 0.0;
-    c.vrw_psd_m2ps3 = 0.0;
-    c.gyro_bias = ErrorModel { sigma: 1e-4, tau_s: Some(300.0), psd: 0.0 };
-    c.accel_bias = ErrorModel { sigma: 1e-2, tau_s: Some(100.0), psd: 0.0 };
+    c.arw_psd_rad2ps = Vector3::zeros();
+    c.vrw_psd_m2ps3 = Vector3::zeros();
+    c.gyro_bias = ErrorModel { sigma: 1e-4, tau_s: Some(300.0), psd: 0.0 }.into();
+    c.accel_bias = ErrorModel { sigma: 1e-2, tau_s: Some(100.0), psd: 0.0 }.into();
     let fc = FilterConfig { propagation: PropagationInterval::Manual, ..FilterConfig::default() };
     let mut kf = ErrorStateFilter::new(StateLayout::standard(StateSet::ZColumn18, &c).unwrap(), fc).unwrap();
     kf.expand(vec![Arc::new(

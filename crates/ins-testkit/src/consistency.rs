@@ -174,12 +174,13 @@ impl<T: Trajectory> Trajectory for Shifted<T> {
 }
 
 /// An IMU with only white noise: the angle and velocity random walks a layout's navigation blocks declare
-/// (PSDs in rad^2/s and m^2/s^3), so the truth follows the filter's model.
-pub fn white_noise_imu(arw_psd_rad2ps: f64, vrw_psd_m2ps3: f64) -> ImuSpec {
+/// (PSDs per body axis x, y, z in rad^2/s and m^2/s^3, as [`ins_kf::LayoutConfig`] has them), so the truth
+/// follows the filter's model.
+pub fn white_noise_imu(arw_psd_rad2ps: nalgebra::Vector3<f64>, vrw_psd_m2ps3: nalgebra::Vector3<f64>) -> ImuSpec {
     let mut s = ImuSpec::perfect();
     s.name = "white noise";
-    s.gyro.arw_rad_per_rts = nalgebra::Vector3::repeat(arw_psd_rad2ps.sqrt());
-    s.accel.vrw_mps_per_rts = nalgebra::Vector3::repeat(vrw_psd_m2ps3.sqrt());
+    s.gyro.arw_rad_per_rts = arw_psd_rad2ps.map(f64::sqrt);
+    s.accel.vrw_mps_per_rts = vrw_psd_m2ps3.map(f64::sqrt);
     s
 }
 

@@ -43,8 +43,8 @@
 //!
 //! let cfg = LayoutConfig {
 //!     position_sigma_m: 1.0, velocity_sigma_mps: 0.1, attitude_sigma_rad: Vector3::repeat(0.01),
-//!     arw_psd_rad2ps: 1e-8, vrw_psd_m2ps3: 1e-6,
-//!     gyro_bias: ErrorModel::random_constant(1e-4), accel_bias: ErrorModel::random_constant(1e-2),
+//!     arw_psd_rad2ps: Vector3::repeat(1e-8), vrw_psd_m2ps3: Vector3::repeat(1e-6),
+//!     gyro_bias: ErrorModel::random_constant(1e-4).into(), accel_bias: ErrorModel::random_constant(1e-2).into(),
 //!     gyro_z_column: ErrorModel::random_constant(1e-3),
 //!     gyro_scale: ErrorModel::random_constant(1e-3),
 //!     accel_scale: ErrorModel::random_constant(1e-3),

@@ -20,10 +20,10 @@ fn cfg() -> LayoutConfig {
         position_sigma_m: 2.0,
         velocity_sigma_mps: 0.2,
         attitude_sigma_rad: Vector3::new(0.5, 0.5, 2.0) * deg,
-        arw_psd_rad2ps: (0.3 * deg / 60.0).powi(2),
-        vrw_psd_m2ps3: (0.1f64 / 60.0).powi(2),
-        gyro_bias: ErrorModel::random_constant(10.0 * deg / 3600.0),
-        accel_bias: ErrorModel::random_constant(0.05),
+        arw_psd_rad2ps: Vector3::repeat((0.3 * deg / 60.0).powi(2)),
+        vrw_psd_m2ps3: Vector3::repeat((0.1f64 / 60.0).powi(2)),
+        gyro_bias: ErrorModel::random_constant(10.0 * deg / 3600.0).into(),
+        accel_bias: ErrorModel::random_constant(0.05).into(),
         gyro_z_column: ErrorModel::random_constant(1e-3),
         gyro_scale: ErrorModel::random_constant(1e-3),
         accel_scale: ErrorModel::random_constant(1e-3),
@@ -50,6 +50,43 @@ fn consistent_on_an_ins_sim_drive_with_a_lever_arm() {
     print!("{report}");
     assert_eq!(report.nees.per_epoch.len(), 90);
     assert!(report.passed(0.8), "{report}");
+}
+
+/// The same drive with a consumer-like triad whose white noise differs tenfold between axes (the gyro
+/// densities of a measured MEMS unit at rest, 2.6 / 16.3 / 0.59 deg/sqrt(h) scaled to 0.26 / 1.63 /
+/// 0.059, and 0.3 / 0.03 / 0.1 (m/s)/sqrt(h)), 15 states: with the per-axis model (`C_b^e diag(q) C_e^b`
+/// turning with the car through the route's turns) NEES and NIS stay inside their 95 % intervals; the
+/// isotropic model with the smallest density on every axis is overconfident and fails, so the check
+/// can tell.
+#[test]
+fn consistent_with_per_axis_noise_on_an_ins_sim_drive() {
+    let deg = std::f64::consts::PI / 180.0;
+    let mut c = cfg();
+    c.arw_psd_rad2ps = (Vector3::new(0.26, 1.63, 0.059) * deg / 60.0).map(|a| a * a);
+    c.vrw_psd_m2ps3 = (Vector3::new(0.3, 0.03, 0.1) / 60.0).map(|a| a * a);
+    let mut drive = DriveConfig::medium_dynamics();
+    drive.imu = white_noise_imu(c.arw_psd_rad2ps, c.vrw_psd_m2ps3);
+    let scenario = Scenario::from_drive(&drive, 3, 70.0, 90.0).unwrap();
+    let lever = drive.lever_arm_b_m;
+    let fixes = move || {
+        Sensor::new("gnss-pos", 3, move |z: &DVector<f64>| {
+            let fix = FixPosition::Ecef(Vector3::new(z[0], z[1], z[2]));
+            Ok(Box::new(GnssPosition::new(fix, Vector3::repeat(0.05), lever)?) as Box<dyn MeasurementModel>)
+        })
+    };
+    let run = |c: &LayoutConfig| {
+        let layout = StateLayout::standard(StateSet::Bias15, c).unwrap();
+        ConsistencyHarness::new(layout, scenario.clone()).unwrap().with_sensor(fixes()).run(30, 200).unwrap()
+    };
+    let report = run(&c);
+    print!("{report}");
+    assert!(report.passed(0.8), "{report}");
+    let mut iso = c;
+    iso.arw_psd_rad2ps = Vector3::repeat(c.arw_psd_rad2ps.min());
+    iso.vrw_psd_m2ps3 = Vector3::repeat(c.vrw_psd_m2ps3.min());
+    let wrong = run(&iso);
+    println!("isotropic, smallest density:\n{wrong}");
+    assert!(!wrong.passed(0.8), "{wrong}");
 }
 
 fn sensor_blocks() -> Vec<Arc<dyn StateBlock>> {

@@ -23,10 +23,10 @@ fn layout() -> StateLayout {
         position_sigma_m: 2.0,
         velocity_sigma_mps: 0.2,
         attitude_sigma_rad: Vector3::new(0.5, 0.5, 2.0) * deg,
-        arw_psd_rad2ps: (0.3 * deg / 60.0).powi(2),
-        vrw_psd_m2ps3: (0.1f64 / 60.0).powi(2),
-        gyro_bias: ErrorModel::random_constant(10.0 * deg / 3600.0),
-        accel_bias: ErrorModel::random_constant(0.05),
+        arw_psd_rad2ps: Vector3::repeat((0.3 * deg / 60.0).powi(2)),
+        vrw_psd_m2ps3: Vector3::repeat((0.1f64 / 60.0).powi(2)),
+        gyro_bias: ErrorModel::random_constant(10.0 * deg / 3600.0).into(),
+        accel_bias: ErrorModel::random_constant(0.05).into(),
         gyro_z_column: ErrorModel::random_constant(1e-3),
         gyro_scale: ErrorModel::random_constant(1e-3),
         accel_scale: ErrorModel::random_constant(1e-3),
@@ -77,7 +77,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // 3. Consistency: 20 runs of 60 s of a turning car, 1 Hz GNSS fixes (0.5 m) and 1 Hz baro (0.3 m).
     let l = layout();
     let c = &l; // the white noise the layout's navigation blocks declare
-    let (arw, vrw) = (c.slots()[2].block.noise_psd()[0], c.slots()[1].block.noise_psd()[0]);
+    let body = |k: usize| Vector3::from_column_slice(&c.slots()[k].block.noise_psd());
+    let (arw, vrw) = (body(2), body(1));
     let gnss = Sensor::new("gnss-pos", 3, |z: &DVector<f64>| {
         let fix = FixPosition::Ecef(Vector3::new(z[0], z[1], z[2]));
         Ok(Box::new(GnssPosition::new(fix, Vector3::repeat(0.5), Vector3::zeros())?) as Box<dyn MeasurementModel>)
