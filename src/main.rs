@@ -68,6 +68,11 @@ CONFIG, from the first epoch with the full state set on.\n\n\
 Prints the position difference (RMS and mean north/east/up, p95 horizontal, m) and, if the reference has attitude, \
 the attitude difference with the constant mounting offset removed (standard deviation, degrees). Writes nothing.")]
     Compare(CompareArgs),
+    /// IMU noise from the recording's static segments (Allan deviation per axis) and the config lines
+    #[command(
+        long_about = "Estimate the IMU noise of the recording of CONFIG from its static segments.\n\nFinds the stretches where the vehicle is at rest (1 s windows with a mean rate below 1 deg/s, a steady specific force to 0.05 m/s^2 and a GNSS speed below 0.1 m/s; at least 10 s), computes the overlapping Allan deviation of each gyro and accelerometer body axis pooled over them, and reads the white noise (angle random walk in deg/sqrt(h), velocity random walk in (m/s)/sqrt(h), from the -1/2 slope at tau = 1 s) and the bias instability (deg/h, mg: the curve's minimum / 0.664, marked as an upper bound where the curve still falls). Prints the table and the [imu.noise] lines to paste; `imu.noise_from_data = true` uses the same values in a run. Writes nothing.\n\nFails (exit 1) when the recording has no static segment long enough."
+    )]
+    Noise(NoiseArgs),
     /// The outage sweep: 10 s GNSS outages every second, errors at their ends
     #[command(long_about = "The outage sweep of docs/sweep-protocol.md: GNSS positions are withheld for --length \
 seconds, starting every --step seconds from T0 + --warm-up (or --first-outage), with only what the variant leaves \
@@ -100,6 +105,12 @@ struct RunArgs {
     /// The solution CSV to write (default: the configuration's output.solution)
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct NoiseArgs {
+    /// The TOML run configuration (for its IMU file, sensor rotation and GNSS fixes)
+    config: PathBuf,
 }
 
 #[derive(clap::Args)]
@@ -227,6 +238,7 @@ fn main() -> ExitCode {
         Command::Paper(a) => cmd_paper(&a),
         Command::Run(a) => cmd_run(&a),
         Command::Compare(a) => cmd_compare(&a),
+        Command::Noise(a) => cmd_noise(&a),
         Command::Sweep(a) => cmd_sweep(&a),
         Command::Budget(a) => {
             print!("{}", ins_sim::budget_report(&ins_sim::BudgetSpec::siimu01_paper(), &a.at));
@@ -401,6 +413,16 @@ fn cmd_run(a: &RunArgs) -> Result<(), String> {
     if let Some(s) = report::heading_track_std_rad(&out, from, 5.0) {
         println!("heading minus GNSS track above 5 m/s: std {:.3} deg", s.to_degrees());
     }
+    Ok(())
+}
+
+fn cmd_noise(a: &NoiseArgs) -> Result<(), String> {
+    let cfg = read_config(&a.config)?;
+    let imu = cfg.read_imu().map_err(|e| e.to_string())?;
+    let fixes = cfg.read_gnss().map_err(|e| e.to_string())?;
+    let est = gins::eval::noise::estimate(&imu.samples, &fixes, &ins_core::allan::StaticCriteria::default())
+        .map_err(|e| format!("{}: {e}", cfg.inputs.imu.path.display()))?;
+    print!("{}", est.report());
     Ok(())
 }
 

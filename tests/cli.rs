@@ -88,6 +88,7 @@ fn every_subcommand_has_help_naming_its_options() {
         ("sweep", &["--variants", "--states", "--length", "--step", "--warm-up", "--first-outage", "--drift", "--out"]),
         ("budget", &["--at"]),
         ("paper", &["--no-progress"]),
+        ("noise", &["<CONFIG>"]),
     ] {
         let o = gins(&[sub, "--help"]);
         let (out, err) = text(&o);
@@ -99,7 +100,7 @@ fn every_subcommand_has_help_naming_its_options() {
     }
     // The top-level help lists the subcommands.
     let (out, _) = text(&gins(&["--help"]));
-    for sub in ["run", "compare", "sweep", "budget", "paper"] {
+    for sub in ["run", "compare", "sweep", "budget", "paper", "noise"] {
         assert!(out.contains(sub), "{out}");
     }
 }
@@ -226,4 +227,85 @@ fn budget_prints_the_tables_at_the_lengths_asked() {
     assert!(!out.is_empty());
     let o = gins(&["budget", "--at", "0"]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// A recording at rest with white gyro noise of 3 / 1 / 0.5 deg/sqrt(h) on body x / y / z (seeded
+/// Box-Muller normals) and 0.2 (m/s)/sqrt(h) on the accelerometers, 60 s at 100 Hz, written over the
+/// stationary one.
+fn noisy_stationary_recording(dir: &Path) -> PathBuf {
+    let config = stationary_recording(dir, 60);
+    let arw_rad_per_sqrt_s = [3.0, 1.0, 0.5].map(|a: f64| a.to_radians() / 60.0);
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut uniform = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut normal = move || {
+        let (u, v) = (uniform().max(1e-300), uniform());
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    };
+    let mut imu = String::new();
+    for k in 1..=6000 {
+        let g: Vec<String> = arw_rad_per_sqrt_s.iter().map(|a| format!("{:.12}", a * 0.1 * normal())).collect();
+        // Accelerometers: 0.2 (m/s)/sqrt(h) on each axis.
+        let a: Vec<f64> = (0..3).map(|_| 0.2 / 60.0 * 0.1 * normal()).collect();
+        imu.push_str(&format!(
+            "{:.2} {} {} {} {:.12} {:.12} {:.12}\n",
+            1000.0 + k as f64 * 0.01,
+            g[0],
+            g[1],
+            g[2],
+            a[0],
+            a[1],
+            -9.7936 * 0.01 + a[2]
+        ));
+    }
+    std::fs::write(dir.join("imu.txt"), imu).unwrap();
+    config
+}
+
+#[test]
+fn noise_reads_the_white_noise_per_axis_and_prints_the_config_lines() {
+    let d = temp_dir("noise");
+    let config = noisy_stationary_recording(&d);
+    let o = gins(&["noise", config.to_str().unwrap()]);
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    let line = out.lines().find(|l| l.starts_with("gyro_arw_deg_per_sqrt_h = [")).unwrap_or_else(|| panic!("{out}"));
+    let v: Vec<f64> = line.split(['[', ']']).nth(1).unwrap().split(',').map(|x| x.trim().parse().unwrap()).collect();
+    // 58 s at rest (the first and last 1 s window dropped): about 87 degrees of freedom at tau = 1 s, a
+    // relative 1-sigma of 7.6 %; 25 % is 3.3 sigma.
+    for (got, want) in v.iter().zip([3.0, 1.0, 0.5]) {
+        assert!((got / want - 1.0).abs() < 0.25, "{got} against {want}:\n{out}");
+    }
+    assert!(out.contains("accel_vrw_mps_per_sqrt_h = ["), "{out}");
+}
+
+#[test]
+fn noise_and_noise_from_data_fail_without_a_static_segment_long_enough() {
+    let d = temp_dir("noise-short");
+    // 8 s at rest: shorter than the 10 s minimum.
+    let config = stationary_recording(&d, 8);
+    let o = gins(&["noise", config.to_str().unwrap()]);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("no static segment"), "{err}");
+    // The same recording with `imu.noise_from_data`: the run refuses, naming the key.
+    let t = config_text("imu.txt")
+        .replace("gyro_arw_deg_per_sqrt_h = 0.2\naccel_vrw_mps_per_sqrt_h = 0.1\n", "")
+        .replace("[imu.noise]", "noise_from_data = true\n[imu.noise]");
+    std::fs::write(&config, t).unwrap();
+    let o = gins(&["run", config.to_str().unwrap()]);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("imu.noise_from_data") && err.contains("no static segment"), "{err}");
+    // With a white-noise key as well, the configuration itself is refused: two sources for one value.
+    let t = config_text("imu.txt").replace("[imu.noise]", "noise_from_data = true\n[imu.noise]");
+    std::fs::write(&config, t).unwrap();
+    let o = gins(&["run", config.to_str().unwrap()]);
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("gyro_arw_deg_per_sqrt_h") && err.contains("keep one"), "{err}");
 }

@@ -260,6 +260,12 @@ pub struct ImuConfig {
     /// The noise and error model; every key optional with a preset, all required without one.
     #[serde(default)]
     pub noise: ImuNoise,
+    /// Take the white noise per axis (and the bias instability where the Allan curve reaches its floor)
+    /// from the recording's static segments ([`crate::noise`], what `gins noise` prints) instead of
+    /// `[imu.noise]`; the run fails when the recording has no static segment long enough. The other
+    /// `[imu.noise]` keys (correlation times, initial sigmas, the bias instabilities as a fallback) stay.
+    #[serde(default)]
+    pub noise_from_data: bool,
     /// Errors of a worse IMU class injected into the recorded samples right after reading (`[imu.inject]`).
     #[serde(default)]
     pub inject: Option<InjectConfig>,
@@ -499,11 +505,21 @@ impl ImuNoise {
     /// (and the axis of a per-axis key). The first eight keys are always needed; the z-column and
     /// scale-factor priors only by the state sets that estimate them (the loader checks).
     pub fn to_si(&self, preset: Option<ImuPreset>) -> Result<ImuNoiseSi, String> {
+        self.to_si_with(preset, false)
+    }
+
+    /// [`ImuNoise::to_si`]; with `white_from_data` (`imu.noise_from_data`) the two white-noise keys may be
+    /// missing and are NaN then, for the loader to fill from the recording.
+    pub fn to_si_with(&self, preset: Option<ImuPreset>, white_from_data: bool) -> Result<ImuNoiseSi, String> {
         let base = preset.map(ImuPreset::noise).unwrap_or_default().values();
         let mut v = [None; 11];
         for (k, ((name, lo, hi), (mine, theirs))) in NOISE_RANGES.iter().zip(self.values().iter().zip(base)).enumerate()
         {
             let Some(x) = mine.or(theirs) else {
+                if white_from_data && k < 2 {
+                    v[k] = Some(Vector3::repeat(f64::NAN));
+                    continue;
+                }
                 if k < 8 {
                     return Err(format!(
                         "`imu.noise.{name}` is missing: give it, or an `imu.preset` (siimu01, hg1700, consumer-mems)"
@@ -865,7 +881,18 @@ impl RunConfig {
 
     /// Consistency checks beyond the types: finite and positive numbers, the inputs each switch needs.
     fn check(&self) -> Result<(), Error> {
-        self.imu.noise.to_si(self.imu.preset).map_err(|r| self.bad(r))?;
+        self.imu.noise.to_si_with(self.imu.preset, self.imu.noise_from_data).map_err(|r| self.bad(r))?;
+        if self.imu.noise_from_data
+            && let Some(k) = [
+                ("gyro_arw_deg_per_sqrt_h", self.imu.noise.gyro_arw_deg_per_sqrt_h),
+                ("accel_vrw_mps_per_sqrt_h", self.imu.noise.accel_vrw_mps_per_sqrt_h),
+            ]
+            .iter()
+            .find_map(|(k, v)| v.is_some().then_some(k))
+        {
+            return Err(self
+                .bad(format!("`imu.noise.{k}` and `imu.noise_from_data = true` both give the white noise: keep one")));
+        }
         // (key, value, largest magnitude): finite, and within what is physical for the key.
         let r = self.imu.sensor_to_body;
         let mut bounded: Vec<(&str, f64, f64)> = vec![

@@ -8,6 +8,7 @@
 pub mod config;
 pub mod load;
 pub mod metrics;
+pub mod noise;
 pub mod plot;
 pub mod report;
 pub mod stats;

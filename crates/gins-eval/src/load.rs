@@ -10,6 +10,7 @@ use ins_kf::{ErrorModel, StateSet as KfStateSet, TriadModel};
 use ins_sim::inject::InjectionReport;
 
 use crate::config::{self, AlignmentMode as CfgAlign, ExtraState, RunConfig, StateSet};
+use crate::noise;
 use gins_io::{self as io, Error};
 use gins_nav::{AlignmentMode, HeadingInit, ImuNoise, InitialState, NavConfig};
 use gins_nav::{Policy, Recording, ReferencePointKind};
@@ -54,8 +55,31 @@ pub fn inject_imu(c: &RunConfig, samples: Vec<ImuSample>) -> Result<(Vec<ImuSamp
 /// `imu.preset`); what a configuration cannot say (alignment thresholds, detector settings) is the
 /// navigator's documented algorithm default, not a sensor's figure. Errors name the key.
 pub fn nav_config(c: &RunConfig) -> Result<NavConfig, Error> {
+    if c.imu.noise_from_data {
+        return Err(Error::Config {
+            file: c.source.clone(),
+            reason: "`imu.noise_from_data = true` needs the recording: load it with `load::load`".into(),
+        });
+    }
+    nav_config_with(c, None)
+}
+
+/// [`nav_config`] with the noise measured on the recording (`imu.noise_from_data`): white noise per axis,
+/// and the bias instability per axis where its Allan curve reaches a floor (the configured one elsewhere,
+/// with the configured correlation time).
+fn nav_config_with(c: &RunConfig, measured: Option<&noise::NoiseEstimate>) -> Result<NavConfig, Error> {
     let bad = |reason: String| Error::Config { file: c.source.clone(), reason };
-    let si = c.imu.noise.to_si(c.imu.preset).map_err(bad)?;
+    let mut si = c.imu.noise.to_si_with(c.imu.preset, measured.is_some()).map_err(bad)?;
+    if let Some(m) = measured {
+        si.gyro_arw_rad_per_sqrt_s = m.arw_rad_per_sqrt_s();
+        si.accel_vrw_mps_per_sqrt_s = m.vrw_mps_per_sqrt_s();
+        for (k, b) in m.gyro_bias_instability_radps().into_iter().enumerate() {
+            si.gyro_bias_sigma_radps[k] = b.unwrap_or(si.gyro_bias_sigma_radps[k]);
+        }
+        for (k, b) in m.accel_bias_instability_mps2().into_iter().enumerate() {
+            si.accel_bias_sigma_mps2[k] = b.unwrap_or(si.accel_bias_sigma_mps2[k]);
+        }
+    }
     // The priors only some state sets use: required by those, never silently defaulted for them.
     let need = |v: Option<f64>, key: &str, why: &str| {
         v.ok_or_else(|| bad(format!("`imu.noise.{key}` is missing: {why} (or give an `imu.preset`)")))
@@ -260,6 +284,15 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
         nhc: m.nhc,
     };
     let imu_gaps = imu.gaps.iter().map(|g| (g.start, g.length_s)).collect();
+    let measured = if c.imu.noise_from_data {
+        let criteria = ins_core::allan::StaticCriteria::default();
+        Some(noise::estimate(&imu.samples, &fixes, &criteria).map_err(|e| Error::Config {
+            file: c.source.clone(),
+            reason: format!("`imu.noise_from_data = true` on {}: {e}", c.inputs.imu.path.display()),
+        })?)
+    } else {
+        None
+    };
     Ok(LoadedRun {
         config: c.clone(),
         recording: Recording {
@@ -273,7 +306,7 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
             reference,
             reference_point,
         },
-        nav: nav_config(c)?,
+        nav: nav_config_with(c, measured.as_ref())?,
         policy,
         imu_gaps,
         injection,

@@ -155,8 +155,9 @@ pub struct NoiseReading {
     pub bias_instability: f64,
     /// The averaging time of the minimum, s.
     pub bias_tau_s: f64,
-    /// Whether the curve turns up (or flattens) after its minimum. False: the minimum is the longest
-    /// averaging time available, the curve still falls, and `bias_instability` is an upper bound.
+    /// Whether the curve turns up after its minimum, beyond its own uncertainty (a later point above the
+    /// minimum by twice that point's relative 1-sigma). False: the curve still falls or only wobbles at the
+    /// longest averaging times available, and `bias_instability` is an upper bound.
     pub bias_floor_reached: bool,
 }
 
@@ -197,7 +198,9 @@ pub fn read_noise(curve: &[AllanPoint]) -> Option<NoiseReading> {
         white_taus_s: (curve[used[0]].tau_s, curve[*used.last().unwrap_or(&used[0])].tau_s),
         bias_instability: min.adev / FLICKER_FLOOR_FACTOR,
         bias_tau_s: min.tau_s,
-        bias_floor_reached: imin < last,
+        // A floor only where the curve turns up significantly after it (a later point above the minimum by
+        // twice that point's relative sigma): a short record's curve wobbles by its own uncertainty.
+        bias_floor_reached: curve[imin + 1..=last].iter().any(|p| p.adev > min.adev * (1.0 + 2.0 * p.relative_sigma())),
     })
 }
 
