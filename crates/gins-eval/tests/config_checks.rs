@@ -172,3 +172,36 @@ fn the_wheel_time_offset_is_applied_once() {
         assert_eq!(y.time.seconds_since(x.time), 0.5);
     }
 }
+
+/// Per-axis noise keys: one number or exactly three, each checked with the key and the axis named, and the
+/// three values reach the navigator per body axis (the filter then resolves them in ECEF).
+#[test]
+fn per_axis_noise_keys_take_one_or_three_numbers() {
+    let d = dir("per-axis");
+    let with = |lines: &str| BASE.replace("[gnss]", &format!("[imu.noise]\n{lines}\n[gnss]"));
+    let c = parse(&d, &with("gyro_arw_deg_per_sqrt_h = [2.6, 16.3, 0.59]\naccel_vrw_mps_per_sqrt_h = 0.3")).unwrap();
+    let n = load::nav_config(&c).unwrap();
+    let want = nalgebra::Vector3::new(2.6, 16.3, 0.59) * std::f64::consts::PI / 180.0 / 60.0;
+    assert!((n.imu.gyro_arw_rad_per_sqrt_s - want).amax() < 1e-15);
+    assert!((n.imu.accel_vrw_mps_per_sqrt_s.add_scalar(-0.3 / 60.0)).amax() < 1e-15);
+    // Bias instability per axis: the random-walk PSD 2 sigma^2 / tau per axis (SiIMU01's 100 s).
+    let c = parse(&d, &with("gyro_bias_instability_deg_per_h = [1, 2, 3]")).unwrap();
+    let q = load::nav_config(&c).unwrap().imu.gyro_bias.psd;
+    let s = |deg_h: f64| deg_h * std::f64::consts::PI / 180.0 / 3600.0;
+    for (k, b) in [1.0, 2.0, 3.0].iter().enumerate() {
+        assert!((q[k] / (2.0 * s(*b).powi(2) / 100.0) - 1.0).abs() < 1e-12, "{k}: {}", q[k]);
+    }
+    let msg = parse(&d, &with("gyro_arw_deg_per_sqrt_h = [2.6, 16.3]")).unwrap_err();
+    assert!(msg.contains("exactly 3") && msg.contains("found 2"), "{msg}");
+    let msg = parse(&d, &with("accel_vrw_mps_per_sqrt_h = [0.3, -0.1, 0.2]")).unwrap_err();
+    assert!(msg.contains("imu.noise.accel_vrw_mps_per_sqrt_h") && msg.contains("body y"), "{msg}");
+    let msg = parse(&d, &with("accel_bias_instability_mg = [0.1, 0.1, 1e9]")).unwrap_err();
+    assert!(msg.contains("imu.noise.accel_bias_instability_mg") && msg.contains("body z"), "{msg}");
+    // Three equal numbers are the scalar key exactly.
+    let a = load::nav_config(&parse(&d, &with("gyro_arw_deg_per_sqrt_h = [0.4, 0.4, 0.4]")).unwrap()).unwrap();
+    let b = load::nav_config(&parse(&d, &with("gyro_arw_deg_per_sqrt_h = 0.4")).unwrap()).unwrap();
+    assert_eq!(a.imu, b.imu);
+    // noise_from_data cannot be resolved without the recording.
+    let c = parse(&d, &BASE.replace("[gnss]", "noise_from_data = true\n[gnss]")).unwrap();
+    assert!(load::nav_config(&c).unwrap_err().to_string().contains("noise_from_data"));
+}

@@ -1,6 +1,7 @@
 //! Sensor noise from the data: static segments of an IMU stream, the overlapping Allan deviation per axis,
 //! and the white noise and bias instability read from it (IEEE Std 952-1997 Annex C; El-Sheimy, Hou, Niu,
-//! "Analysis and Modeling of Inertial Sensors Using Allan Variance", IEEE TIM 57(1), 2008).
+//! "Analysis and Modeling of Inertial Sensors Using Allan Variance", IEEE TIM 57(1), 2008). Needs the `std`
+//! feature (the curves are vectors).
 //!
 //! Everything works on plain slices: a rate signal is given as its running integral (cumulative angle or
 //! velocity) on a uniform time grid ([`uniform_integral`] builds it from increments with their real,
@@ -53,13 +54,15 @@ impl AllanPoint {
 /// The running integral of a rate on a uniform grid `t_0, t_0 + dt_s, ...` from increments over intervals
 /// ending at `t_end_s[k]` (the first interval starts at `t_end_s[0] - first_dt_s`): between the interval
 /// ends the integral is interpolated linearly (exact for a rate constant over each interval). Empty when
-/// the inputs are empty, of different lengths, or not increasing in time.
+/// the inputs are empty, of different lengths, not finite, or not increasing in time.
 pub fn uniform_integral(t_end_s: &[f64], first_dt_s: f64, increments: &[f64], dt_s: f64) -> Vec<f64> {
     let n = t_end_s.len();
-    if n == 0 || increments.len() != n || !(dt_s > 0.0) || !(first_dt_s > 0.0) {
+    let positive = |x: f64| x.is_finite() && x > 0.0;
+    if n == 0 || increments.len() != n || !positive(dt_s) || !positive(first_dt_s) {
         return Vec::new();
     }
-    if t_end_s.windows(2).any(|w| !(w[1] > w[0])) {
+    let increasing = t_end_s.iter().all(|t| t.is_finite()) && t_end_s.windows(2).all(|w| w[1] > w[0]);
+    if !increasing || increments.iter().any(|x| !x.is_finite()) {
         return Vec::new();
     }
     // Knots: (t0, 0), (t_end[k], sum of increments up to k).

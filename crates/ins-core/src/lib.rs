@@ -74,7 +74,6 @@ mod mech;
 mod spec;
 mod time;
 
-/// Static segments, Allan deviation, and the white noise and bias instability read from it (`std`).
 #[cfg(feature = "std")]
 pub mod allan;
 pub mod attitude;
