@@ -6,10 +6,11 @@ use std::sync::Arc;
 use gnss_obs::PhaseSign;
 use gnss_obs::tdcp::{ObsEpoch, SatObs, SatStateEpoch};
 use ins_core::{GpsTime, ImuSample};
-use ins_kf::{ErrorModel, StateSet as KfStateSet};
+use ins_kf::{ErrorModel, StateSet as KfStateSet, TriadModel};
 use ins_sim::inject::InjectionReport;
 
 use crate::config::{self, AlignmentMode as CfgAlign, ExtraState, RunConfig, StateSet};
+use crate::noise;
 use gins_io::{self as io, Error};
 use gins_nav::{AlignmentMode, HeadingInit, ImuNoise, InitialState, NavConfig};
 use gins_nav::{Policy, Recording, ReferencePointKind};
@@ -54,8 +55,31 @@ pub fn inject_imu(c: &RunConfig, samples: Vec<ImuSample>) -> Result<(Vec<ImuSamp
 /// `imu.preset`); what a configuration cannot say (alignment thresholds, detector settings) is the
 /// navigator's documented algorithm default, not a sensor's figure. Errors name the key.
 pub fn nav_config(c: &RunConfig) -> Result<NavConfig, Error> {
+    if c.imu.noise_from_data {
+        return Err(Error::Config {
+            file: c.source.clone(),
+            reason: "`imu.noise_from_data = true` needs the recording: load it with `load::load`".into(),
+        });
+    }
+    nav_config_with(c, None)
+}
+
+/// [`nav_config`] with the noise measured on the recording (`imu.noise_from_data`): white noise per axis,
+/// and the bias instability per axis where its Allan curve reaches a floor (the configured one elsewhere,
+/// with the configured correlation time).
+fn nav_config_with(c: &RunConfig, measured: Option<&noise::NoiseEstimate>) -> Result<NavConfig, Error> {
     let bad = |reason: String| Error::Config { file: c.source.clone(), reason };
-    let si = c.imu.noise.to_si(c.imu.preset).map_err(bad)?;
+    let mut si = c.imu.noise.to_si_with(c.imu.preset, measured.is_some()).map_err(bad)?;
+    if let Some(m) = measured {
+        si.gyro_arw_rad_per_sqrt_s = m.arw_rad_per_sqrt_s();
+        si.accel_vrw_mps_per_sqrt_s = m.vrw_mps_per_sqrt_s();
+        for (k, b) in m.gyro_bias_instability_radps().into_iter().enumerate() {
+            si.gyro_bias_sigma_radps[k] = b.unwrap_or(si.gyro_bias_sigma_radps[k]);
+        }
+        for (k, b) in m.accel_bias_instability_mps2().into_iter().enumerate() {
+            si.accel_bias_sigma_mps2[k] = b.unwrap_or(si.accel_bias_sigma_mps2[k]);
+        }
+    }
     // The priors only some state sets use: required by those, never silently defaulted for them.
     let need = |v: Option<f64>, key: &str, why: &str| {
         v.ok_or_else(|| bad(format!("`imu.noise.{key}` is missing: {why} (or give an `imu.preset`)")))
@@ -83,16 +107,18 @@ pub fn nav_config(c: &RunConfig) -> Result<NavConfig, Error> {
     // Turn-on bias as the prior of a random walk whose PSD is the Gauss-Markov instability's
     // (2 sigma^2 / tau): a decaying Gauss-Markov state would forget the turn-on uncertainty it cannot
     // observe yet and make the filter overconfident.
+    // Per body axis: white noise and instability as the file (or preset) gives them.
+    let gm_psd = |sigma: &Vector3<f64>, tau_s: f64| sigma.map(|s| 2.0 * s * s / tau_s);
     let imu = ImuNoise {
         gyro_arw_rad_per_sqrt_s: si.gyro_arw_rad_per_sqrt_s,
         accel_vrw_mps_per_sqrt_s: si.accel_vrw_mps_per_sqrt_s,
-        gyro_bias: ErrorModel::random_walk(
-            si.initial_gyro_bias_sigma_radps,
-            2.0 * si.gyro_bias_sigma_radps.powi(2) / si.gyro_bias_tau_s,
+        gyro_bias: TriadModel::random_walk(
+            Vector3::repeat(si.initial_gyro_bias_sigma_radps),
+            gm_psd(&si.gyro_bias_sigma_radps, si.gyro_bias_tau_s),
         ),
-        accel_bias: ErrorModel::random_walk(
-            si.initial_accel_bias_sigma_mps2,
-            2.0 * si.accel_bias_sigma_mps2.powi(2) / si.accel_bias_tau_s,
+        accel_bias: TriadModel::random_walk(
+            Vector3::repeat(si.initial_accel_bias_sigma_mps2),
+            gm_psd(&si.accel_bias_sigma_mps2, si.accel_bias_tau_s),
         ),
         gyro_z_column: ErrorModel::random_constant(z_col),
         gyro_scale: ErrorModel::random_constant(g_scale),
@@ -273,6 +299,15 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
         nhc: m.nhc,
     };
     let imu_gaps = imu.gaps.iter().map(|g| (g.start, g.length_s)).collect();
+    let measured = if c.imu.noise_from_data {
+        let criteria = ins_core::allan::StaticCriteria::default();
+        Some(noise::estimate(&imu.samples, &fixes, &criteria).map_err(|e| Error::Config {
+            file: c.source.clone(),
+            reason: format!("`imu.noise_from_data = true` on {}: {e}", c.inputs.imu.path.display()),
+        })?)
+    } else {
+        None
+    };
     Ok(LoadedRun {
         config: c.clone(),
         recording: Recording {
@@ -286,7 +321,7 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
             reference,
             reference_point,
         },
-        nav: nav_config(c)?,
+        nav: nav_config_with(c, measured.as_ref())?,
         policy,
         imu_gaps,
         injection,
@@ -464,10 +499,10 @@ solution = "out.csv"
         // The SiIMU01 preset's noise in the filter's terms: ARW 0.3 deg/sqrt(h), bias instability 5 deg/h
         // over 100 s as a random walk of PSD 2 sigma^2 / tau from the 100 deg/h turn-on sigma.
         let d = std::f64::consts::PI / 180.0;
-        approx::assert_relative_eq!(n.imu.gyro_arw_rad_per_sqrt_s, 0.3 * d / 60.0, max_relative = 1e-12);
-        approx::assert_relative_eq!(n.imu.gyro_bias.sigma, 100.0 * d / 3600.0, max_relative = 1e-12);
+        approx::assert_relative_eq!(n.imu.gyro_arw_rad_per_sqrt_s.x, 0.3 * d / 60.0, max_relative = 1e-12);
+        approx::assert_relative_eq!(n.imu.gyro_bias.sigma.x, 100.0 * d / 3600.0, max_relative = 1e-12);
         let psd = 2.0 * (5.0 * d / 3600.0f64).powi(2) / 100.0;
-        approx::assert_relative_eq!(n.imu.gyro_bias.psd, psd, max_relative = 1e-12);
+        approx::assert_relative_eq!(n.imu.gyro_bias.psd.x, psd, max_relative = 1e-12);
         // 18 states without a preset need the z-column prior, and the error names it.
         let eighteen = |t: String| {
             t.replace("preset = \"siimu01\"\n", "").replace("states = 15", "states = 18")

@@ -829,11 +829,14 @@ impl Navigator {
         consider_biases: bool,
     ) -> Result<LayoutConfig, NavError> {
         let imu = &self.cfg.imu;
-        let (ga, va) =
-            if consider_biases { (imu.gyro_bias.sigma.powi(2), imu.accel_bias.sigma.powi(2)) } else { (0.0, 0.0) };
-        let arw = imu.gyro_arw_rad_per_sqrt_s.powi(2) + ga;
-        let vrw = imu.accel_vrw_mps_per_sqrt_s.powi(2) + va;
-        Ok(LayoutConfig::new(pos_sigma_m, vel_sigma_mps, Vector3::repeat(0.01), arw, vrw)?
+        let sq = |v: &Vector3<f64>| v.component_mul(v);
+        let (ga, va) = if consider_biases {
+            (sq(&imu.gyro_bias.sigma), sq(&imu.accel_bias.sigma))
+        } else {
+            (Vector3::zeros(), Vector3::zeros())
+        };
+        Ok(LayoutConfig::new(pos_sigma_m, vel_sigma_mps, Vector3::repeat(0.01), 0.0, 0.0)?
+            .with_white_noise_per_axis(sq(&imu.gyro_arw_rad_per_sqrt_s) + ga, sq(&imu.accel_vrw_mps_per_sqrt_s) + va)?
             .with_biases(imu.gyro_bias, imu.accel_bias)
             .with_gyro_z_column(imu.gyro_z_column)
             .with_scale_factors(imu.gyro_scale, imu.accel_scale))

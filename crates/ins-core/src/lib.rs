@@ -84,6 +84,8 @@ mod mech;
 mod spec;
 mod time;
 
+#[cfg(feature = "std")]
+pub mod allan;
 pub mod attitude;
 pub mod earth;
 pub mod frames;

@@ -76,7 +76,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // 3. Consistency: 20 runs of 60 s of a turning car, 1 Hz GNSS fixes (0.5 m) and 1 Hz baro (0.3 m).
     let l = layout();
     let c = &l; // the white noise the layout's navigation blocks declare
-    let (arw, vrw) = (c.slots()[2].block.noise_psd()[0], c.slots()[1].block.noise_psd()[0]);
+    let body = |k: usize| Vector3::from_column_slice(&c.slots()[k].block.noise_psd());
+    let (arw, vrw) = (body(2), body(1));
     let gnss = Sensor::new("gnss-pos", 3, |z: &DVector<f64>| {
         let fix = FixPosition::Ecef(Vector3::new(z[0], z[1], z[2]));
         Ok(Box::new(GnssPosition::new(fix, Vector3::repeat(0.5), Vector3::zeros())?) as Box<dyn MeasurementModel>)
