@@ -365,7 +365,8 @@ fn cmd_run(a: &RunArgs) -> Result<(), String> {
     if let Some(dir) = out_path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
-    gins::io::solution::write_solution(&out_path, &out.rows).map_err(|e| e.to_string())?;
+    gins::io::solution::write_solution_with_calibration(&out_path, &out.rows, &out.calibration)
+        .map_err(|e| e.to_string())?;
     let navigating = out.rows.iter().filter(|r| r.status == gins::io::FilterStatus::Full).count();
     println!(
         "solution: {} ({} epochs, {} with the full state set{})",
@@ -401,7 +402,22 @@ fn cmd_run(a: &RunArgs) -> Result<(), String> {
     if let Some(s) = report::heading_track_std_rad(&out, from, 5.0) {
         println!("heading minus GNSS track above 5 m/s: std {:.3} deg", s.to_degrees());
     }
+    print_calibration(&out, &run.nav);
     Ok(())
+}
+
+/// The self-calibration convergence table (`[estimate]` and the extra lever-arm and odometer blocks).
+fn print_calibration(out: &report::RunOutput, nav: &gins::nav::NavConfig) {
+    let times: Vec<_> = out.rows.iter().map(|r| r.time).collect();
+    let summary = gins::eval::calibration::summarise(&times, &out.calibration, nav);
+    if summary.is_empty() {
+        return;
+    }
+    println!(
+        "self-calibration (file units; settled: from the parameter's first epoch until it stays within 2 final \
+         sigmas of its final value):"
+    );
+    print!("{}", gins::eval::calibration::table(&summary));
 }
 
 fn cmd_compare(a: &CompareArgs) -> Result<(), String> {

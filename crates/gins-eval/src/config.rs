@@ -98,6 +98,9 @@ pub struct RunConfig {
     pub alignment: AlignmentConfig,
     /// Where the solution goes.
     pub output: OutputConfig,
+    /// Online self-calibration: which installation parameters the filter estimates, with their priors.
+    #[serde(default)]
+    pub estimate: EstimateConfig,
     /// The configuration file this was read from (set by the loader).
     #[serde(skip)]
     pub source: PathBuf,
@@ -703,6 +706,165 @@ pub struct OutputConfig {
     pub solution: PathBuf,
 }
 
+// ---- [estimate]: online self-calibration ----------------------------------------------------------------
+
+/// `[estimate]`: the installation parameters the filter estimates online, each with its prior (a random
+/// constant: an installation does not change during a run). Every key is optional; a parameter not given is
+/// not a state. Each block enters with the full state set (after alignment, like the bias states).
+///
+/// ```toml
+/// [estimate]
+/// time_offset = { initial_s = 0.0, sigma_s = 0.1 }   # IMU-to-GNSS, after `imu.time_offset_s`
+/// antenna_lever_arm = { sigma_m = 0.5 }              # starts at `gnss.antenna_lever_arm_m`
+/// mounting = { sigma_deg = 2.0 }                     # IMU-to-vehicle, for NHC and the wheel
+/// wheel_scale = { sigma_ppm = 20000.0 }
+/// wheel_latency = { initial_s = 0.0, sigma_s = 0.3 }
+/// wheel_lever_arm = { sigma_m = 0.5 }                # starts at `wheel.lever_arm_m`
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EstimateConfig {
+    /// IMU-to-GNSS time offset: the GNSS time tag of an event is its IMU time tag (after
+    /// `imu.time_offset_s`) plus the offset, so the estimate is what `imu.time_offset_s` still lacks.
+    #[serde(default)]
+    pub time_offset: Option<TimePrior>,
+    /// GNSS antenna lever arm, starting at `gnss.antenna_lever_arm_m`.
+    #[serde(default)]
+    pub antenna_lever_arm: Option<LengthPrior>,
+    /// IMU-to-vehicle mounting roll, pitch, yaw (used by NHC and the wheel speed).
+    #[serde(default)]
+    pub mounting: Option<AnglePrior>,
+    /// Wheel scale-factor error (measured speed = `(1 + k)` true speed).
+    #[serde(default)]
+    pub wheel_scale: Option<ScalePrior>,
+    /// Wheel-speed latency: the speed output at `t` is the speed at `t - latency`.
+    #[serde(default)]
+    pub wheel_latency: Option<TimePrior>,
+    /// Wheel lever arm, starting at `wheel.lever_arm_m`.
+    #[serde(default)]
+    pub wheel_lever_arm: Option<LengthPrior>,
+}
+
+/// A time parameter's start and prior.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimePrior {
+    /// Starting value, s (default 0).
+    #[serde(default)]
+    pub initial_s: f64,
+    /// Prior 1-sigma, s.
+    pub sigma_s: f64,
+}
+
+/// A lever arm's prior (it starts at the configured lever arm).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LengthPrior {
+    /// Prior 1-sigma per body axis, m.
+    pub sigma_m: f64,
+}
+
+/// The mounting's start and prior.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnglePrior {
+    /// Starting roll, pitch, yaw of the vehicle frame against the body frame, deg (default 0, 0, 0).
+    #[serde(default, deserialize_with = "opt_vec3")]
+    pub initial_deg: Option<[f64; 3]>,
+    /// Prior 1-sigma per axis, deg.
+    pub sigma_deg: f64,
+}
+
+/// A scale factor's start and prior.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScalePrior {
+    /// Starting scale-factor error, ppm (default 0).
+    #[serde(default)]
+    pub initial_ppm: f64,
+    /// Prior 1-sigma, ppm.
+    pub sigma_ppm: f64,
+}
+
+impl RunConfig {
+    /// The `[estimate]` checks: each prior positive and within a physical bound, each starting value within
+    /// one, each parameter observable by a measurement that runs, and none given twice.
+    fn check_estimate(&self) -> Result<(), Error> {
+        let e = &self.estimate;
+        let m = &self.measurements;
+        // (key, value, lower bound exclusive, upper bound inclusive)
+        let mut checks: Vec<(&str, f64, f64, f64)> = Vec::new();
+        let mut start: Vec<(&str, f64, f64)> = Vec::new();
+        if let Some(t) = e.time_offset {
+            checks.push(("estimate.time_offset.sigma_s", t.sigma_s, 0.0, 10.0));
+            start.push(("estimate.time_offset.initial_s", t.initial_s, 10.0));
+        }
+        if let Some(t) = e.wheel_latency {
+            checks.push(("estimate.wheel_latency.sigma_s", t.sigma_s, 0.0, 10.0));
+            start.push(("estimate.wheel_latency.initial_s", t.initial_s, 10.0));
+        }
+        if let Some(l) = e.antenna_lever_arm {
+            checks.push(("estimate.antenna_lever_arm.sigma_m", l.sigma_m, 0.0, 10.0));
+        }
+        if let Some(l) = e.wheel_lever_arm {
+            checks.push(("estimate.wheel_lever_arm.sigma_m", l.sigma_m, 0.0, 10.0));
+        }
+        if let Some(a) = e.mounting {
+            checks.push(("estimate.mounting.sigma_deg", a.sigma_deg, 0.0, 30.0));
+            start.extend(a.initial_deg.iter().flatten().map(|v| ("estimate.mounting.initial_deg", *v, 180.0)));
+        }
+        if let Some(k) = e.wheel_scale {
+            checks.push(("estimate.wheel_scale.sigma_ppm", k.sigma_ppm, 0.0, 500_000.0));
+            start.push(("estimate.wheel_scale.initial_ppm", k.initial_ppm, 500_000.0));
+        }
+        for (k, v, lo, hi) in checks {
+            if !(v.is_finite() && v > lo && v <= hi) {
+                return Err(self.bad(format!("`{k}` = {v}: must be a number in ({lo}, {hi}]")));
+            }
+        }
+        for (k, v, max) in start {
+            if !(v.is_finite() && v.abs() <= max) {
+                return Err(self.bad(format!("`{k}` = {v}: must be finite and within +-{max}")));
+            }
+        }
+        let refuse = |reason: &str| Err(self.bad(reason.to_string()));
+        if self.filter.states == StateSet::Nine && *e != EstimateConfig::default() {
+            return refuse("`[estimate]` blocks come in with the full state set: `filter.states = 9` has none");
+        }
+        if e.antenna_lever_arm.is_some() && self.extra(ExtraState::AntennaLeverArm) {
+            return refuse(
+                "`estimate.antenna_lever_arm` and `filter.extra_states` antenna-lever-arm are the same block: keep \
+                 one",
+            );
+        }
+        if e.wheel_scale.is_some() && self.extra(ExtraState::OdometerScale) {
+            return refuse(
+                "`estimate.wheel_scale` and `filter.extra_states` odometer-scale are the same block: keep one",
+            );
+        }
+        for (k, on) in [
+            ("wheel_scale", e.wheel_scale.is_some()),
+            ("wheel_latency", e.wheel_latency.is_some()),
+            ("wheel_lever_arm", e.wheel_lever_arm.is_some()),
+        ] {
+            if on && !m.wheel_speed {
+                return Err(
+                    self.bad(format!("`estimate.{k}` needs `measurements.wheel_speed`: nothing else observes it"))
+                );
+            }
+        }
+        if e.mounting.is_some() && !(m.nhc || m.wheel_speed) {
+            return refuse(
+                "`estimate.mounting` needs `measurements.nhc` or `measurements.wheel_speed`: only they observe it",
+            );
+        }
+        if (e.time_offset.is_some() || e.antenna_lever_arm.is_some()) && !(m.position || m.velocity) {
+            return refuse("`estimate.time_offset` and `estimate.antenna_lever_arm` need GNSS position or velocity");
+        }
+        Ok(())
+    }
+}
+
 /// Resolve `p` against the configuration directory or the data directory.
 fn resolve(
     config: &Path,
@@ -915,7 +1077,7 @@ impl RunConfig {
                 self.bad("`filter.extra_states` has odometer-scale but `measurements.wheel_speed` is off".into())
             );
         }
-        Ok(())
+        self.check_estimate()
     }
 
     /// Whether `filter.extra_states` has `e`.

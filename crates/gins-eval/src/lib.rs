@@ -5,6 +5,7 @@
 //! the outage sweep, statistics, reports and plots.
 #![deny(missing_docs)]
 
+pub mod calibration;
 pub mod config;
 pub mod load;
 pub mod metrics;

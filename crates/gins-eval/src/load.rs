@@ -119,6 +119,7 @@ pub fn nav_config(c: &RunConfig) -> Result<NavConfig, Error> {
             "`states = 21` has the scale factors already: no scale-misalignment extra states with it".into()
         ));
     }
+    apply_estimate(&c.estimate, &mut n);
     n.antenna_lever_b_m = c.gnss.antenna_lever_arm_b_m();
     if let Some(w) = &c.wheel {
         n.wheel_lever_b_m = w.lever_arm_b_m();
@@ -162,6 +163,35 @@ pub fn nav_config(c: &RunConfig) -> Result<NavConfig, Error> {
     }
     n.validate().map_err(|e| bad(format!("the navigator refuses this configuration: {e}")))?;
     Ok(n)
+}
+
+/// The `[estimate]` blocks into the navigator's settings, SI (the keys are checked when the configuration is
+/// read): random constants with the configured priors and starting values.
+fn apply_estimate(e: &config::EstimateConfig, n: &mut NavConfig) {
+    let d = std::f64::consts::PI / 180.0;
+    let cal = &mut n.calibration;
+    if let Some(t) = e.time_offset {
+        cal.time_offset_s = t.initial_s;
+        cal.time_offset = Some(ErrorModel::random_constant(t.sigma_s));
+    }
+    if let Some(a) = e.mounting {
+        cal.mounting_rpy_rad = a.initial_deg.map_or(Vector3::zeros(), |v| Vector3::from(v) * d);
+        cal.mounting = Some(ErrorModel::random_constant(a.sigma_deg * d));
+    }
+    if let Some(t) = e.wheel_latency {
+        cal.wheel_latency_s = t.initial_s;
+        cal.wheel_latency = Some(ErrorModel::random_constant(t.sigma_s));
+    }
+    if let Some(l) = e.wheel_lever_arm {
+        cal.wheel_lever_arm = Some(ErrorModel::random_constant(l.sigma_m));
+    }
+    if let Some(l) = e.antenna_lever_arm {
+        n.lever_arm_state = Some(ErrorModel::random_constant(l.sigma_m));
+    }
+    if let Some(k) = e.wheel_scale {
+        n.calibration.wheel_scale = k.initial_ppm * 1e-6;
+        n.odometer_scale = Some(ErrorModel::random_constant(k.sigma_ppm * 1e-6));
+    }
 }
 
 /// Kingston raw observations as double-difference input (L1 ADR in the NovAtel sign; satellite clock

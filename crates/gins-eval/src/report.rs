@@ -16,6 +16,8 @@ use gins_nav::{Policy, Recording, ReferencePointKind, Session, nearest};
 pub struct RunOutput {
     /// One row per GNSS epoch once the navigator is initialised.
     pub rows: Vec<SolutionRow>,
+    /// The self-calibration estimates of each row (same length as `rows`).
+    pub calibration: Vec<gins_nav::CalibrationEstimates>,
     /// INS heading against GNSS track at each epoch.
     pub headings: Vec<HeadingEpoch>,
     /// What the navigator did.
@@ -135,6 +137,7 @@ fn gnss_velocity_at(rec: &Recording, t: GpsTime) -> Option<Vector3<f64>> {
 pub fn run_full(rec: &Recording, nav: Navigator, policy: &Policy) -> Result<RunOutput, NavError> {
     let mut s = Session::new(nav);
     let mut rows = Vec::new();
+    let mut calibration = Vec::new();
     let mut headings = Vec::new();
     let mut full_from = None;
     let end = rec.imu.last().map(|x| x.t_end).unwrap_or_default();
@@ -145,6 +148,7 @@ pub fn run_full(rec: &Recording, nav: Navigator, policy: &Policy) -> Result<RunO
             full_from = Some(t);
         }
         rows.push(to_row(t, &sol, sol.status == Status::Navigating));
+        calibration.push(sol.calibration);
         if let Some(v) = gnss_velocity_at(rec, t) {
             // The IMU point's velocity: the antenna's less the lever-arm rotation term C_b^n (w x l).
             let g = sol.nav.geodetic();
@@ -161,6 +165,7 @@ pub fn run_full(rec: &Recording, nav: Navigator, policy: &Policy) -> Result<RunO
     })?;
     Ok(RunOutput {
         rows,
+        calibration,
         headings,
         counters: s.nav.counters().clone(),
         first_motion: s.nav.first_motion(),

@@ -419,11 +419,12 @@ pub fn outage_starts(t0: GpsTime, end: GpsTime, cfg: &SweepConfig) -> Result<Vec
     Ok((0..count as i64).map(|k| first.add_nanos(k * step_ns)).collect())
 }
 
-/// The navigator's position at the reference's point (antenna or IMU), ECEF m.
+/// The navigator's position at the reference's point (antenna or IMU), ECEF m, at GNSS time (the time
+/// offset estimate applied: [`Navigator::state_at_gnss_time`]).
 fn nav_point(nav: &Navigator, kind: ReferencePointKind) -> Option<nalgebra::Vector3<f64>> {
     match kind {
         ReferencePointKind::Antenna => nav.antenna_position_e_m(),
-        ReferencePointKind::Imu => nav.state().map(|s| s.pos_e_m),
+        ReferencePointKind::Imu => nav.state_at_gnss_time().map(|s| s.pos_e_m),
     }
 }
 

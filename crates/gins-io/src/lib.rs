@@ -97,7 +97,7 @@ pub use decimate::{decimate, decimate_by};
 pub use gins_nav::{GnssFix, OdometerSpeed, ReferencePoint, VelocityFix};
 pub use hygiene::{Gap, ImuStreamCheck, TimeOrder};
 pub use siimu01::{Capture, CaptureStats};
-pub use solution::{FilterStatus, SolutionRow};
+pub use solution::{CalibrationParam, CalibrationTrack, FilterStatus, SolutionRow};
 pub use span::{TimeSpan, check_overlap};
 
 /// Everything that can go wrong while reading or writing gins files.

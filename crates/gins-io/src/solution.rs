@@ -10,6 +10,13 @@
 //! velocities only need to be finite, so that a diverged solution can still be read back and compared.
 //! The writer replaces its file atomically ([`SolutionWriter::create`], [`write_solution`]).
 //!
+//! Self-calibration columns ([`CalibrationParam`]) may follow the 27: for each parameter the run estimates,
+//! its value columns then its 1-sigma columns (`sd_` and the same name), units in the names
+//! (`time_offset_s`, `antenna_lever_x_m`, `mounting_roll_deg`, `wheel_scale_ppm`, `wheel_latency_s`,
+//! `wheel_lever_x_m`), in the order of [`CalibrationParam::ALL`]; `nan` where the parameter was not a state
+//! at that epoch. [`write_solution_with_calibration`] writes them, [`parse_solution_with_calibration`] reads
+//! them back; [`read_solution`] reads a file with or without them (and files from before they existed).
+//!
 //! ```
 //! use gins_io::{FilterStatus, SolutionRow, solution};
 //! use ins_core::{Euler, Geodetic, GpsTime};
@@ -43,10 +50,11 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
+use gins_nav::{CalibrationEstimates, Estimate};
 use ins_core::{Euler, Geodetic, GpsTime, NS_PER_WEEK, NavState};
 use nalgebra::Vector3;
 
-use super::{AtomicFile, Error, Line, Sep, check_header, check_increasing, parse_table, read_text, seconds_to_ns};
+use super::{AtomicFile, Error, Line, Sep, check_increasing, parse_table, read_text, seconds_to_ns};
 
 /// The columns of the solution CSV, in order.
 pub const HEADER: [&str; 27] = [
@@ -78,6 +86,169 @@ pub const HEADER: [&str; 27] = [
     "accel_bias_y_mps2",
     "accel_bias_z_mps2",
 ];
+
+/// A self-calibration parameter the solution CSV can carry (see the module documentation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum CalibrationParam {
+    /// IMU-to-GNSS time offset, s.
+    TimeOffset,
+    /// GNSS antenna lever arm, body FRD, m.
+    AntennaLeverArm,
+    /// IMU-to-vehicle mounting roll, pitch, yaw (deg in the file).
+    Mounting,
+    /// Wheel scale-factor error (ppm in the file).
+    WheelScale,
+    /// Wheel-speed latency, s.
+    WheelLatency,
+    /// Wheel lever arm, body FRD, m.
+    WheelLeverArm,
+}
+
+/// How one parameter sits in the file: its value and sigma column names, the SI value of one file unit and
+/// the decimals written. One table read by the writer and the reader.
+struct CalLayout {
+    values: &'static [&'static str],
+    sigmas: &'static [&'static str],
+    si_per_unit: f64,
+    decimals: usize,
+}
+
+const DEG_RAD: f64 = core::f64::consts::PI / 180.0;
+
+impl CalibrationParam {
+    /// Every parameter, in the order their columns appear.
+    pub const ALL: [CalibrationParam; 6] = [
+        CalibrationParam::TimeOffset,
+        CalibrationParam::AntennaLeverArm,
+        CalibrationParam::Mounting,
+        CalibrationParam::WheelScale,
+        CalibrationParam::WheelLatency,
+        CalibrationParam::WheelLeverArm,
+    ];
+
+    fn layout(self) -> CalLayout {
+        // 1 us, 0.1 mm, 1e-5 deg and 0.1 ppm: below what any of them is estimated to.
+        match self {
+            CalibrationParam::TimeOffset => {
+                CalLayout { values: &["time_offset_s"], sigmas: &["sd_time_offset_s"], si_per_unit: 1.0, decimals: 6 }
+            }
+            CalibrationParam::AntennaLeverArm => CalLayout {
+                values: &["antenna_lever_x_m", "antenna_lever_y_m", "antenna_lever_z_m"],
+                sigmas: &["sd_antenna_lever_x_m", "sd_antenna_lever_y_m", "sd_antenna_lever_z_m"],
+                si_per_unit: 1.0,
+                decimals: 4,
+            },
+            CalibrationParam::Mounting => CalLayout {
+                values: &["mounting_roll_deg", "mounting_pitch_deg", "mounting_yaw_deg"],
+                sigmas: &["sd_mounting_roll_deg", "sd_mounting_pitch_deg", "sd_mounting_yaw_deg"],
+                si_per_unit: DEG_RAD,
+                decimals: 5,
+            },
+            CalibrationParam::WheelScale => CalLayout {
+                values: &["wheel_scale_ppm"],
+                sigmas: &["sd_wheel_scale_ppm"],
+                si_per_unit: 1e-6,
+                decimals: 1,
+            },
+            CalibrationParam::WheelLatency => CalLayout {
+                values: &["wheel_latency_s"],
+                sigmas: &["sd_wheel_latency_s"],
+                si_per_unit: 1.0,
+                decimals: 6,
+            },
+            CalibrationParam::WheelLeverArm => CalLayout {
+                values: &["wheel_lever_x_m", "wheel_lever_y_m", "wheel_lever_z_m"],
+                sigmas: &["sd_wheel_lever_x_m", "sd_wheel_lever_y_m", "sd_wheel_lever_z_m"],
+                si_per_unit: 1.0,
+                decimals: 4,
+            },
+        }
+    }
+
+    /// The file's value column names of this parameter (one per component, unit in the name).
+    pub fn value_columns(self) -> &'static [&'static str] {
+        self.layout().values
+    }
+
+    /// The SI value of one unit of the file's columns (rad per deg for the mounting, 1e-6 for ppm, else 1).
+    pub fn si_per_unit(self) -> f64 {
+        self.layout().si_per_unit
+    }
+
+    /// The SI value of the last digit written (1 us, 0.1 mm, 1e-5 deg, 0.1 ppm): values read back within
+    /// half of it.
+    pub fn resolution(self) -> f64 {
+        let l = self.layout();
+        l.si_per_unit * 10f64.powi(-(l.decimals as i32))
+    }
+
+    /// The file's column names of this parameter: values, then sigmas.
+    pub fn columns(self) -> Vec<&'static str> {
+        let l = self.layout();
+        l.values.iter().chain(l.sigmas).copied().collect()
+    }
+
+    /// A short name for reports (`time offset`, `mounting`, ...).
+    pub fn label(self) -> &'static str {
+        match self {
+            CalibrationParam::TimeOffset => "time offset",
+            CalibrationParam::AntennaLeverArm => "antenna lever arm",
+            CalibrationParam::Mounting => "mounting",
+            CalibrationParam::WheelScale => "wheel scale",
+            CalibrationParam::WheelLatency => "wheel latency",
+            CalibrationParam::WheelLeverArm => "wheel lever arm",
+        }
+    }
+
+    /// The parameters estimated at some epoch of `rows`, in column order.
+    pub fn present_in(rows: &[CalibrationEstimates]) -> Vec<CalibrationParam> {
+        Self::ALL.into_iter().filter(|p| rows.iter().any(|r| p.get(r).is_some())).collect()
+    }
+
+    /// Value and sigma components (SI) of this parameter in `e`, if estimated there.
+    pub fn get(self, e: &CalibrationEstimates) -> Option<(Vec<f64>, Vec<f64>)> {
+        let one = |x: Option<Estimate<f64>>| x.map(|x| (vec![x.value], vec![x.sigma]));
+        let three =
+            |x: Option<Estimate<Vector3<f64>>>| x.map(|x| (x.value.as_slice().to_vec(), x.sigma.as_slice().to_vec()));
+        match self {
+            CalibrationParam::TimeOffset => one(e.time_offset_s),
+            CalibrationParam::AntennaLeverArm => three(e.antenna_lever_arm_b_m),
+            CalibrationParam::Mounting => three(e.mounting_rpy_rad),
+            CalibrationParam::WheelScale => one(e.wheel_scale),
+            CalibrationParam::WheelLatency => one(e.wheel_latency_s),
+            CalibrationParam::WheelLeverArm => three(e.wheel_lever_arm_b_m),
+        }
+    }
+
+    fn set(self, e: &mut CalibrationEstimates, v: &[f64], s: &[f64]) {
+        let one = || Some(Estimate { value: v[0], sigma: s[0] });
+        let three = || Some(Estimate { value: Vector3::new(v[0], v[1], v[2]), sigma: Vector3::new(s[0], s[1], s[2]) });
+        match self {
+            CalibrationParam::TimeOffset => e.time_offset_s = one(),
+            CalibrationParam::AntennaLeverArm => e.antenna_lever_arm_b_m = three(),
+            CalibrationParam::Mounting => e.mounting_rpy_rad = three(),
+            CalibrationParam::WheelScale => e.wheel_scale = one(),
+            CalibrationParam::WheelLatency => e.wheel_latency_s = one(),
+            CalibrationParam::WheelLeverArm => e.wheel_lever_arm_b_m = three(),
+        }
+    }
+}
+
+/// Append the calibration columns of `params` for one row (no newline).
+fn format_calibration(s: &mut String, params: &[CalibrationParam], e: &CalibrationEstimates) {
+    for p in params {
+        let l = p.layout();
+        match p.get(e) {
+            Some((v, sd)) => {
+                for x in v.iter().chain(&sd) {
+                    num(s, x / l.si_per_unit, l.decimals);
+                }
+            }
+            None => (0..2 * l.values.len()).for_each(|_| s.push_str(",nan")),
+        }
+    }
+}
 
 /// What the filter was doing at an epoch.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -194,6 +365,11 @@ fn num(s: &mut String, v: f64, prec: usize) {
 
 /// Append one row (with its newline) to `s`.
 pub fn format_row(s: &mut String, r: &SolutionRow) {
+    format_fields(s, r);
+    s.push('\n');
+}
+
+fn format_fields(s: &mut String, r: &SolutionRow) {
     let ns = r.time.as_nanos().rem_euclid(NS_PER_WEEK);
     let _ = write!(s, "{},{}.{:09}", r.time.week(), ns / 1_000_000_000, ns % 1_000_000_000);
     // 1e-9 deg is 0.1 mm on the ground; 0.1 mm, 0.1 mm/s, 1e-5 deg are below anything gins resolves.
@@ -224,7 +400,6 @@ pub fn format_row(s: &mut String, r: &SolutionRow) {
     for v in r.accel_bias_mps2.iter() {
         num(s, *v, 6);
     }
-    s.push('\n');
 }
 
 /// A solution CSV being written: the header at creation, then rows.
@@ -232,6 +407,7 @@ pub struct SolutionWriter<W: Write> {
     out: W,
     buf: String,
     path: PathBuf,
+    calibration: Vec<CalibrationParam>,
 }
 
 impl<W: Write> SolutionWriter<W> {
@@ -240,9 +416,26 @@ impl<W: Write> SolutionWriter<W> {
         Self::with_name(out, PathBuf::from("<solution>"))
     }
 
+    /// Start a solution with calibration columns for `params` (in [`CalibrationParam::ALL`] order whatever
+    /// the order given; each once).
+    pub fn with_calibration(out: W, params: &[CalibrationParam]) -> Result<Self, Error> {
+        Self::with_columns(out, PathBuf::from("<solution>"), params)
+    }
+
     fn with_name(out: W, path: PathBuf) -> Result<Self, Error> {
-        let mut w = Self { out, buf: String::with_capacity(256), path };
+        Self::with_columns(out, path, &[])
+    }
+
+    fn with_columns(out: W, path: PathBuf, params: &[CalibrationParam]) -> Result<Self, Error> {
+        let calibration: Vec<_> = CalibrationParam::ALL.into_iter().filter(|p| params.contains(p)).collect();
+        let mut w = Self { out, buf: String::with_capacity(256), path, calibration };
         w.buf.push_str(&HEADER.join(","));
+        for p in &w.calibration {
+            for c in p.columns() {
+                w.buf.push(',');
+                w.buf.push_str(c);
+            }
+        }
         w.buf.push('\n');
         w.flush_buf()?;
         Ok(w)
@@ -254,9 +447,16 @@ impl<W: Write> SolutionWriter<W> {
         r.map_err(|source| Error::Io { path: self.path.clone(), source })
     }
 
-    /// Write one row.
+    /// Write one row (its calibration columns, if the writer has any, `nan`).
     pub fn write(&mut self, row: &SolutionRow) -> Result<(), Error> {
-        format_row(&mut self.buf, row);
+        self.write_with_calibration(row, &CalibrationEstimates::default())
+    }
+
+    /// Write one row with its calibration estimates (the writer's parameters that `cal` lacks: `nan`).
+    pub fn write_with_calibration(&mut self, row: &SolutionRow, cal: &CalibrationEstimates) -> Result<(), Error> {
+        format_fields(&mut self.buf, row);
+        format_calibration(&mut self.buf, &self.calibration, cal);
+        self.buf.push('\n');
         self.flush_buf()
     }
 
@@ -275,6 +475,11 @@ impl SolutionWriter<AtomicFile> {
         Self::with_name(AtomicFile::create(path)?, path.to_path_buf())
     }
 
+    /// [`SolutionWriter::create`] with calibration columns for `params`.
+    pub fn create_with_calibration(path: &Path, params: &[CalibrationParam]) -> Result<Self, Error> {
+        Self::with_columns(AtomicFile::create(path)?, path.to_path_buf(), params)
+    }
+
     /// Flush, sync and rename the solution over its target ([`AtomicFile::commit`]).
     pub fn commit(self) -> Result<(), Error> {
         self.finish()?.commit()
@@ -290,10 +495,78 @@ pub fn write_solution(path: &Path, rows: &[SolutionRow]) -> Result<(), Error> {
     w.commit()
 }
 
-/// Read a solution CSV written by [`SolutionWriter`] (at least one row).
+/// Write a whole solution with the calibration columns of the parameters estimated at some epoch of `cal`
+/// (one entry per row; `rows.len() == cal.len()`, else an error naming both), atomically.
+pub fn write_solution_with_calibration(
+    path: &Path,
+    rows: &[SolutionRow],
+    cal: &[CalibrationEstimates],
+) -> Result<(), Error> {
+    if rows.len() != cal.len() {
+        return Err(Error::Config {
+            file: path.to_path_buf(),
+            reason: format!("{} solution rows but {} calibration rows", rows.len(), cal.len()),
+        });
+    }
+    let mut w = SolutionWriter::create_with_calibration(path, &CalibrationParam::present_in(cal))?;
+    for (r, c) in rows.iter().zip(cal) {
+        w.write_with_calibration(r, c)?;
+    }
+    w.commit()
+}
+
+/// The calibration columns of a solution file: which parameters, and one estimate set per row.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CalibrationTrack {
+    /// The parameters the file has columns for, in column order.
+    pub params: Vec<CalibrationParam>,
+    /// Per row: the estimates (a parameter whose fields are all `nan` in that row is `None`).
+    pub rows: Vec<CalibrationEstimates>,
+}
+
+/// Read a solution CSV written by [`SolutionWriter`] (at least one row); calibration columns, if any, are
+/// checked and dropped ([`read_solution_with_calibration`] keeps them).
 pub fn read_solution(path: &Path) -> Result<Vec<SolutionRow>, Error> {
     let text = read_text(path)?;
     parse_solution(path, &text)
+}
+
+/// Read a solution CSV with its calibration columns.
+pub fn read_solution_with_calibration(path: &Path) -> Result<(Vec<SolutionRow>, CalibrationTrack), Error> {
+    let text = read_text(path)?;
+    parse_solution_with_calibration(path, &text)
+}
+
+/// The calibration parameters named by the header after the 27 base columns, or the header error.
+fn calibration_header(file: &Path, text: &str) -> Result<Vec<CalibrationParam>, Error> {
+    let (no, first) = super::lines(text).next().ok_or_else(|| Error::Empty { file: file.to_path_buf() })?;
+    let got: Vec<&str> = first.split(',').map(str::trim).collect();
+    let bad = || Error::Header {
+        file: file.to_path_buf(),
+        line: no,
+        expected: format!(
+            "{} followed by the columns of any of: {}",
+            HEADER.join(","),
+            CalibrationParam::ALL.map(|p| p.columns().join(",")).join(" | ")
+        ),
+        found: first.to_string(),
+    };
+    if got.len() < HEADER.len() || got.iter().zip(HEADER).any(|(a, b)| *a != b) {
+        return Err(bad());
+    }
+    let mut rest = &got[HEADER.len()..];
+    let mut params = Vec::new();
+    for p in CalibrationParam::ALL {
+        let c = p.columns();
+        if rest.len() >= c.len() && rest[..c.len()] == c[..] {
+            params.push(p);
+            rest = &rest[c.len()..];
+        }
+    }
+    if !rest.is_empty() {
+        return Err(bad());
+    }
+    Ok(params)
 }
 
 fn maybe(l: &Line<'_>, i: usize) -> Result<f64, Error> {
@@ -318,9 +591,18 @@ fn sigma3(l: &Line<'_>, i: usize, scale: f64) -> Result<Vector3<f64>, Error> {
 
 /// Parse the text of a solution CSV (`file` names it in errors).
 pub fn parse_solution(file: &Path, text: &str) -> Result<Vec<SolutionRow>, Error> {
-    check_header(file, text, &HEADER)?;
+    parse_solution_with_calibration(file, text).map(|(rows, _)| rows)
+}
+
+/// Parse the text of a solution CSV with its calibration columns (`file` names it in errors).
+pub fn parse_solution_with_calibration(file: &Path, text: &str) -> Result<(Vec<SolutionRow>, CalibrationTrack), Error> {
+    let params = calibration_header(file, text)?;
+    let mut names: Vec<&'static str> = HEADER.to_vec();
+    for p in &params {
+        names.extend(p.columns());
+    }
     let rows = parse_table(file, text, Sep::Comma, 1, &[], |l| {
-        l.exact(&HEADER)?;
+        l.exact(&names)?;
         let week = l.whole(0, "gps_week", super::MAX_GPS_WEEK)?;
         let sow_ns = seconds_to_ns(l.fields[1])
             .filter(|ns| *ns < NS_PER_WEEK)
@@ -350,13 +632,53 @@ pub fn parse_solution(file: &Path, text: &str) -> Result<Vec<SolutionRow>, Error
                 gyro_bias_radps: maybe3(l, 21, RADPS_PER_DEG_PER_H)?,
                 accel_bias_mps2: maybe3(l, 24, 1.0)?,
             },
+            parse_calibration(l, &params, &names)?,
         ))
     })?;
     if rows.is_empty() {
         return Err(Error::Empty { file: file.to_path_buf() });
     }
-    check_increasing(file, "gps_sow_s", rows.iter().map(|(l, r)| (*l, r.time)))?;
-    Ok(rows.into_iter().map(|(_, r)| r).collect())
+    check_increasing(file, "gps_sow_s", rows.iter().map(|(l, r, _)| (*l, r.time)))?;
+    let (rows, cal): (Vec<SolutionRow>, Vec<CalibrationEstimates>) = rows.into_iter().map(|(_, r, c)| (r, c)).unzip();
+    Ok((rows, CalibrationTrack { params, rows: cal }))
+}
+
+/// The calibration fields of one line: per parameter all `nan` (not estimated) or all numbers, the sigmas
+/// `>= 0`.
+fn parse_calibration(
+    l: &Line<'_>,
+    params: &[CalibrationParam],
+    names: &[&'static str],
+) -> Result<CalibrationEstimates, Error> {
+    let mut out = CalibrationEstimates::default();
+    let mut i = HEADER.len();
+    for p in params {
+        let lay = p.layout();
+        let n = lay.values.len();
+        let mut f = Vec::with_capacity(2 * n);
+        for k in 0..2 * n {
+            f.push(l.f64_or_nan(i + k, names[i + k])?);
+        }
+        let missing = f.iter().filter(|x| x.is_none()).count();
+        if missing == 0 {
+            for k in n..2 * n {
+                if f[k].is_some_and(|s| s < 0.0) {
+                    return Err(l.parse_error(names[i + k], l.fields[i + k], "negative standard deviation"));
+                }
+            }
+            let v: Vec<f64> = f.iter().map(|x| x.unwrap_or(f64::NAN) * lay.si_per_unit).collect();
+            p.set(&mut out, &v[..n], &v[n..]);
+        } else if missing != 2 * n {
+            let k = f.iter().position(|x| x.is_none()).unwrap_or(0);
+            return Err(l.parse_error(
+                names[i + k],
+                l.fields[i + k],
+                "a parameter's columns are all numbers (estimated) or all nan (not estimated)",
+            ));
+        }
+        i += 2 * n;
+    }
+    Ok(out)
 }
 
 #[cfg(test)]

@@ -135,6 +135,41 @@ impl RobustConfig {
     }
 }
 
+/// Online self-calibration: installation parameters the filter estimates, each a block of the error state
+/// (once the full state set is in, like the other extra blocks) with its prior, and each with the value the
+/// navigator starts from. A parameter without a model is not estimated; its starting value is still used,
+/// as a fixed value, by the measurement models (they read every [`ins_kf::AuxParams`] value).
+///
+/// The GNSS antenna lever arm ([`NavConfig::lever_arm_state`], starting at [`NavConfig::antenna_lever_b_m`])
+/// and the wheel scale factor ([`NavConfig::odometer_scale`]) have their own fields; the wheel lever arm starts
+/// at [`NavConfig::wheel_lever_b_m`].
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct SelfCalibration {
+    /// IMU-to-GNSS time offset to start from, s: the GNSS time tag of an event is its IMU time tag plus this
+    /// ([`ins_kf::AuxParams::time_offset_s`]).
+    pub time_offset_s: f64,
+    /// Estimate the time offset: its model, s ([`ins_kf::BlockId::TimeOffset`]).
+    pub time_offset: Option<ErrorModel>,
+    /// IMU-to-vehicle mounting to start from: roll, pitch, yaw of the vehicle frame against the body frame,
+    /// rad (`C_v^b = Rz(yaw) Ry(pitch) Rx(roll)`, [`ins_kf::AuxParams::mounting_vb`]). Used by NHC and the
+    /// wheel speed.
+    pub mounting_rpy_rad: Vector3<f64>,
+    /// Estimate the mounting: its model, rad per vehicle axis ([`ins_kf::BlockId::Mounting`]).
+    pub mounting: Option<ErrorModel>,
+    /// Wheel-speed latency to start from, s: the speed output at `t` is the speed at `t - latency`.
+    pub wheel_latency_s: f64,
+    /// Estimate the wheel latency: its model, s ([`ins_kf::BlockId::WheelLatency`]).
+    pub wheel_latency: Option<ErrorModel>,
+    /// Estimate the wheel lever arm: its model, m per body axis ([`ins_kf::BlockId::WheelLeverArm`]).
+    pub wheel_lever_arm: Option<ErrorModel>,
+    /// Wheel scale-factor error to start from, dimensionless ([`ins_kf::AuxParams::odometer_scale`]; it is
+    /// estimated with [`NavConfig::odometer_scale`]).
+    pub wheel_scale: f64,
+}
+
+/// The largest time offset or latency accepted, s.
+pub const MAX_TIME_OFFSET_S: f64 = 10.0;
+
 /// Navigator settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NavConfig {
@@ -150,6 +185,8 @@ pub struct NavConfig {
     pub gyro_matrix_state: Option<ErrorModel>,
     /// Estimate the full accelerometer scale-factor and misalignment matrix (9 elements).
     pub accel_matrix_state: Option<ErrorModel>,
+    /// Time offset, mounting and wheel latency and lever arm: their starting values and which are estimated.
+    pub calibration: SelfCalibration,
     /// Alignment procedure.
     pub alignment: AlignmentMode,
     /// How heading is first obtained.
@@ -220,6 +257,7 @@ impl NavConfig {
             lever_arm_state: None,
             gyro_matrix_state: None,
             accel_matrix_state: None,
+            calibration: SelfCalibration::default(),
             alignment: AlignmentMode::NineFirst,
             heading: HeadingInit::GnssVelocity { min_speed_mps: 3.0, sigma_rad: 5.0 * DEG },
             initial: InitialState::default(),
@@ -282,6 +320,41 @@ impl NavConfig {
             for v in l.iter() {
                 if !v.is_finite() || v.abs() > MAX_LEVER_ARM_M {
                     return bad(field, *v, "a lever arm component must be finite and within 100 m");
+                }
+            }
+        }
+        let cal = &self.calibration;
+        for (field, v) in
+            [("calibration.time_offset_s", cal.time_offset_s), ("calibration.wheel_latency_s", cal.wheel_latency_s)]
+        {
+            if !v.is_finite() || v.abs() > MAX_TIME_OFFSET_S {
+                return bad(field, v, "must be finite and within 10 s");
+            }
+        }
+        if !cal.wheel_scale.is_finite() || cal.wheel_scale.abs() > 0.5 {
+            return bad("calibration.wheel_scale", cal.wheel_scale, "must be finite and within 50 %");
+        }
+        for v in cal.mounting_rpy_rad.iter() {
+            if !v.is_finite() || v.abs() > std::f64::consts::PI {
+                return bad("calibration.mounting_rpy_rad", *v, "each angle must be finite and within 180 deg");
+            }
+        }
+        // Priors: positive, and small enough for the linearised models (a time offset known to 10 s, a
+        // mounting to 30 deg, a lever arm to 10 m, a scale factor to 50 %).
+        for (field, m, max) in [
+            ("calibration.time_offset", cal.time_offset, MAX_TIME_OFFSET_S),
+            ("calibration.wheel_latency", cal.wheel_latency, MAX_TIME_OFFSET_S),
+            ("calibration.mounting", cal.mounting, 30.0 * DEG),
+            ("calibration.wheel_lever_arm", cal.wheel_lever_arm, 10.0),
+            ("lever_arm_state", self.lever_arm_state, 10.0),
+            ("odometer_scale", self.odometer_scale, 0.5),
+        ] {
+            if let Some(m) = m {
+                if !(m.sigma.is_finite() && m.sigma > 0.0 && m.sigma <= max) {
+                    return bad(field, m.sigma, "the prior sigma must be positive and not beyond a physical bound");
+                }
+                if !(m.psd.is_finite() && m.psd >= 0.0) {
+                    return bad(field, m.psd, "the driving-noise PSD must be finite and >= 0");
                 }
             }
         }

@@ -97,12 +97,13 @@ mod session;
 
 pub use config::{
     AlignmentMode, HeadingInit, ImuNoise, InitialState, MAX_ACCEL_BIAS_MPS2, MAX_ARW_RAD_PER_SQRT_S,
-    MAX_GYRO_BIAS_RADPS, MAX_LEVER_ARM_M, MAX_VRW_MPS_PER_SQRT_S, NavConfig, RobustConfig,
+    MAX_GYRO_BIAS_RADPS, MAX_LEVER_ARM_M, MAX_TIME_OFFSET_S, MAX_VRW_MPS_PER_SQRT_S, NavConfig, RobustConfig,
+    SelfCalibration,
 };
 pub use counters::{KindCounters, MeasurementKind, NavCounters};
 pub use input::{GnssFix, OdometerSpeed, ReferencePoint, VelocityFix};
 pub use nav::{
-    AuxSummary, DRIFT_CLONE_TAG, EpochReport, FIX_CLONE_TAG, MAX_GNSS_SPEED_MPS, MAX_UNGATED_INNOVATION_M, NavError,
-    Navigator, Observation, Outcome, Solution, Status,
+    AuxSummary, CalibrationEstimates, DRIFT_CLONE_TAG, EpochReport, Estimate, FIX_CLONE_TAG, MAX_GNSS_SPEED_MPS,
+    MAX_UNGATED_INNOVATION_M, NavError, Navigator, Observation, Outcome, Solution, Status,
 };
 pub use session::{Policy, Recording, ReferencePointKind, RunLog, Session, nearest};

@@ -302,7 +302,7 @@ fn median(v: &VecDeque<f64>) -> f64 {
 /// One epoch of the navigator's output.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Solution {
-    /// The INS state (IMU point).
+    /// The INS state (IMU point) at GNSS time ([`Navigator::state_at_gnss_time`]).
     pub nav: NavState,
     /// 1-sigma position north/east/down, m.
     pub sigma_pos_ned_m: Vector3<f64>,
@@ -320,6 +320,36 @@ pub struct Solution {
     pub gyro_z_column: Vector3<f64>,
     /// The other estimated parameters (lever arm, odometer scale, time offset).
     pub aux: AuxSummary,
+    /// The self-calibration estimates with their sigmas, for the blocks in the filter's layout.
+    pub calibration: CalibrationEstimates,
+}
+
+/// An estimate and its 1-sigma, in the same unit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Estimate<T> {
+    /// The estimate.
+    pub value: T,
+    /// Its 1-sigma from the filter covariance.
+    pub sigma: T,
+}
+
+/// The self-calibration parameters the filter estimates at an epoch, each with its 1-sigma; `None` for a
+/// block not in the layout (not configured, or before the full state set comes in).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct CalibrationEstimates {
+    /// IMU-to-GNSS time offset, s ([`AuxParams::time_offset_s`]).
+    pub time_offset_s: Option<Estimate<f64>>,
+    /// GNSS antenna lever arm, body FRD, m.
+    pub antenna_lever_arm_b_m: Option<Estimate<Vector3<f64>>>,
+    /// IMU-to-vehicle mounting roll, pitch, yaw, rad (the sigmas are those of the small rotation about the
+    /// vehicle axes, equal to the angles' to first order).
+    pub mounting_rpy_rad: Option<Estimate<Vector3<f64>>>,
+    /// Wheel scale-factor error, dimensionless (measured = `(1 + k)` true).
+    pub wheel_scale: Option<Estimate<f64>>,
+    /// Wheel-speed latency, s.
+    pub wheel_latency_s: Option<Estimate<f64>>,
+    /// Wheel lever arm, body FRD, m.
+    pub wheel_lever_arm_b_m: Option<Estimate<Vector3<f64>>>,
 }
 
 /// The scalar and vector parameter estimates of [`AuxParams`], copyable for solution rows.
@@ -460,7 +490,17 @@ impl Navigator {
         comp.gyro_bias_radps = cfg.initial.gyro_bias_radps;
         comp.accel_bias_mps2 = cfg.initial.accel_bias_mps2;
         comp.refresh()?;
-        let aux = AuxParams { lever_arm_b_m: cfg.antenna_lever_b_m, ..AuxParams::default() };
+        let cal = &cfg.calibration;
+        let m = cal.mounting_rpy_rad;
+        let aux = AuxParams {
+            lever_arm_b_m: cfg.antenna_lever_b_m,
+            time_offset_s: cal.time_offset_s,
+            mounting_vb: Euler::new(m.x, m.y, m.z).to_quaternion(),
+            wheel_lever_arm_b_m: cfg.wheel_lever_b_m,
+            wheel_latency_s: cal.wheel_latency_s,
+            odometer_scale: cal.wheel_scale,
+            ..AuxParams::default()
+        };
         Ok(Self {
             cfg,
             status: Status::Initializing,
@@ -552,9 +592,31 @@ impl Navigator {
         self.last_raw.map(|s| s.t_end)
     }
 
-    /// Where the antenna is according to the INS, ECEF m.
+    /// The INS state (IMU point) at GNSS time: the current state, whose time is the IMU time tag `t`,
+    /// moved to the event that GNSS time-tags `t`, which happened at IMU time `t - dt` with `dt` the time
+    /// offset estimate ([`AuxParams::time_offset_s`]). Second order in `dt`, as the GNSS position model
+    /// predicts a fix: `r - v dt + a dt^2 / 2`, `v - a dt`, attitude turned back by the body rate
+    /// `C (I - [w dt x])`. The state itself when the offset is zero. Its `time` stays `t`: it is the state
+    /// at GNSS time `t`.
+    pub fn state_at_gnss_time(&self) -> Option<NavState> {
+        let s = *self.state()?;
+        let dt = self.aux.time_offset_s;
+        if dt == 0.0 {
+            return Some(s);
+        }
+        let w = self.comp.rate_radps(&self.raw_w_b);
+        let f = self.comp.specific_force_mps2(&self.raw_f_b);
+        let a = s.att_be * f + earth::gravity_ecef(&s.pos_e_m) - 2.0 * earth::omega_ie_e().cross(&s.vel_e_mps);
+        let mut out = s;
+        out.pos_e_m = s.pos_e_m - s.vel_e_mps * dt + a * (0.5 * dt * dt);
+        out.vel_e_mps = s.vel_e_mps - a * dt;
+        out.att_be = s.att_be * ins_core::attitude::rotation_from_vector(&(-w * dt));
+        Some(out)
+    }
+
+    /// Where the antenna is according to the INS at GNSS time ([`Navigator::state_at_gnss_time`]), ECEF m.
     pub fn antenna_position_e_m(&self) -> Option<Vector3<f64>> {
-        self.state().map(|s| s.pos_e_m + s.att_be * self.aux.lever_arm_b_m)
+        self.state_at_gnss_time().map(|s| s.pos_e_m + s.att_be * self.aux.lever_arm_b_m)
     }
 
     /// Integrate one raw IMU sample (body frame, before compensation). Observations pushed for the current
@@ -832,6 +894,19 @@ impl Navigator {
         if let Some(m) = self.cfg.lever_arm_state {
             v.push(Arc::new(ParamBlock::lever_arm(m)?));
         }
+        let cal = &self.cfg.calibration;
+        if let Some(m) = cal.time_offset {
+            v.push(Arc::new(ParamBlock::time_offset(m)?));
+        }
+        if let Some(m) = cal.mounting {
+            v.push(Arc::new(ParamBlock::mounting(m)?));
+        }
+        if let Some(m) = cal.wheel_lever_arm {
+            v.push(Arc::new(ParamBlock::wheel_lever_arm(m)?));
+        }
+        if let Some(m) = cal.wheel_latency {
+            v.push(Arc::new(ParamBlock::wheel_latency(m)?));
+        }
         let all = [[true; 3]; 3];
         if let Some(m) = self.cfg.gyro_matrix_state {
             v.push(Arc::new(MatrixBlock::new(BlockId::GyroMatrix, Sensor::Gyro, all, m)?));
@@ -873,6 +948,7 @@ impl Navigator {
         kf.set_covariance(p)?;
         self.mech = Some(Mechanizer::new(nav)?);
         self.kf = Some(kf);
+        self.correlate_time_offset()?;
         self.dd_start = None;
         self.fault = FaultState::default();
         self.last_innovation_ned = None;
@@ -1311,6 +1387,50 @@ impl Navigator {
         Ok(())
     }
 
+    /// When the time-offset block comes in: the position and velocity so far were fitted to the fixes with
+    /// the offset at its starting value, so what the fixes determined is the combination they see,
+    /// `dr - v_a ddt` (and `dv - a ddt`), not `dr` alone. Without this the offset is born uncorrelated with a
+    /// centimetre-level position: an along-track `v ddt` then looks impossible and the offset can only be
+    /// learnt from accelerations, slowly and overconfidently (drive_0708: stuck at -0.03 s of -0.25 s). With
+    /// prior variance `s^2`: `P_rr += v v^T s^2`, `P_r,dt = v s^2`, likewise velocity with the acceleration.
+    fn correlate_time_offset(&mut self) -> Result<(), NavError> {
+        let Some(nav) = self.state().copied() else { return Ok(()) };
+        let w = self.comp.rate_radps(&self.raw_w_b);
+        let f = self.comp.specific_force_mps2(&self.raw_f_b);
+        let a = nav.att_be * f + earth::gravity_ecef(&nav.pos_e_m) - 2.0 * earth::omega_ie_e().cross(&nav.vel_e_mps);
+        let c = nav.att_be.to_rotation_matrix().into_inner();
+        let l = self.aux.lever_arm_b_m;
+        let v_a = nav.vel_e_mps + c * w.cross(&l) - earth::omega_ie_e().cross(&(c * l));
+        let Some(kf) = self.kf.as_mut() else { return Ok(()) };
+        let lay = kf.layout();
+        let (Some((t, _)), Some((r, _)), Some((v, _))) =
+            (lay.range(BlockId::TimeOffset), lay.range(BlockId::Position), lay.range(BlockId::Velocity))
+        else {
+            return Ok(());
+        };
+        let mut p = kf.covariance().clone();
+        let s2 = p[(t, t)];
+        for (o, g) in [(r, v_a), (v, a)] {
+            for i in 0..3 {
+                for j in 0..3 {
+                    p[(o + i, o + j)] += g[i] * g[j] * s2;
+                }
+                p[(o + i, t)] += g[i] * s2;
+                p[(t, o + i)] += g[i] * s2;
+            }
+        }
+        // The cross term between position and velocity: both see the same offset.
+        for i in 0..3 {
+            for j in 0..3 {
+                let x = v_a[i] * a[j] * s2;
+                p[(r + i, v + j)] += x;
+                p[(v + j, r + i)] += x;
+            }
+        }
+        kf.set_covariance(p)?;
+        Ok(())
+    }
+
     fn maybe_validate(&mut self) -> Result<(), NavError> {
         if self.status != Status::Aligning || self.cfg.alignment != AlignmentMode::NineFirst {
             return Ok(());
@@ -1343,6 +1463,7 @@ impl Navigator {
                 full.set_covariance(p)?;
                 *kf = full;
             }
+            self.correlate_time_offset()?;
             self.status = Status::Navigating;
         }
         Ok(())
@@ -1441,11 +1562,11 @@ impl Navigator {
     }
 
     /// The current solution with its sigmas (None before initialisation). Observations pushed but not yet
-    /// applied ([`Navigator::end_epoch`]) are not in it.
+    /// applied ([`Navigator::end_epoch`]) are not in it. The state is at GNSS time
+    /// ([`Navigator::state_at_gnss_time`]: the INS state when the time offset is zero).
     pub fn solution(&self) -> Option<Solution> {
-        let mech = self.mech.as_ref()?;
         let kf = self.kf.as_ref()?;
-        let nav = *mech.state();
+        let nav = self.state_at_gnss_time()?;
         let g = nav.geodetic();
         let c_en = earth::c_ne(g.lat_rad, g.lon_rad).transpose();
         let p = kf.covariance();
@@ -1460,6 +1581,20 @@ impl Navigator {
                 .unwrap_or_default()
         };
         let m = &self.comp.gyro_matrix;
+        let sig = |id: BlockId| -> Option<Vec<f64>> { kf.block_sigma(id).ok() };
+        let est1 = |id: BlockId, value: f64| sig(id).map(|s| Estimate { value, sigma: s[0] });
+        let est3 = |id: BlockId, value: Vector3<f64>| {
+            sig(id).filter(|s| s.len() == 3).map(|s| Estimate { value, sigma: Vector3::new(s[0], s[1], s[2]) })
+        };
+        let mount = Euler::from_quaternion(&self.aux.mounting_vb);
+        let calibration = CalibrationEstimates {
+            time_offset_s: est1(BlockId::TimeOffset, self.aux.time_offset_s),
+            antenna_lever_arm_b_m: est3(BlockId::LeverArm, self.aux.lever_arm_b_m),
+            mounting_rpy_rad: est3(BlockId::Mounting, Vector3::new(mount.roll_rad, mount.pitch_rad, mount.heading_rad)),
+            wheel_scale: est1(BlockId::OdometerScale, self.aux.odometer_scale),
+            wheel_latency_s: est1(BlockId::WheelLatency, self.aux.wheel_latency_s),
+            wheel_lever_arm_b_m: est3(BlockId::WheelLeverArm, self.aux.wheel_lever_arm_b_m),
+        };
         Some(Solution {
             nav,
             sigma_pos_ned_m: ned_sig(BlockId::Position),
@@ -1474,6 +1609,7 @@ impl Navigator {
                 odometer_scale: self.aux.odometer_scale,
                 time_offset_s: self.aux.time_offset_s,
             },
+            calibration,
         })
     }
 
