@@ -42,9 +42,9 @@ pub struct ComponentSummary {
 }
 
 impl ComponentSummary {
-    /// Whether the data left it unobservable (module docs).
+    /// Whether the data left it unobservable (module docs; a NaN sigma counts as unobservable).
     pub fn unobservable(&self) -> bool {
-        !(self.final_sigma <= UNOBSERVABLE_RATIO * self.prior_sigma)
+        self.final_sigma.is_nan() || self.final_sigma > UNOBSERVABLE_RATIO * self.prior_sigma
     }
 }
 
