@@ -148,3 +148,44 @@ fn an_accepted_key_is_a_state_of_the_run_with_its_estimate_in_the_solution() {
     assert!(w.sigma < 0.3, "wheel latency sigma {}", w.sigma);
     assert!(k.wheel_lever_arm_b_m.is_some(), "wheel lever arm state");
 }
+
+#[test]
+fn a_time_offset_is_found_and_the_solution_is_given_at_gnss_time() {
+    // A simulated drive whose GNSS time tags run 0.1 s ahead of the IMU's: a fix tagged t + 0.1 describes the
+    // antenna at IMU time t, so the true offset is +0.1 s; the navigator starts at 0 with a 0.1 s prior.
+    let mut dc = DriveConfig::medium_dynamics();
+    dc.route.duration_s = 300.0;
+    let drive = SimulatedDrive::simulate(&dc, 5).unwrap();
+    let mut rec = gins::paper::sim::recording(&drive);
+    let dt_true = 0.1;
+    for f in &mut rec.fixes {
+        f.time = f.time.add_seconds(dt_true);
+    }
+    let mut n = gins::paper::sim::nav_config(&drive);
+    n.calibration.time_offset = Some(ins_kf::ErrorModel::random_constant(0.1));
+    let mut s = Session::new(Navigator::new(n).unwrap());
+    let fixes = rec.fixes.clone();
+    let end = drive.config.start.add_seconds(290.0);
+    s.run_until(&rec, end, &Policy { velocities: false, ..Policy::gnss_only() }, &fixes, &mut |_, _| {}).unwrap();
+    let sol = s.nav.solution().unwrap();
+    let e = sol.calibration.time_offset_s.expect("time offset state");
+    // The simulation bound: 0.1 s off at the start, within 5 ms after the drive (RTK fixes of 1-2 cm at
+    // 10-20 m/s resolve a millisecond; measured 0.3 ms, sigma 2.1 ms); the sigma honest to 3 sigma.
+    assert!((e.value - dt_true).abs() < 0.005, "offset {} s (sigma {})", e.value, e.sigma);
+    assert!((e.value - dt_true).abs() < 3.0 * e.sigma + 1e-3, "offset {} s, sigma {}", e.value, e.sigma);
+    // The state at GNSS time is the truth at IMU time t - dt (a few cm, the RTK level), the raw INS state is
+    // v dt away from it (measured 4 cm and 1.09 m at 10.9 m/s).
+    let t = s.nav.state().unwrap().time;
+    let truth = drive.truth_state(t.add_seconds(-dt_true));
+    let at_gnss = s.nav.state_at_gnss_time().unwrap();
+    let raw = s.nav.state().unwrap();
+    let d_gnss = (at_gnss.pos_e_m - truth.pos_e_m).norm();
+    let d_raw = (raw.pos_e_m - truth.pos_e_m).norm();
+    let v = truth.vel_e_mps.norm();
+    eprintln!(
+        "time offset {:.5} s (sigma {:.5}); state at GNSS time {d_gnss:.3} m, raw {d_raw:.3} m at {v:.1} m/s",
+        e.value, e.sigma
+    );
+    assert!(d_gnss < 0.10, "state at GNSS time {d_gnss} m from the truth at IMU time t - dt");
+    assert!(d_raw > 0.5 * v * dt_true, "raw state {d_raw} m off at {v} m/s");
+}
