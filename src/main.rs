@@ -57,9 +57,12 @@ in seconds from first motion (Table 11), each next to the paper's figure. The ti
     #[command(long_about = "Process a recording with the settings of CONFIG.\n\n\
 Writes the solution CSV (one row per GNSS epoch: GPS week and seconds of week, latitude and longitude in degrees, \
 ellipsoidal height in m, NED velocity in m/s, roll/pitch/heading in degrees, their 1-sigma, the filter status and \
-the bias estimates) to --out or the configuration's output.solution. Prints the navigator's counters, the time to \
-steady state in s, and, where CONFIG has a reference, the position difference (RMS and mean north/east/up, p95 \
-horizontal, m) and the attitude difference (standard deviation, degrees) from steady state on.\n\n\
+the bias estimates, then each [estimate] parameter and its 1-sigma, units in the header) to --out or the \
+configuration's output.solution. Prints the navigator's counters, the time to steady state in s, and, where \
+CONFIG has a reference, the position difference (RMS and mean north/east/up, p95 horizontal, m) and the attitude \
+difference (standard deviation, degrees) from steady state on; with [estimate] parameters, a table of their \
+start, final value, sigma, prior and time to settle (until they stay within 2 final sigmas), and a warning for \
+each whose sigma shrank by less than 10 % (unobservable).\n\n\
 Fails (exit 1) if the navigator never reaches its full state set or rejects most GNSS fixes.")]
     Run(RunArgs),
     /// Compare a solution CSV with the configuration's reference
