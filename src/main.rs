@@ -57,11 +57,14 @@ in seconds from first motion (Table 11), each next to the paper's figure. The ti
     #[command(long_about = "Process a recording with the settings of CONFIG.\n\n\
 Writes the solution to --out or the configuration's output.solution, in each --format: csv (GPS week and seconds \
 of week, latitude and longitude in degrees, ellipsoidal height in m, NED velocity in m/s, roll/pitch/heading in \
-degrees, their 1-sigma, the filter status and the bias estimates), pos (RTKLIB), kml, geojson, nmea (GGA + RMC). \
-One row per GNSS fix epoch by default; --rate imu writes every IMU epoch (the mechanization between updates), \
---rate HZ a grid of GPS time, --every N every N-th row. Each file is replaced atomically. Prints the navigator's counters, the time to \
-steady state in s, and, where CONFIG has a reference, the position difference (RMS and mean north/east/up, p95 \
-horizontal, m) and the attitude difference (standard deviation, degrees) from steady state on.\n\n\
+degrees, their 1-sigma, the filter status and the bias estimates, then each [estimate] parameter and its \
+1-sigma, units in the header), pos (RTKLIB), kml, geojson, nmea (GGA + RMC). One row per GNSS fix epoch by \
+default; --rate imu writes every IMU epoch (the mechanization between updates), --rate HZ a grid of GPS time, \
+--every N every N-th row. Each file is replaced atomically. Prints the navigator's counters, the time to steady \
+state in s, and, where CONFIG has a reference, the position difference (RMS and mean north/east/up, p95 \
+horizontal, m) and the attitude difference (standard deviation, degrees) from steady state on; with [estimate] \
+parameters, a table of their start, final value, sigma, prior and time to settle (until they stay within 2 final \
+sigmas), and a warning for each whose sigma shrank by less than 10 % (unobservable).\n\n\
 Fails (exit 1) if the navigator never reaches its full state set or rejects most GNSS fixes.")]
     Run(RunArgs),
     /// Compare a solution CSV with the configuration's reference
@@ -588,13 +591,18 @@ fn cmd_run(a: &RunArgs) -> Result<(), String> {
     if let Some(dir) = out_path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
-    let rows: Vec<gins::io::SolutionRow> = match a.every {
-        Some(n) if n > 1 => out.rows.iter().step_by(n as usize).copied().collect(),
-        _ => out.rows.clone(),
+    let (rows, calibration): (Vec<gins::io::SolutionRow>, Vec<_>) = match a.every {
+        Some(n) if n > 1 => out.rows.iter().zip(&out.calibration).step_by(n as usize).map(|(r, c)| (*r, *c)).unzip(),
+        _ => (out.rows.clone(), out.calibration.clone()),
     };
     let navigating = rows.iter().filter(|r| r.status == gins::io::FilterStatus::Full).count();
     for (format, path) in output_paths(&out_path, &formats) {
-        write_format(format, &path, &rows, &run.recording.name).map_err(|e| e.to_string())?;
+        match format {
+            // The CSV carries every estimated calibration parameter and its sigma.
+            OutFormat::Csv => gins::io::solution::write_solution_with_calibration(&path, &rows, &calibration),
+            _ => write_format(format, &path, &rows, &run.recording.name),
+        }
+        .map_err(|e| e.to_string())?;
         println!(
             "solution ({}): {} ({} epochs, {} with the full state set{})",
             format.extension(),
@@ -636,6 +644,7 @@ fn cmd_run(a: &RunArgs) -> Result<(), String> {
     if let Some(s) = report::heading_track_std_rad(&out, from, 5.0) {
         println!("heading minus GNSS track above 5 m/s: std {:.3} deg", s.to_degrees());
     }
+    print_calibration(&out, &run.nav);
     Ok(())
 }
 
@@ -647,6 +656,20 @@ fn cmd_noise(a: &NoiseArgs) -> Result<(), String> {
         .map_err(|e| format!("{}: {e}", cfg.inputs.imu.path.display()))?;
     print!("{}", est.report());
     Ok(())
+}
+
+/// The self-calibration convergence table (`[estimate]` and the extra lever-arm and odometer blocks).
+fn print_calibration(out: &report::RunOutput, nav: &gins::nav::NavConfig) {
+    let times: Vec<_> = out.rows.iter().map(|r| r.time).collect();
+    let summary = gins::eval::calibration::summarise(&times, &out.calibration, nav);
+    if summary.is_empty() {
+        return;
+    }
+    println!(
+        "self-calibration (file units; settled: from the parameter's first epoch until it stays within 2 final \
+         sigmas of its final value):"
+    );
+    print!("{}", gins::eval::calibration::table(&summary));
 }
 
 fn cmd_compare(a: &CompareArgs) -> Result<(), String> {

@@ -91,6 +91,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod calibration;
 pub mod config;
 pub mod faults;
 pub mod load;

@@ -16,6 +16,8 @@ use gins_nav::{Policy, Recording, ReferencePointKind, Session, nearest};
 pub struct RunOutput {
     /// One row per GNSS epoch once the navigator is initialised.
     pub rows: Vec<SolutionRow>,
+    /// The self-calibration estimates of each row (same length as `rows`).
+    pub calibration: Vec<gins_nav::CalibrationEstimates>,
     /// INS heading against GNSS track at each epoch.
     pub headings: Vec<HeadingEpoch>,
     /// What the navigator did.
@@ -184,12 +186,14 @@ pub fn run_full_at(rec: &Recording, nav: Navigator, policy: &Policy, rate: Outpu
     };
     let mut s = Session::new(nav);
     let mut rows: Vec<SolutionRow> = Vec::new();
+    let mut calibration = Vec::new();
     let mut headings = Vec::new();
     let mut full_from = None;
     let end = rec.imu.last().map(|x| x.t_end).unwrap_or_default();
     let fixes = rec.fixes.clone();
-    // Both callbacks add rows; they take turns, so the rows sit in a cell rather than in two closures.
-    let rows_cell = std::cell::RefCell::new(&mut rows);
+    // Both callbacks add rows (and their calibration estimates, one per row); they take turns, so the rows
+    // sit in a cell rather than in two closures.
+    let rows_cell = std::cell::RefCell::new((&mut rows, &mut calibration));
     let grid_cell = std::cell::RefCell::new(&mut grid);
     let mut on_imu = |nav: &Navigator| {
         if rate == OutputRate::FixEpochs {
@@ -197,7 +201,9 @@ pub fn run_full_at(rec: &Recording, nav: Navigator, policy: &Policy, rate: Outpu
         }
         let (Some(sol), Some(t)) = (nav.solution(), nav.imu_time()) else { return };
         if grid_cell.borrow_mut().as_mut().is_none_or(|g| g.keep(t)) {
-            rows_cell.borrow_mut().push(to_row(t, &sol, sol.status == Status::Navigating));
+            let mut cell = rows_cell.borrow_mut();
+            cell.0.push(to_row(t, &sol, sol.status == Status::Navigating));
+            cell.1.push(sol.calibration);
         }
     };
     let mut on_epoch = |nav: &Navigator, t: GpsTime| {
@@ -206,13 +212,20 @@ pub fn run_full_at(rec: &Recording, nav: Navigator, policy: &Policy, rate: Outpu
             full_from = Some(t);
         }
         let row = to_row(t, &sol, sol.status == Status::Navigating);
-        let mut rows = rows_cell.borrow_mut();
+        let mut cell = rows_cell.borrow_mut();
+        let (rows, calibration) = &mut *cell;
         match rows.last_mut() {
             // The IMU-rate row of this epoch, before the update: the updated one replaces it.
-            Some(last) if last.time == t => *last = row,
+            Some(last) if last.time == t => {
+                *last = row;
+                if let Some(c) = calibration.last_mut() {
+                    *c = sol.calibration;
+                }
+            }
             _ => {
                 if grid_cell.borrow_mut().as_mut().is_none_or(|g| g.keep(t)) {
                     rows.push(row);
+                    calibration.push(sol.calibration);
                 }
             }
         }
@@ -233,6 +246,7 @@ pub fn run_full_at(rec: &Recording, nav: Navigator, policy: &Policy, rate: Outpu
     s.run_until_with_imu(rec, end, policy, &fixes, &mut on_epoch, &mut on_imu)?;
     Ok(RunOutput {
         rows,
+        calibration,
         headings,
         counters: s.nav.counters().clone(),
         first_motion: s.nav.first_motion(),
