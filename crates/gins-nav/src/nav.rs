@@ -334,6 +334,7 @@ pub struct Solution {
 
 /// An estimate and its 1-sigma, in the same unit.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Estimate<T> {
     /// The estimate.
     pub value: T,
@@ -344,6 +345,7 @@ pub struct Estimate<T> {
 /// The self-calibration parameters the filter estimates at an epoch, each with its 1-sigma; `None` for a
 /// block not in the layout (not configured, or before the full state set comes in).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct CalibrationEstimates {
     /// IMU-to-GNSS time offset, s ([`AuxParams::time_offset_s`]).
     pub time_offset_s: Option<Estimate<f64>>,

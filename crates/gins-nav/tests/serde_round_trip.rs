@@ -65,3 +65,22 @@ fn user_kinds_are_written_but_not_read_back() {
     let e = serde_json::from_str::<MeasurementKind>(r#""gravity""#).unwrap_err().to_string();
     assert!(e.contains("unknown measurement kind `gravity`"), "{e}");
 }
+
+/// The self-calibration estimates of a solution row (every block present, vector and scalar) through JSON
+/// and back, exactly.
+#[test]
+fn calibration_estimates_round_trip() {
+    use gins_nav::{CalibrationEstimates, Estimate};
+    let v = |x: f64| Estimate { value: Vector3::new(x, -2.0 * x, 0.5), sigma: Vector3::new(0.01, 0.02, 0.03) };
+    let s = |x: f64| Estimate { value: x, sigma: x.abs() / 10.0 + 1e-9 };
+    let c = CalibrationEstimates {
+        time_offset_s: Some(s(-0.2513)),
+        antenna_lever_arm_b_m: Some(v(0.7)),
+        mounting_rpy_rad: Some(v(0.0123)),
+        wheel_scale: Some(s(-0.0112)),
+        wheel_latency_s: Some(s(0.187)),
+        wheel_lever_arm_b_m: None,
+    };
+    assert_eq!(round_trip(&c), c);
+    assert_eq!(round_trip(&CalibrationEstimates::default()), CalibrationEstimates::default());
+}
