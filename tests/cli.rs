@@ -9,6 +9,11 @@ fn gins(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_gins")).args(args).env_remove("GINS_DATA").output().expect("gins runs")
 }
 
+/// `gins sweep CONFIG --variants 0sv --states 15 --out OUT`.
+fn sweep_0sv_15(config: &Path, out: &Path) -> Output {
+    gins(&["sweep", config.to_str().unwrap(), "--variants", "0sv", "--states", "15", "--out", out.to_str().unwrap()])
+}
+
 fn text(o: &Output) -> (String, String) {
     (String::from_utf8_lossy(&o.stdout).into_owned(), String::from_utf8_lossy(&o.stderr).into_owned())
 }
@@ -178,16 +183,7 @@ fn sweep_on_a_recording_too_short_for_the_warm_up_fails_with_the_reason() {
     // 60 s of data cannot hold the 120 s warm-up and one 10 s outage.
     let config = stationary_recording(&dir, 60);
     let out = dir.join("sweep");
-    let o = gins(&[
-        "sweep",
-        config.to_str().unwrap(),
-        "--variants",
-        "0sv",
-        "--states",
-        "15",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = sweep_0sv_15(&config, &out);
     let (stdout, err) = text(&o);
     assert_eq!(o.status.code(), Some(1), "stdout: {stdout}\nstderr: {err}");
     assert!(err.contains("too short") && err.contains("warm-up"), "{err}");
@@ -203,16 +199,7 @@ fn sweep_whose_outages_are_all_skipped_fails_and_writes_null() {
     // heading, so the navigator never runs its full state set and every outage is skipped for that.
     let config = stationary_recording(&dir, 150);
     let out = dir.join("sweep");
-    let o = gins(&[
-        "sweep",
-        config.to_str().unwrap(),
-        "--variants",
-        "0sv",
-        "--states",
-        "15",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = sweep_0sv_15(&config, &out);
     let (stdout, err) = text(&o);
     assert_eq!(o.status.code(), Some(1), "stdout: {stdout}\nstderr: {err}");
     assert!(err.contains("no outage used") && err.contains("not yet navigating"), "{err}");

@@ -624,7 +624,7 @@ impl Navigator {
         }
         let w = self.comp.rate_radps(&self.raw_w_b);
         let f = self.comp.specific_force_mps2(&self.raw_f_b);
-        let a = s.att_be * f + earth::gravity_ecef(&s.pos_e_m) - 2.0 * earth::omega_ie_e().cross(&s.vel_e_mps);
+        let a = s.acceleration_e_mps2(&f);
         let mut out = s;
         out.pos_e_m = s.pos_e_m - s.vel_e_mps * dt + a * (0.5 * dt * dt);
         out.vel_e_mps = s.vel_e_mps - a * dt;
@@ -1443,10 +1443,8 @@ impl Navigator {
         let Some(nav) = self.state().copied() else { return Ok(()) };
         let w = self.comp.rate_radps(&self.raw_w_b);
         let f = self.comp.specific_force_mps2(&self.raw_f_b);
-        let a = nav.att_be * f + earth::gravity_ecef(&nav.pos_e_m) - 2.0 * earth::omega_ie_e().cross(&nav.vel_e_mps);
-        let c = nav.att_be.to_rotation_matrix().into_inner();
-        let l = self.aux.lever_arm_b_m;
-        let v_a = nav.vel_e_mps + c * w.cross(&l) - earth::omega_ie_e().cross(&(c * l));
+        let a = nav.acceleration_e_mps2(&f);
+        let v_a = nav.point_velocity_e_mps(&self.aux.lever_arm_b_m, &w);
         let Some(kf) = self.kf.as_mut() else { return Ok(()) };
         let lay = kf.layout();
         let (Some((t, _)), Some((r, _)), Some((v, _))) =

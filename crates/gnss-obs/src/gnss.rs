@@ -356,8 +356,7 @@ impl GnssVelocity {
 
     /// The antenna velocity predicted from a navigation state, ECEF, m/s.
     pub fn predict(&self, nav: &NavState) -> Vector3<f64> {
-        let cl = nav.att_be * self.lever_arm_b_m;
-        nav.vel_e_mps + nav.att_be * self.omega_ib_b_radps.cross(&self.lever_arm_b_m) - earth::omega_ie_e().cross(&cl)
+        nav.point_velocity_e_mps(&self.lever_arm_b_m, &self.omega_ib_b_radps)
     }
 
     /// The noise covariance at a navigation state's position, ECEF, (m/s)^2.

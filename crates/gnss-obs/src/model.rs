@@ -78,9 +78,7 @@ impl ModelContext<'_> {
     /// (Groves 2nd ed. eq. 5.36) with the compensated specific force, so it moves with the attitude,
     /// position, velocity and accelerometer estimates like everything else the models read.
     pub fn acceleration_e_mps2(&self) -> Vector3<f64> {
-        let nav = self.nav;
-        nav.att_be * self.f_ib_b_mps2() + ins_core::earth::gravity_ecef(&nav.pos_e_m)
-            - 2.0 * ins_core::earth::omega_ie_e().cross(&nav.vel_e_mps)
+        self.nav.acceleration_e_mps2(&self.f_ib_b_mps2())
     }
 }
 

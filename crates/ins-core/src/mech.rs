@@ -67,6 +67,22 @@ impl NavState {
         }
     }
 
+    /// The IMU's acceleration against the Earth, resolved in ECEF, m/s^2, for the specific force `f_ib_b_mps2`
+    /// (body, compensated): the navigation equation `a = C_b^e f + g(r) - 2 w_ie x v` (Groves 2nd ed.
+    /// eq. 5.36), with `g` the J2 gravity of [`earth::gravity_ecef`]. The rate of [`NavState::vel_e_mps`].
+    pub fn acceleration_e_mps2(&self, f_ib_b_mps2: &Vector3<f64>) -> Vector3<f64> {
+        self.att_be * f_ib_b_mps2 + earth::gravity_ecef(&self.pos_e_m)
+            - 2.0 * earth::omega_ie_e().cross(&self.vel_e_mps)
+    }
+
+    /// The velocity against the Earth of a point fixed to the body at `lever_b_m` (body FRD, m) from the IMU,
+    /// resolved in ECEF, m/s, for the body rate `omega_ib_b_radps` (compensated, rad/s):
+    /// `v + C_b^e (w_ib x l) - w_ie x (C_b^e l)` (an antenna or a wheel).
+    pub fn point_velocity_e_mps(&self, lever_b_m: &Vector3<f64>, omega_ib_b_radps: &Vector3<f64>) -> Vector3<f64> {
+        let cl = self.att_be * lever_b_m;
+        self.vel_e_mps + self.att_be * omega_ib_b_radps.cross(lever_b_m) - earth::omega_ie_e().cross(&cl)
+    }
+
     /// Geodetic position.
     pub fn geodetic(&self) -> Geodetic {
         earth::ecef_to_geodetic(&self.pos_e_m)

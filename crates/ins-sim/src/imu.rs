@@ -218,7 +218,8 @@ pub fn ideal_samples<T: ins_core::truth::Trajectory + ?Sized>(
 }
 
 /// Overlapping Allan deviation of a rate series sampled every `dt_s` (IEEE Std 952 / 1554), at cluster
-/// sizes `m` (in samples). Returns `(tau_s, adev)` pairs for each `m` that fits at least twice.
+/// sizes `m` (in samples). Returns `(tau_s, adev)` pairs for each `m` that fits at least twice. The
+/// estimator is ins-core's [`ins_core::allan::overlapping_adev`] on the running integral of the rate.
 pub fn allan_deviation(rate: &[f64], dt_s: f64, m_list: &[usize]) -> Vec<(f64, f64)> {
     let n = rate.len();
     let mut cum = Vec::with_capacity(n + 1);
@@ -226,21 +227,8 @@ pub fn allan_deviation(rate: &[f64], dt_s: f64, m_list: &[usize]) -> Vec<(f64, f
     for r in rate {
         cum.push(cum.last().copied().unwrap_or(0.0) + r * dt_s);
     }
-    let mut out = Vec::new();
-    for &m in m_list {
-        if m == 0 || 2 * m >= n {
-            continue;
-        }
-        let tau = m as f64 * dt_s;
-        let mut s = 0.0;
-        let terms = n + 1 - 2 * m;
-        for k in 0..terms {
-            let d = cum[k + 2 * m] - 2.0 * cum[k + m] + cum[k];
-            s += d * d;
-        }
-        out.push((tau, (s / (2.0 * tau * tau * terms as f64)).sqrt()));
-    }
-    out
+    let fits: Vec<usize> = m_list.iter().copied().filter(|&m| m > 0 && 2 * m < n).collect();
+    ins_core::allan::overlapping_adev(&[&cum], dt_s, &fits).into_iter().map(|p| (p.tau_s, p.adev)).collect()
 }
 
 /// The Allan deviation a white rate noise of density `n_per_rts` (rate unit times sqrt(s)) plus a first-order
