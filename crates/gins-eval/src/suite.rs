@@ -534,13 +534,9 @@ pub fn halve_rate(samples: &[ImuSample]) -> Vec<ImuSample> {
     let mut k = 0;
     while k < samples.len() {
         let a = samples[k];
-        match samples.get(k + 1) {
-            Some(b) if b.t_start().seconds_since(a.t_end).abs() < 1e-6 => {
-                // Both inputs were valid samples, so their sum is (rates are averaged, not added).
-                match ImuSample::new(b.t_end, a.dt_s + b.dt_s, a.dtheta_rad + b.dtheta_rad, a.dv_mps + b.dv_mps) {
-                    Ok(s) => out.push(s),
-                    Err(_) => out.extend([a, *b]),
-                }
+        match samples.get(k + 1).map(|b| a.join(b)) {
+            Some(Ok(s)) => {
+                out.push(s);
                 k += 2;
             }
             _ => {

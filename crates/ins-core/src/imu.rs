@@ -130,6 +130,19 @@ impl ImuSample {
         };
         Ok((a, b))
     }
+
+    /// The two samples as one: `next` must start where this one ends (to 1 us: time tags are integer
+    /// nanoseconds, and a start is derived as end minus interval), and the result covers both intervals
+    /// with the sum of their increments (the inverse of [`ImuSample::split_at`]; an IMU's rate halved
+    /// exactly). A gap or an overlap is [`Error::Discontinuity`]; the joined sample is checked as
+    /// [`ImuSample::new`] checks.
+    pub fn join(&self, next: &ImuSample) -> Result<ImuSample, Error> {
+        let gap_s = next.t_start().seconds_since(self.t_end);
+        if !gap_s.is_finite() || gap_s.abs() >= 1e-6 {
+            return Err(Error::Discontinuity { state: self.t_end, sample_start: next.t_start(), gap_s });
+        }
+        ImuSample::new(next.t_end, self.dt_s + next.dt_s, self.dtheta_rad + next.dtheta_rad, self.dv_mps + next.dv_mps)
+    }
 }
 
 /// The IMU error compensation the navigator applies before mechanization, and that the filter's closed loop
@@ -232,6 +245,29 @@ mod tests {
 
     fn t(s: f64) -> GpsTime {
         GpsTime::from_week_sow(2000, s).unwrap()
+    }
+
+    #[test]
+    fn join_undoes_split_and_refuses_a_gap_or_an_overlap() {
+        let s =
+            ImuSample::new(t(10.0), 0.01, Vector3::new(1e-4, -2e-4, 3e-5), Vector3::new(0.02, 0.0, -0.098)).unwrap();
+        let (a, b) = s.split_at(t(9.997)).unwrap();
+        let j = a.join(&b).unwrap();
+        assert_eq!(j.t_end, s.t_end);
+        // The parts add up to the whole to rounding: 1e-15 of the increments.
+        assert!((j.dt_s - s.dt_s).abs() < 1e-15);
+        assert!((j.dtheta_rad - s.dtheta_rad).norm() < 1e-18 && (j.dv_mps - s.dv_mps).norm() < 1e-16);
+        // b then a overlaps (a ends before b starts going backwards); a sample 1 ms later leaves a gap.
+        assert!(matches!(b.join(&a), Err(Error::Discontinuity { .. })));
+        let later = ImuSample::new(t(10.011), 0.01, s.dtheta_rad, s.dv_mps).unwrap();
+        match s.join(&later) {
+            Err(Error::Discontinuity { gap_s, .. }) => assert!((gap_s - 1e-3).abs() < 1e-9, "{gap_s}"),
+            other => panic!("{other:?}"),
+        }
+        // Two long samples joined past the longest interval a sample may have: refused as `new` refuses.
+        let long = ImuSample::new(t(11.0), 1.0, Vector3::zeros(), Vector3::zeros()).unwrap();
+        let next = ImuSample::new(t(12.0), 1.0, Vector3::zeros(), Vector3::zeros()).unwrap();
+        assert!(matches!(long.join(&next), Err(Error::BadInterval { .. })));
     }
 
     #[test]
