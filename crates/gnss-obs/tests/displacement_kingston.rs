@@ -17,7 +17,7 @@
 //! INSPVA velocity is a real-time 1 Hz solution "interpolated to exact seconds" (its integral misses the
 //! accelerations between samples), and the INSPVA positions step at GNSS updates.
 //!
-//! Run with `GINS_DATA=../shared/data cargo test -p gnss-obs --test displacement_kingston -- --nocapture`.
+//! Run with `GINS_DATA=<the recordings directory> cargo test -p gnss-obs --test displacement_kingston -- --nocapture`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -18,7 +18,7 @@
 //! (about 3-5 mm per DD); the receiver-clock offset of the receive time; ionosphere and troposphere change
 //! over 1 s (sub-mm).
 //!
-//! Run with `GINS_DATA=../shared/data cargo test -p gnss-obs --test kingston_tdcp -- --nocapture`.
+//! Run with `GINS_DATA=<the recordings directory> cargo test -p gnss-obs --test kingston_tdcp -- --nocapture`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
