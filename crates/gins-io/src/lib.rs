@@ -30,7 +30,7 @@
 //! byte search: a quarter fewer instructions than a byte loop on the Kingston IMU file, measured again) and
 //! parses numbers with an exact fast path for plain decimals (`exact_decimal`: bit-identical to
 //! `str::parse::<f64>`, which takes the rest; a quarter fewer instructions for the number parsing on
-//! drive_0708) (no regex, no per-line allocation); texts over 256 KiB are parsed in parallel chunks (rayon), and the
+//! drive_0708) (no regex, no per-line allocation); texts over 16 MiB are parsed in parallel chunks (rayon), and the
 //! checks that need the previous row (time order, intervals) run afterwards on the parsed rows. Read times
 //! of the real recordings: `cargo bench -p gins-io --bench read` (with `GINS_DATA` set); instruction counts
 //! that do not depend on the machine's load: the `read_once` example under `valgrind --tool=callgrind`.
@@ -811,8 +811,10 @@ pub(crate) fn check_header(file: &Path, text: &str, expected: &[&str]) -> Result
     Ok(())
 }
 
-/// Texts longer than this are parsed in parallel chunks.
-const PARALLEL_MIN_BYTES: usize = 1 << 18;
+/// Texts longer than this are parsed in parallel chunks. Parallel parsing buys wall time with CPU time
+/// (starting the pool, its idle spinning, chunk bookkeeping: measured +5 ms of CPU on a 4 MB IMU file, with
+/// 2 threads), so only files well beyond the recordings' IMU files (4-9 MB) take it.
+const PARALLEL_MIN_BYTES: usize = 1 << 24;
 
 /// Parse every data line of a text table with `f`, skipping `skip_header` leading non-empty lines and lines
 /// starting with any of `comment` characters. Rows come back in file order; the error is the first in file
@@ -826,6 +828,19 @@ pub(crate) fn parse_table<T: Send>(
     sep: Sep,
     skip_header: usize,
     comment: &[char],
+    f: impl Fn(&Line<'_>) -> Result<T, Error> + Sync,
+) -> Result<Vec<T>, Error> {
+    parse_table_from(file, text, sep, skip_header, comment, PARALLEL_MIN_BYTES, f)
+}
+
+/// [`parse_table`] with the size from which the text is parsed in parallel chunks.
+fn parse_table_from<T: Send>(
+    file: &Path,
+    text: &str,
+    sep: Sep,
+    skip_header: usize,
+    comment: &[char],
+    parallel_min_bytes: usize,
     f: impl Fn(&Line<'_>) -> Result<T, Error> + Sync,
 ) -> Result<Vec<T>, Error> {
     // Skip the header lines: the body starts after the line end of the last of them.
@@ -842,8 +857,12 @@ pub(crate) fn parse_table<T: Send>(
             None => return Ok(Vec::new()),
         }
     };
+    // The size test first: asking rayon for its thread count starts its pool.
+    if body.len() < parallel_min_bytes {
+        return parse_chunk(file, body, lines_before, sep, comment, &f);
+    }
     let chunks = 2 * rayon::current_num_threads();
-    if body.len() < PARALLEL_MIN_BYTES || chunks < 2 {
+    if chunks < 2 {
         return parse_chunk(file, body, lines_before, sep, comment, &f);
     }
     let mut bounds = vec![0usize];
@@ -1029,6 +1048,28 @@ mod tests {
     use proptest::prelude::*;
 
     use super::exact_decimal;
+
+    #[test]
+    fn chunked_parsing_keeps_order_line_numbers_and_the_first_error() {
+        // Below PARALLEL_MIN_BYTES the recordings parse in one piece; the chunked path, forced here with a
+        // small threshold, must give the same rows and name the same first bad line.
+        let text: String =
+            std::iter::once("t,x\n".to_string()).chain((0..5_000).map(|k| format!("{k},{k}.5\n"))).collect();
+        let file = std::path::Path::new("t.csv");
+        let parse = |text: &str, min: usize| {
+            super::parse_table_from(file, text, super::Sep::Comma, 1, &[], min, |l| Ok((l.no, l.f64(1, "x")?)))
+        };
+        let whole = parse(&text, usize::MAX).unwrap();
+        let chunked = parse(&text, 1).unwrap();
+        assert_eq!(whole.len(), 5_000);
+        assert_eq!(whole, chunked);
+        assert_eq!(chunked[4_321], (4_323, 4_321.5));
+        let bad = text.replace("\n3000,3000.5\n", "\n3000,x\n").replace("\n4000,4000.5\n", "\n4000,y\n");
+        match parse(&bad, 1).unwrap_err() {
+            super::Error::Parse { line, field, .. } => assert_eq!((line, field), (3_002, "x")),
+            e => panic!("{e}"),
+        }
+    }
 
     /// The fast path either declines or gives exactly what `str::parse` gives.
     fn agrees(s: &str) -> Result<(), TestCaseError> {

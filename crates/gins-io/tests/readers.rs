@@ -633,7 +633,8 @@ fn solution_malformed() {
 
 #[test]
 fn large_files_parse_in_chunks_with_exact_line_numbers() {
-    // 40 000 rows (about 2 MB): parsed in parallel chunks; rows stay in order and errors keep their line.
+    // 40 000 rows (about 2 MB): rows stay in order and errors keep their line (the chunked parallel path of
+    // larger files has its own unit test in the crate).
     let dir = scratch();
     let n = 40_000;
     let row = |k: usize| format!("{:.3},0.01,0.02,9.80,1e-5,2e-5,3e-5\r\n", 152143.0 + 0.1 * k as f64);
