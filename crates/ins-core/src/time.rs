@@ -80,6 +80,11 @@ impl GpsTime {
     /// nanoseconds are added once, so the result is within one unit in the last place of the exact
     /// difference: better than 1 ns while the interval is under 2^23 s (97 days).
     pub fn seconds_since(self, earlier: GpsTime) -> f64 {
+        // The common case (times under 292 years apart) in i64: the same quotient and remainder, so the same
+        // result bit for bit, without the i128 division and conversion (a few percent of a whole run).
+        if let Some(d) = self.ns.checked_sub(earlier.ns) {
+            return (d / 1_000_000_000) as f64 + (d % 1_000_000_000) as f64 * 1e-9;
+        }
         let d = self.ns as i128 - earlier.ns as i128;
         // |d / 1e9| < 1.9e10 is an integer an f64 holds exactly; |d % 1e9| < 1e9 too.
         (d / 1_000_000_000) as f64 + (d % 1_000_000_000) as f64 * 1e-9
