@@ -712,39 +712,39 @@ pub(crate) fn exact_decimal(s: &str) -> Option<f64> {
         }
         _ => false,
     };
-    // The significand's digits, leading zeros included (at most 18: no overflow of the u64; below 2^53
-    // checked after).
+    // The significand's digits, leading zeros included (at most 18, checked after each run of digits: the
+    // products wrap harmlessly before that, and 19 digits never overflow a u64 anyway).
     let mut mant: u64 = 0;
     let int_start = i;
-    while i < b.len() {
-        let d = b[i].wrapping_sub(b'0');
+    while let Some(&c) = b.get(i) {
+        let d = c.wrapping_sub(b'0');
         if d > 9 {
             break;
         }
-        mant = mant * 10 + u64::from(d);
+        mant = mant.wrapping_mul(10).wrapping_add(u64::from(d));
         i += 1;
-        if i - int_start > 18 {
-            return None;
-        }
     }
     let mut ndigits = i - int_start;
+    if ndigits > 18 {
+        return None;
+    }
     let mut frac = 0i32;
-    if i < b.len() && b[i] == b'.' {
+    if b.get(i) == Some(&b'.') {
         i += 1;
         let frac_start = i;
-        while i < b.len() {
-            let d = b[i].wrapping_sub(b'0');
+        while let Some(&c) = b.get(i) {
+            let d = c.wrapping_sub(b'0');
             if d > 9 {
                 break;
             }
-            mant = mant * 10 + u64::from(d);
+            mant = mant.wrapping_mul(10).wrapping_add(u64::from(d));
             i += 1;
-            if ndigits + (i - frac_start) > 18 {
-                return None;
-            }
         }
         frac = (i - frac_start) as i32;
         ndigits += i - frac_start;
+        if ndigits > 18 {
+            return None;
+        }
     }
     if ndigits == 0 || mant > 1 << 53 {
         return None;
