@@ -1252,18 +1252,44 @@ impl RunConfig {
 
     /// Read the GNSS fixes, time offset applied (heights ellipsoidal).
     pub fn read_gnss(&self) -> Result<Vec<io::GnssFix>, Error> {
+        Ok(self.with_gnss_offset(self.read_gnss_file()?))
+    }
+
+    /// The GNSS file as read, without the time offset.
+    fn read_gnss_file(&self) -> Result<Vec<io::GnssFix>, Error> {
         let f = &self.inputs.gnss;
         let d = self.datum(f.heights);
         let week = self.inputs.gps_week.unwrap_or(0);
-        let mut v = match f.format {
+        Ok(match f.format {
             GnssFormat::KingstonBestgpspos => io::kingston::read_bestgpspos(&f.path, week, d)?,
             GnssFormat::RtklibPos => io::rtklib::read_pos(&f.path, d)?,
             GnssFormat::KfGins => io::kfgins::read_gnss(&f.path, week, d)?,
-        };
+        })
+    }
+
+    fn with_gnss_offset(&self, mut v: Vec<io::GnssFix>) -> Vec<io::GnssFix> {
         for x in &mut v {
             x.time = x.time.add_seconds(self.gnss.time_offset_s);
         }
-        Ok(v)
+        v
+    }
+
+    /// [`RunConfig::read_gnss`] and [`RunConfig::read_reference`] together: when both name the same RTKLIB
+    /// `.pos` file with the same height datum (a receiver solution that is its own reference, as on
+    /// drive_0708), the file is read and checked once (the reference without the GNSS time offset).
+    pub fn read_gnss_and_reference(&self) -> Result<(Vec<io::GnssFix>, Option<Vec<io::ReferencePoint>>), Error> {
+        let (g, r) = (&self.inputs.gnss, &self.inputs.reference);
+        if let Some(r) = r
+            && g.format == GnssFormat::RtklibPos
+            && r.format == ReferenceFormat::RtklibPos
+            && g.path == r.path
+            && self.datum(g.heights) == self.datum(r.heights)
+        {
+            let fixes = self.read_gnss_file()?;
+            let reference = rtklib_reference(&fixes);
+            return Ok((self.with_gnss_offset(fixes), Some(reference)));
+        }
+        Ok((self.read_gnss()?, self.read_reference()?))
     }
 
     /// Read the separate GNSS velocities, if configured (time offset applied).
@@ -1287,15 +1313,7 @@ impl RunConfig {
         Ok(Some(match f.format {
             ReferenceFormat::KingstonInspva => io::kingston::read_inspva(&f.path, week)?,
             ReferenceFormat::KfGinsNav => io::kfgins::read_nav(&f.path, week)?,
-            ReferenceFormat::RtklibPos => io::rtklib::read_pos(&f.path, self.datum(f.heights))?
-                .into_iter()
-                .map(|g| io::ReferencePoint {
-                    time: g.time,
-                    position: g.position,
-                    vel_ned_mps: g.vel_ned_mps.unwrap_or(Vector3::repeat(f64::NAN)),
-                    euler: ins_core::Euler::new(f64::NAN, f64::NAN, f64::NAN),
-                })
-                .collect(),
+            ReferenceFormat::RtklibPos => rtklib_reference(&io::rtklib::read_pos(&f.path, self.datum(f.heights))?),
         }))
     }
 
@@ -1323,6 +1341,19 @@ impl RunConfig {
         }
         Ok(Some(v))
     }
+}
+
+/// An RTKLIB solution as a reference: no attitude (NaN Euler angles), NaN velocity where the file has none.
+fn rtklib_reference(fixes: &[io::GnssFix]) -> Vec<io::ReferencePoint> {
+    fixes
+        .iter()
+        .map(|g| io::ReferencePoint {
+            time: g.time,
+            position: g.position,
+            vel_ned_mps: g.vel_ned_mps.unwrap_or(Vector3::repeat(f64::NAN)),
+            euler: ins_core::Euler::new(f64::NAN, f64::NAN, f64::NAN),
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -277,7 +277,7 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
     let (mut imu, capture) = c.read_imu_with_stats()?;
     let (samples, injection) = inject_imu(c, std::mem::take(&mut imu.samples))?;
     imu.samples = samples;
-    let fixes = c.read_gnss()?;
+    let (fixes, reference) = c.read_gnss_and_reference()?;
     let velocities = c.read_gnss_velocity()?.unwrap_or_default();
     // A KF-GINS GNSS file carries velocities only in its 13-column form: asked for, they must be there.
     if c.measurements.velocity
@@ -294,7 +294,7 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
             ),
         });
     }
-    let reference = c.read_reference()?.unwrap_or_default();
+    let reference = reference.unwrap_or_default();
     // The wheel time offset is applied once, by the reader call.
     let wheel = if what.wheel { c.read_wheel_speed()?.unwrap_or_default() } else { Vec::new() };
     let carrier =

@@ -205,3 +205,36 @@ fn per_axis_noise_keys_take_one_or_three_numbers() {
     let c = parse(&d, &BASE.replace("[gnss]", "noise_from_data = true\n[gnss]")).unwrap();
     assert!(load::nav_config(&c).unwrap_err().to_string().contains("noise_from_data"));
 }
+
+#[test]
+fn a_pos_file_that_is_gnss_and_reference_is_read_once_with_the_same_result() {
+    // drive_0708 names one RTKLIB .pos file as both; read together, each must equal its own reading (the GNSS
+    // time offset applied to the fixes only).
+    let Some(data) = std::env::var_os("GINS_DATA").map(PathBuf::from) else {
+        eprintln!("skipped: GINS_DATA not set");
+        return;
+    };
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let data = if data.is_relative() { root.join(data) } else { data };
+    let text = std::fs::read_to_string(root.join("configs/drive_0708.toml")).unwrap();
+    let d = dir("pos-once");
+    let path = d.join("drive.toml");
+    // A GNSS time offset, so that the shared reading must keep it off the reference.
+    std::fs::write(&path, text.replace("real time).\ntime_offset_s = 0.0\n", "real time).\ntime_offset_s = 0.25\n"))
+        .unwrap();
+    let c = RunConfig::from_file_with_data_dir(&path, Some(data)).unwrap();
+    assert_eq!(c.gnss.time_offset_s, 0.25);
+    assert_eq!(c.inputs.gnss.path, c.inputs.reference.as_ref().unwrap().path);
+    let (fixes, reference) = c.read_gnss_and_reference().unwrap();
+    let (alone_fixes, alone_reference) = (c.read_gnss().unwrap(), c.read_reference().unwrap().unwrap());
+    let reference = reference.unwrap();
+    assert!(!fixes.is_empty());
+    assert_eq!(fixes, alone_fixes);
+    assert_eq!(reference.len(), alone_reference.len());
+    for (a, b) in reference.iter().zip(&alone_reference) {
+        // NaN Euler angles (no attitude in a .pos): compare the parts that are numbers.
+        assert_eq!((a.time, a.position), (b.time, b.position));
+        assert_eq!(a.vel_ned_mps, b.vel_ned_mps);
+    }
+    assert_eq!(fixes[0].time.seconds_since(reference[0].time), 0.25);
+}
