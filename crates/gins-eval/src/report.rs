@@ -118,7 +118,11 @@ pub enum RunFailure {
 /// A solution row from the navigator's solution (roll/pitch/heading sigmas from the NED attitude covariance
 /// rotated into the heading frame).
 pub fn to_row(t: GpsTime, s: &Solution, full_set_biases: bool) -> SolutionRow {
-    let e = s.nav.euler();
+    // One ECEF -> geodetic conversion and one NED rotation for the position, the NED velocity and the
+    // attitude (`NavState::geodetic`, `vel_ned_mps` and `euler` would each convert again): the same numbers.
+    let position = s.nav.geodetic();
+    let q_en = earth::q_ne(position.lat_rad, position.lon_rad).inverse();
+    let e = ins_core::Euler::from_quaternion(&(q_en * s.nav.att_be));
     let (sh, ch) = e.heading_rad.sin_cos();
     // Tilt about the body's forward axis is roll, about its right axis pitch (to first order).
     let sn = s.sigma_att_ned_rad;
@@ -127,8 +131,8 @@ pub fn to_row(t: GpsTime, s: &Solution, full_set_biases: bool) -> SolutionRow {
     let nan3 = Vector3::repeat(f64::NAN);
     SolutionRow {
         time: t,
-        position: s.nav.geodetic(),
-        vel_ned_mps: s.nav.vel_ned_mps(),
+        position,
+        vel_ned_mps: q_en * s.nav.vel_e_mps,
         euler: e,
         sigma_pos_ned_m: s.sigma_pos_ned_m,
         sigma_vel_ned_mps: s.sigma_vel_ned_mps,
@@ -212,6 +216,8 @@ pub fn run_full_at(rec: &Recording, nav: Navigator, policy: &Policy, rate: Outpu
             full_from = Some(t);
         }
         let row = to_row(t, &sol, sol.status == Status::Navigating);
+        // The heading test below reuses the row's conversions.
+        let (g, ins_heading_rad) = (row.position, row.euler.heading_rad);
         let mut cell = rows_cell.borrow_mut();
         let (rows, calibration) = &mut *cell;
         match rows.last_mut() {
@@ -231,12 +237,11 @@ pub fn run_full_at(rec: &Recording, nav: Navigator, policy: &Policy, rate: Outpu
         }
         if let Some(v) = gnss_velocity_at(rec, t) {
             // The IMU point's velocity: the antenna's less the lever-arm rotation term C_b^n (w x l).
-            let g = sol.nav.geodetic();
             let c_bn = earth::c_ne(g.lat_rad, g.lon_rad).transpose() * sol.nav.att_be.to_rotation_matrix().into_inner();
             let v_imu = v - c_bn * nav.body_rate_radps().cross(&sol.aux.lever_arm_b_m);
             headings.push(HeadingEpoch {
                 time: t,
-                ins_heading_rad: sol.nav.euler().heading_rad,
+                ins_heading_rad,
                 track_rad: v.y.atan2(v.x),
                 imu_track_rad: v_imu.y.atan2(v_imu.x),
                 speed_mps: v.xy().norm(),
