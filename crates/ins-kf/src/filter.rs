@@ -29,13 +29,14 @@ pub struct FilterConfig {
     /// When the covariance is propagated (default: every 1 s; an update always propagates first).
     pub propagation: PropagationInterval,
     /// Length of the sub-steps, s, over which the IMU-rate dynamics are averaged before they are applied to
-    /// the transition with a fourth-order Runge-Kutta step (default 0.25 s, as accurate as every step, measured; 0 = every IMU step).
+    /// the transition with a fourth-order Runge-Kutta step (default 0.5 s: a worst relative error of the
+    /// transition of 2.9e-4 against 1.8e-4 at every step, measured, see the crate docs; 0 = every IMU step).
     pub dynamics_substep_s: f64,
 }
 
 impl Default for FilterConfig {
     fn default() -> Self {
-        Self { propagation: PropagationInterval::Seconds(1.0), dynamics_substep_s: 0.25 }
+        Self { propagation: PropagationInterval::Seconds(1.0), dynamics_substep_s: 0.5 }
     }
 }
 

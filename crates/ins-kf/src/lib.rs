@@ -35,7 +35,7 @@
 //!   the *compensated* sample. It only sums (about 60 ns CPU time a step at 18 states): the mid-step attitude
 //!   `C_b^e (I + [dtheta x] / 2)` (the mechanization's rotation term), `f^e dt` and the sensor-coupling
 //!   columns `C_b^e dw/dx dt`, with their first moments in time. Every [`FilterConfig::dynamics_substep_s`]
-//!   (default 0.25 s) the mean and linear trend of `F` over the sub-step advance the transition of the
+//!   (default 0.5 s) the mean and linear trend of `F` over the sub-step advance the transition of the
 //!   dynamic core (9 navigation states + the coupled sensor states; the other states are diagonal) with one
 //!   fourth-order Runge-Kutta step.
 //! - [`ErrorStateFilter::propagate_covariance`] (automatically per [`FilterConfig::propagation`], default
@@ -136,9 +136,15 @@
 //! accelerometer matrix elements, a Gauss-Markov lever arm), proptest over random places and turning,
 //! accelerating trajectories. Worst relative error of `Phi - I` per 3-vector response, on a 0.2 rad/s turn:
 //!
-//! | sub-step | every IMU step | 0.1 s | 0.25 s (default) | 0.5 s | 1 s |
+//! | sub-step | every IMU step | 0.1 s | 0.25 s | 0.5 s (default) | 1 s |
 //! |---|---|---|---|---|---|
 //! | worst relative error | 1.8e-4 | 1.8e-4 | 1.8e-4 | 2.9e-4 | 2.9e-3 |
+//!
+//! The default was 0.25 s; 0.5 s halves the Runge-Kutta steps of a 10 Hz IMU (sub-steps of 0.5 s instead of
+//! 0.3, 0.3, 0.3 and 0.1 s per 1 s interval: 6 % of a whole Kingston run's instructions) for a transition
+//! error that stays a tenth of the proptest bound. On the Kingston recording 25 of 3 531 solution rows moved,
+//! each in its last printed digit (1e-10 deg, 0.1 mm, 1e-5 deg); every reported figure is unchanged. At
+//! 100 Hz with 4 Hz fixes (drive_0708) each propagation already ends the sub-step: no change.
 //!
 //! The proptest bound is 2e-3. Without the mid-step attitude the psi-to-velocity response was 0.8 % off in
 //! a 0.25 rad/s turn; a second-order sub-step lost 1.2 % of the gyro-to-position response; a
