@@ -1,5 +1,8 @@
-//! Whole runs on the shared recordings (files read, navigated, solution written) and the outage sweep,
-//! checkpointed against the naive re-run. Needs GINS_DATA; without it the benchmarks say so and skip.
+//! Whole runs on the shared recordings (files read, navigated, solution written; throughput in IMU samples
+//! per second) and the outage sweep, checkpointed against the naive re-run. Needs GINS_DATA; without it the
+//! benchmarks say so and skip. Wall time on a shared machine follows its load: the CPU time and instruction
+//! counts of `gins run` itself (`perf stat`, `valgrind --tool=callgrind`; README, Speed) are the figures to
+//! compare builds by.
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -24,7 +27,7 @@ fn full_runs(c: &mut Criterion) {
         };
         let out = std::env::temp_dir().join(format!("gins-bench-{name}.csv"));
         let n = load::load(&cfg, LoadOptions::for_config(&cfg)).unwrap().recording.imu.len();
-        let mut g = c.benchmark_group("full run (read, navigate, write)");
+        let mut g = c.benchmark_group("full run (read, navigate, write; IMU samples/s)");
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function(name, |b| {
             b.iter(|| {
