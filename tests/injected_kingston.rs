@@ -140,15 +140,15 @@ fn outage(
 /// Where the drift is measured from.
 #[derive(Clone, Copy, PartialEq)]
 enum Start {
-    /// The sweep's: the antenna position at the outage start as the navigator had it then.
+    /// The antenna position at the outage start as the navigator had it then.
     AsThen,
-    /// As the navigator estimates it at the outage end (`Navigator::drift_start_position_e_m`).
+    /// The sweep's: as the navigator estimates it at the outage end (`Navigator::drift_start_position_e_m`).
     Corrected,
 }
 
 /// The outages of `k` satellites chosen by `choice`, over the sweep's checkpoints.
 fn by_hand(rec: &Recording, nav: &Navigator, policy: &Policy, k: usize, choice: Choice) -> Vec<OutageResult> {
-    by_hand_from(rec, nav, policy, k, choice, Start::AsThen)
+    by_hand_from(rec, nav, policy, k, choice, Start::Corrected)
 }
 
 fn by_hand_from(
@@ -572,12 +572,13 @@ fn dd_sigma_floor_from_the_data() {
 }
 
 /// A double difference measures the position change, and the filter corrects the start of the change too
-/// (the start position is correlated with the velocity and attitude); the sweep's drift is measured from
-/// the start position as the navigator had it then, which counts that correction as drift. Here the 2 and 3
-/// SV drifts of seeds 1-3 are measured both ways (the navigator's drift sigma is the sigma of the change
+/// (the start position is correlated with the velocity and attitude); the sweep's drift against the carrier
+/// phase is measured from the start as the navigator re-estimates it; measured from the start as the
+/// navigator had it then, that correction counts as drift. Here the 2 and 3 SV drifts of seeds 1-3 are
+/// measured both ways (the navigator's drift sigma is the sigma of the change
 /// from the corrected start, so the 1-sigma shares say which one it describes).
 #[test]
-#[ignore = "the drift from the corrected outage start: run by hand (README)"]
+#[ignore = "the drift from the outage start as it was: run by hand (README)"]
 fn drift_from_the_corrected_start() {
     let Some((cfg, clean)) = load_clean() else { return };
     let results: Vec<SeedResult> = [1u64, 2, 3]
@@ -588,8 +589,8 @@ fn drift_from_the_corrected_start() {
             rec.imu = by_hand_imu(&cfg, &clean, seed);
             let nav = Navigator::new(clean.nav.clone()).unwrap();
             for k in [2, 3] {
-                let o = by_hand_from(&rec, &nav, &clean.policy, k, Choice::Cn0, Start::Corrected);
-                r.variants.push((format!("{k} SV from the corrected start"), o));
+                let o = by_hand_from(&rec, &nav, &clean.policy, k, Choice::Cn0, Start::AsThen);
+                r.variants.push((format!("{k} SV from the start as it was"), o));
             }
             r
         })

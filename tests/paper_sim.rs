@@ -240,3 +240,58 @@ fn a_heading_180_deg_wrong_is_pulled_in_and_the_fixes_are_used_again() {
         assert!(r.passed(), "{}: {:?}", r.variant, r.checks);
     }
 }
+
+/// One double-difference epoch on a simulated drive with code-grade fixes (the truth known, the filter's
+/// models exact): 1 s outages every 4 s, drift against the all-satellite carrier-phase displacement. The
+/// double differences of 3 satellites measure the position change over the second, so the navigator's
+/// position change must get much better than with none, and the drift sigma it reports (the sigma of the
+/// change) must describe it.
+///
+/// Two defects made one double-difference epoch look worse than none here, as on the Kingston drive: the
+/// drift was measured from the start position as it was, though the update also corrects the start
+/// (through the position-velocity correlation; 3 SV 0.410 against 0 SV 0.216 m, 15 % within 1 sigma),
+/// and the slip screen's fixed 8 cm threshold took the INS's own decimetre error in the change for slips
+/// and refused a third of the updates (0.197 m, 46 %). Measured now: 0 SV 0.216, 3 SV 0.042 m, 71 %.
+/// Bounds: 3 SV below half of 0 SV (the double differences fix two of the three directions to
+/// centimetres, and the vertical is not in the horizontal figure); the share of the horizontal components
+/// within the navigator's 1 sigma between 50 and 90 % (68 % for a Gaussian; about 3 binomial standard
+/// errors of the 250 components, widened for the linearisation the Gaussian figure does not have).
+#[test]
+fn one_double_difference_epoch_cuts_the_change_error_on_a_simulated_drive() {
+    use gins::eval::sweep::{self, DriftReference, SweepConfig};
+    use gins::nav::{Navigator, Policy};
+    let cfg = config();
+    let spec = cfg.drives[0];
+    // Code fixes as on the Kingston drive (receiver sigmas 1.5 m horizontal, 3.5 m vertical; Doppler
+    // velocities 0.1 m/s), not RTK: the position is then known to metres, and correlated with the velocity.
+    let mut dc = cfg.drive_config(&spec);
+    dc.fixes.pos_sigma_ned_m = nalgebra::Vector3::new(1.5, 1.5, 3.5);
+    dc.fixes.vel_sigma_ned_mps = nalgebra::Vector3::repeat(0.1);
+    let drive = gins::ins_sim::SimulatedDrive::simulate(&dc, spec.seed).expect("the drive simulates");
+    let rec = paper::sim::recording(&drive);
+    let nav = Navigator::new(paper::sim::nav_config(&drive)).expect("the navigator builds");
+    let sc = SweepConfig { outage_s: 1.0, step_s: 4.0, drift_reference: DriftReference::CarrierPhase, ..cfg.sweep };
+    let t0 = rec.fixes[0].time.floor_second();
+    let res = sweep::sweep_with_policy(&rec, nav, t0, &[Variant::Sv0, Variant::Sv3], &sc, &Policy::gnss_only())
+        .expect("the sweep runs");
+    let (o0, o3) = (&res[0].outages, &res[1].outages);
+    assert!(o3.len() >= 100, "{} outages with 3 satellites", o3.len());
+    let rms = |o: &[gins::eval::stats::OutageResult]| {
+        (o.iter().map(|x| x.drift_neu_m[0].powi(2) + x.drift_neu_m[1].powi(2)).sum::<f64>() / o.len() as f64).sqrt()
+    };
+    let within = o3
+        .iter()
+        .flat_map(|x| (0..2).map(move |i| x.drift_neu_m[i].abs() <= x.drift_sigma_neu_m[i]))
+        .filter(|w| *w)
+        .count() as f64
+        / (2 * o3.len()) as f64;
+    println!(
+        "{} 1 s outages: 0 SV {:.3} m, 3 SV {:.3} m RMS horizontal, 3 SV within 1 sigma {:.0} %",
+        o3.len(),
+        rms(o0),
+        rms(o3),
+        100.0 * within
+    );
+    assert!(rms(o3) < 0.5 * rms(o0), "3 SV {:.3} m against 0 SV {:.3} m", rms(o3), rms(o0));
+    assert!((0.5..0.9).contains(&within), "within 1 sigma {:.0} %", 100.0 * within);
+}

@@ -295,25 +295,295 @@ fn kingston_partial_coverage_drift_against_the_carrier_phase() {
             print_reduction(&what, &o[i], &o[0], ErrorKind::Drift)
         })
         .collect();
-    // README table (15 states, drift against the all-satellite carrier-phase displacement, on the 2064
-    // outages where at least 5 satellites hold): 0 / 2 / 3 SV / WP 0.571 / 0.449 / 0.369 / 0.712 m RMS
-    // horizontal (standard errors over the eight blocks 0.082 / 0.058 / 0.062 / 0.079 m); the double
-    // differences cut the drift by 21.4 % (2 SV) and 35.5 % (3 SV), standard errors 2.3 and 4.6 points (the
-    // paper: 36 and 60 %); within 1 sigma N / E 82 / 85, 81 / 78, 83 / 65 % (standard errors 3.1 / 3.1,
-    // 3.6 / 4.3, 2.5 / 3.3 points).
+    // README table (15 states, drift against the all-satellite carrier-phase displacement, from the start
+    // as the navigator re-estimates it, on the 2064 outages where at least 5 satellites hold): 0 / 2 / 3 SV
+    // / WP 0.571 / 0.433 / 0.324 / 0.638 m RMS horizontal (standard errors over the eight blocks 0.082 /
+    // 0.058 / 0.063 / 0.069 m); the double differences cut the drift by 24.3 % (2 SV) and 43.3 % (3 SV),
+    // standard errors 2.4 and 5.6 points (the paper: 36 and 60 %); within 1 sigma N / E 82 / 85, 81 / 86,
+    // 87 / 90 % (standard errors 3.1 / 3.1, 3.3 / 2.9, 3.2 / 2.2 points).
     assert!(o.iter().all(|x| x.len() == 2064), "outages {:?}", o.iter().map(Vec::len).collect::<Vec<_>>());
-    for (i, (want, margin)) in [(0.571, 0.25), (0.449, 0.175), (0.369, 0.187), (0.712, 0.237)].into_iter().enumerate() {
+    for (i, (want, margin)) in [(0.571, 0.25), (0.433, 0.175), (0.324, 0.19), (0.638, 0.21)].into_iter().enumerate() {
         let what = format!("Kingston carrier {} RMS horizontal, m", variants[i].label());
         near(&what, sum[i].rms_horizontal_m, want, margin);
     }
-    near("Kingston carrier 2 SV reduction", red[0], 0.214, 0.07);
-    near("Kingston carrier 3 SV reduction", red[1], 0.355, 0.137);
+    near("Kingston carrier 2 SV reduction", red[0], 0.243, 0.073);
+    near("Kingston carrier 3 SV reduction", red[1], 0.433, 0.17);
     assert!(red[1] > red[0], "3 SV cut the drift more than 2 SV: {red:?}");
-    let shares = [([0.820, 0.851], [0.092, 0.093]), ([0.806, 0.784], [0.107, 0.129]), ([0.829, 0.653], [0.075, 0.1])];
+    let shares = [([0.820, 0.851], [0.092, 0.093]), ([0.812, 0.861], [0.098, 0.087]), ([0.875, 0.900], [0.095, 0.065])];
     for (i, (want, margin)) in shares.into_iter().enumerate() {
         for k in 0..2 {
             let what = format!("Kingston carrier {} within 1 sigma {}", variants[i].label(), ["N", "E"][k]);
             near(&what, sum[i].within_sigma[k], want[k], margin[k]);
+        }
+    }
+}
+
+/// Diagnostic of one double-difference epoch (all satellites) over 1 s outages while moving: the INS
+/// position change against the all-satellite carrier-phase displacement, before and after the update, and
+/// the error of the position change the double differences themselves imply (their weighted least squares
+/// on the rows' line-of-sight differences). Run by hand.
+#[test]
+#[ignore = "diagnostic of the double-difference update on the Kingston drive: run by hand"]
+fn kingston_dd_epoch_diagnostic() {
+    use gins::gnss_obs::tdcp;
+    use gins::ins_core::earth;
+    use gins::ins_kf::BlockId;
+    use gins::nav::{Policy, Session};
+    use rayon::prelude::*;
+    let Some(run) = load_run("kingston.toml", LoadOptions::all()) else { return };
+    let mut navcfg = run.nav.clone();
+    navcfg.state_set = ins_kf::StateSet::Bias15;
+    let rec = &run.recording;
+    let len: f64 = std::env::var("DIAG_LEN").ok().and_then(|v| v.parse().ok()).unwrap_or(1.0);
+    let k: usize = std::env::var("DIAG_SV").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
+    let sc = SweepConfig { outage_s: len, drift_reference: DriftReference::CarrierPhase, ..SweepConfig::default() };
+    let fixes = rec.fixes_at_whole_seconds();
+    let starts: Vec<_> =
+        sweep::outage_starts(t0(&run), rec.imu.last().unwrap().t_end, &sc).unwrap().into_iter().step_by(3).collect();
+    let base = Policy { positions: true, carrier: None, wheel: false, ..run.policy.clone() };
+    let cps = sweep::checkpoints(rec, Navigator::new(navcfg).unwrap(), &fixes, &starts, &base, &sc).unwrap();
+    let dd = run.nav.dd.clone();
+    let rows: Vec<[f64; 16]> = cps
+        .par_iter()
+        .zip(starts.par_iter())
+        .filter_map(|(cp, &t)| {
+            let cp: &Session = cp.as_ref()?;
+            let t1 = t.add_seconds(len);
+            let r0 = rec.reference_at(t)?;
+            if r0.vel_ned_mps.xy().norm() < 3.0 {
+                return None;
+            }
+            let p0 = cp.nav.antenna_position_e_m()?;
+            let disp = sweep::carrier_displacement_e(rec, t, t1, &p0, &dd)?;
+            let c_en = earth::c_ne(r0.position.lat_rad, r0.position.lon_rad).transpose();
+            let e1 = rec.carrier.iter().find(|c| c.time == t)?.clone();
+            let e2 = rec.carrier.iter().find(|c| c.time == t.add_seconds(1.0))?.clone();
+            let sel = (k > 0).then(|| sweep::outage_satellites(rec, t, t1, k, dd.lock_tolerance_s));
+            if sel.as_ref().is_some_and(|s| s.len() < k) {
+                return None;
+            }
+            let off = Policy { positions: false, velocities: false, carrier: None, wheel: false, nhc: false };
+            // 0 SV
+            let mut s0 = cp.clone();
+            s0.run_until(rec, t1, &off, &fixes, &mut |_, _| {}).ok()?;
+            let nav1 = *cp.nav.state()?;
+            let mut s0a = cp.clone();
+            s0a.run_until(rec, t.add_seconds(1.0), &off, &fixes, &mut |_, _| {}).ok()?;
+            let nav2 = *s0a.nav.state()?;
+            let err0 = c_en * (s0.nav.antenna_position_e_m()? - p0 - disp);
+            // what the double differences say about the error of the INS position change
+            let d = tdcp::double_differences(&e1, &e2, &nav1, &nav2, &nalgebra::Vector3::zeros(), &dd).ok()?;
+            let m = &d.measurement;
+            let h = &m.jacobian.iter().find(|b| b.0 == BlockId::Position)?.1;
+            let ri = m.noise_cov.clone().try_inverse()?;
+            let n = h.transpose() * &ri * h;
+            let x = n.try_inverse()? * h.transpose() * &ri * &m.innovation;
+            let implied = c_en * nalgebra::Vector3::new(x[0], x[1], x[2]);
+            // all satellites through the navigator
+            let mut s1 = cp.clone();
+            s1.nav.start_drift_clone().ok()?;
+            s1.nav.carrier_epoch(e1.clone(), sel.as_deref()).ok()?;
+            let on = Policy { carrier: Some(sel.clone()), ..off.clone() };
+            s1.run_until(rec, t1, &on, &fixes, &mut |_, _| {}).ok()?;
+            let used = s1.nav.last_report().used(MeasurementKind::DoubleDifference);
+            let p1 = s1.nav.antenna_position_e_m()?;
+            let err1 = c_en * (p1 - p0 - disp);
+            let err1c = c_en * (p1 - s1.nav.drift_start_position_e_m()? - disp);
+            let truth1 = earth::geodetic_to_ecef(&rec.reference_at(t1)?.position);
+            let abs0 = c_en * (s0.nav.antenna_position_e_m()? - truth1);
+            let abs1 = c_en * (p1 - truth1);
+            let w = match s1.nav.last_report().outcome(MeasurementKind::DoubleDifference) {
+                Some(gins::nav::Outcome::Applied { weight, .. }) => *weight,
+                _ => f64::NAN,
+            };
+            let sig0 = s0.nav.filter()?.block_sigma(BlockId::Velocity).ok()?;
+            Some([
+                err0.x,
+                err0.y,
+                implied.x,
+                implied.y,
+                err1.x,
+                err1.y,
+                err1c.x,
+                err1c.y,
+                if used { 1.0 } else { 0.0 },
+                d.rows.len() as f64,
+                r0.vel_ned_mps.x,
+                r0.vel_ned_mps.y,
+                abs0.xy().norm_squared(),
+                abs1.xy().norm_squared(),
+                w,
+                sig0[0].hypot(sig0[1]).hypot(sig0[2]),
+            ])
+        })
+        .collect();
+    let rms =
+        |i: usize| (rows.iter().map(|r| r[i] * r[i] + r[i + 1] * r[i + 1]).sum::<f64>() / rows.len() as f64).sqrt();
+    println!(
+        "{} moving 1 s outages ({} with the update used): RMS horizontal error of the position change \
+         0 SV {:.3} m, 0 SV minus the DD-implied error {:.3} m, after the all-satellite update {:.3} m \
+         (from the corrected start {:.3} m)",
+        rows.len(),
+        rows.iter().filter(|r| r[8] > 0.5).count(),
+        rms(0),
+        (rows.iter().map(|r| (r[0] - r[2]).powi(2) + (r[1] - r[3]).powi(2)).sum::<f64>() / rows.len() as f64).sqrt(),
+        rms(4),
+        rms(6)
+    );
+    let mean = |i: usize| rows.iter().map(|r| r[i]).sum::<f64>() / rows.len() as f64;
+    println!(
+        "RMS horizontal error against the reference at the end: 0 SV {:.3} m, all-satellite update {:.3} m; \
+         mean update weight {:.3}, mean velocity sigma {:.3} m/s",
+        mean(12).sqrt(),
+        mean(13).sqrt(),
+        mean(14),
+        mean(15)
+    );
+    for r in rows.iter().take(40) {
+        println!(
+            "err0 {:7.3} {:7.3} implied {:7.3} {:7.3} after {:7.3} {:7.3} corr-start {:7.3} {:7.3} used {} rows {} v {:6.2} {:6.2}",
+            r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], r[10], r[11]
+        );
+    }
+}
+
+/// Diagnostic of the double-difference chain over 10 s outages while moving (all satellites, or the `k`
+/// of highest C/N0 with `DIAG_SV=k`): per second, the error of the INS position change over that second
+/// before the update (against the carrier-phase displacement of that second), and after it. Run by hand.
+#[test]
+#[ignore = "diagnostic of the double-difference chain on the Kingston drive: run by hand"]
+fn kingston_dd_chain_diagnostic() {
+    use gins::ins_core::earth;
+    use gins::nav::{Policy, Session};
+    use rayon::prelude::*;
+    let Some(run) = load_run("kingston.toml", LoadOptions::all()) else { return };
+    let mut navcfg = run.nav.clone();
+    navcfg.state_set = ins_kf::StateSet::Bias15;
+    let k: usize = std::env::var("DIAG_SV").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
+    if let Some(f) = std::env::var("DIAG_FLOOR").ok().and_then(|v| v.parse().ok()) {
+        navcfg.dd.sigma_floor_zenith_m = f;
+    }
+    let rec = &run.recording;
+    let sc = SweepConfig { drift_reference: DriftReference::CarrierPhase, ..SweepConfig::default() };
+    let fixes = rec.fixes_at_whole_seconds();
+    let starts: Vec<_> =
+        sweep::outage_starts(t0(&run), rec.imu.last().unwrap().t_end, &sc).unwrap().into_iter().step_by(5).collect();
+    let base = Policy { positions: true, carrier: None, wheel: false, ..run.policy.clone() };
+    let cps = sweep::checkpoints(rec, Navigator::new(navcfg).unwrap(), &fixes, &starts, &base, &sc).unwrap();
+    let dd = run.nav.dd.clone();
+    // per outage, per second: [before N, before E, after N, after E]
+    let rows: Vec<Vec<[f64; 6]>> = cps
+        .par_iter()
+        .zip(starts.par_iter())
+        .filter_map(|(cp, &t)| {
+            let cp: &Session = cp.as_ref()?;
+            let r0 = rec.reference_at(t)?;
+            if r0.vel_ned_mps.xy().norm() < 3.0 {
+                return None;
+            }
+            let c_en = earth::c_ne(r0.position.lat_rad, r0.position.lon_rad).transpose();
+            let sel = (k > 0).then(|| sweep::outage_satellites(rec, t, t.add_seconds(10.0), k, dd.lock_tolerance_s));
+            if sel.as_ref().is_some_and(|s| s.len() < k) {
+                return None;
+            }
+            let off = Policy { positions: false, velocities: false, carrier: None, wheel: false, nhc: false };
+            let on = Policy { carrier: Some(sel.clone()), ..off.clone() };
+            let mut s = cp.clone();
+            s.nav.carrier_epoch(rec.carrier.iter().find(|c| c.time == t)?.clone(), sel.as_deref()).ok()?;
+            let mut out = Vec::new();
+            for i in 1..=10 {
+                let (ta, tb) = (t.add_seconds(i as f64 - 1.0), t.add_seconds(i as f64));
+                let pa = s.nav.antenna_position_e_m()?;
+                let disp = sweep::carrier_displacement_e(rec, ta, tb, &pa, &dd)?;
+                let mut free = s.clone();
+                free.run_until(rec, tb, &off, &fixes, &mut |_, _| {}).ok()?;
+                let before = c_en * (free.nav.antenna_position_e_m()? - pa - disp);
+                let (ea, eb) = (
+                    rec.carrier.iter().find(|c| c.time == ta)?.clone(),
+                    rec.carrier.iter().find(|c| c.time == tb)?.clone(),
+                );
+                let mut cfg = dd.clone();
+                cfg.selected = sel.clone();
+                let d = gins::gnss_obs::tdcp::double_differences(
+                    &ea,
+                    &eb,
+                    s.nav.state()?,
+                    free.nav.state()?,
+                    &nalgebra::Vector3::zeros(),
+                    &cfg,
+                )
+                .ok()?;
+                let m = &d.measurement;
+                let h = &m.jacobian.iter().find(|b| b.0 == gins::ins_kf::BlockId::Position)?.1;
+                let ri = m.noise_cov.clone().try_inverse()?;
+                let x = (h.transpose() * &ri * h).try_inverse()? * h.transpose() * &ri * &m.innovation;
+                let implied = c_en * nalgebra::Vector3::new(x[0], x[1], x[2]);
+                let gap = before - implied;
+                s.nav.start_drift_clone().ok()?;
+                s.run_until(rec, tb, &on, &fixes, &mut |_, _| {}).ok()?;
+                let after = c_en * (s.nav.antenna_position_e_m()? - s.nav.drift_start_position_e_m()? - disp);
+                out.push([before.x, before.y, after.x, after.y, gap.x, gap.y]);
+            }
+            Some(out)
+        })
+        .collect();
+    for i in 0..10 {
+        let rms = |j: usize| {
+            (rows.iter().map(|r| r[i][j] * r[i][j] + r[i][j + 1] * r[i][j + 1]).sum::<f64>() / rows.len() as f64).sqrt()
+        };
+        println!(
+            "second {}: {} outages, change error before {:.3} m, after {:.3} m, LSQ minus DD-implied {:.3} m",
+            i + 1,
+            rows.len(),
+            rms(0),
+            rms(2),
+            rms(4)
+        );
+    }
+    let total: Vec<[f64; 2]> =
+        rows.iter().map(|r| [r.iter().map(|x| x[2]).sum(), r.iter().map(|x| x[3]).sum()]).collect();
+    let rms = (total.iter().map(|x| x[0] * x[0] + x[1] * x[1]).sum::<f64>() / total.len() as f64).sqrt();
+    println!("the sum of the ten seconds' change errors: {rms:.3} m RMS horizontal");
+    let total: Vec<[f64; 2]> =
+        rows.iter().map(|r| [r.iter().map(|x| x[4]).sum(), r.iter().map(|x| x[5]).sum()]).collect();
+    let rms = (total.iter().map(|x| x[0] * x[0] + x[1] * x[1]).sum::<f64>() / total.len() as f64).sqrt();
+    println!("the sum of the ten seconds' LSQ minus DD-implied: {rms:.3} m RMS horizontal");
+}
+
+/// Diagnostic: what became of the double differences in the 10 s outages of largest drift (3 SV, highest
+/// C/N0). Run by hand.
+#[test]
+#[ignore = "diagnostic of the double-difference outcomes on the Kingston drive: run by hand"]
+fn kingston_dd_outcomes_diagnostic() {
+    use gins::nav::Policy;
+    let Some(run) = load_run("kingston.toml", LoadOptions::all()) else { return };
+    let mut navcfg = run.nav.clone();
+    navcfg.state_set = ins_kf::StateSet::Bias15;
+    let rec = &run.recording;
+    let sc = SweepConfig { drift_reference: DriftReference::CarrierPhase, ..SweepConfig::default() };
+    let fixes = rec.fixes_at_whole_seconds();
+    let list = std::env::var("DIAG_T").unwrap_or("153690,153694,153698,153702,155449,155451,152693".into());
+    let starts: Vec<_> =
+        list.split(',').map(|s| ins_core::GpsTime::from_week_sow(1485, s.parse().unwrap()).unwrap()).collect();
+    let base = Policy { positions: true, carrier: None, wheel: false, ..run.policy.clone() };
+    let cps = sweep::checkpoints(rec, Navigator::new(navcfg).unwrap(), &fixes, &starts, &base, &sc).unwrap();
+    for (cp, &t) in cps.iter().zip(&starts) {
+        let Some(cp) = cp else { continue };
+        let t1 = t.add_seconds(10.0);
+        let sel = sweep::outage_satellites(rec, t, t1, 3, run.nav.dd.lock_tolerance_s);
+        let mut s = cp.clone();
+        let on =
+            Policy { positions: false, velocities: false, carrier: Some(Some(sel.clone())), wheel: false, nhc: false };
+        s.nav.carrier_epoch(rec.carrier.iter().find(|c| c.time == t).unwrap().clone(), Some(&sel)).unwrap();
+        let vs = cp.nav.filter().unwrap().block_sigma(ins_kf::BlockId::Velocity).unwrap();
+        let mut outcomes = Vec::new();
+        for i in 1..=10 {
+            s.run_until(rec, t.add_seconds(i as f64), &on, &fixes, &mut |_, _| {}).unwrap();
+            outcomes.push(format!("{:?}", s.nav.last_report().outcome(MeasurementKind::DoubleDifference)));
+        }
+        println!("{:.0} velocity sigma {:.3?} {:?}: {}", t.sow_s(), vs, sel, outcomes.join(" | "));
+        for n in s.log.first_messages.iter().take(5) {
+            println!("   {n}");
         }
     }
 }

@@ -172,6 +172,16 @@ pub enum DriftReference {
     /// squares per second, chained over the outage; gnss-obs `chained_displacement`), with the reference
     /// trajectory only as the linearisation point: centimetre-level where at least 5 satellites are
     /// tracked. Outages where the chain breaks are skipped and counted. Beyond the protocol.
+    ///
+    /// The drift is the error of the navigator's *displacement*: the antenna position at the outage end
+    /// minus the start position as the navigator estimates it at the end
+    /// ([`gins_nav::Navigator::drift_start_position_e_m`]), minus the carrier-phase displacement. A
+    /// measurement of the position change (a double difference, a wheel speed) also corrects where the
+    /// change started, through the filter's position-velocity correlation; this reference cannot see that
+    /// correction (it has no absolute position), and the drift sigma the sweep compares with is that of the
+    /// change. Measured from the start as it was, one double-difference epoch on the Kingston drive (1 s
+    /// outages, 3 satellites) looks worse than none (0.127 against 0.054 m RMS, 34 % east within 1 sigma)
+    /// while its displacement is better (0.045 m, 83 %) and its absolute error against INSPVA smaller.
     CarrierPhase,
 }
 
@@ -569,15 +579,20 @@ fn run_outage(
     let drift = match cfg.drift_reference {
         DriftReference::Position => [e[0] - e0[0], e[1] - e0[1], e[2] - e0[2]],
         DriftReference::CarrierPhase => {
-            let (Some(p0), Some(p1), Some(r0)) =
-                (checkpoint.nav.antenna_position_e_m(), s.nav.antenna_position_e_m(), rec.reference_at(t_start))
-            else {
+            let (Some(p0), Some(p0_now), Some(p1), Some(r0)) = (
+                checkpoint.nav.antenna_position_e_m(),
+                s.nav.drift_start_position_e_m(),
+                s.nav.antenna_position_e_m(),
+                rec.reference_at(t_start),
+            ) else {
                 return Err(Skip::NoDriftReference);
             };
             let disp = carrier_displacement_e(rec, t_start, t_end, &p0, &checkpoint.nav.config().dd)
                 .ok_or(Skip::NoDriftReference)?;
             let c_en = earth::c_ne(r0.position.lat_rad, r0.position.lon_rad).transpose();
-            let d = c_en * (p1 - p0 - disp);
+            // The displacement is all this reference sees, so the drift is the error of the navigator's
+            // displacement, from the start as the navigator now estimates it (see the variant's docs).
+            let d = c_en * (p1 - p0_now - disp);
             [d.x, d.y, -d.z]
         }
         DriftReference::Velocity => {

@@ -1549,6 +1549,8 @@ impl Navigator {
                 let mut cfg = self.cfg.dd.clone();
                 cfg.clone_id = start.tag;
                 cfg.selected = select.map(|s| s.to_vec());
+                // The slip screen tolerates the filter's own uncertainty of the position change.
+                cfg.change_cov_e_m2 = self.change_covariance_e_m2(start.tag);
                 outcome =
                     match tdcp::double_differences(&start.obs, &obs, &start.nav, &nav, &self.aux.lever_arm_b_m, &cfg) {
                         Ok(dd) => self.apply_measurement(kind, &dd.measurement, self.cfg.robust.gate())?,
@@ -1605,6 +1607,21 @@ impl Navigator {
         let c_en = earth::c_ne(g.lat_rad, g.lon_rad).transpose();
         let n = c_en * d * c_en.transpose();
         Some(Vector3::new(n[(0, 0)].max(0.0).sqrt(), n[(1, 1)].max(0.0).sqrt(), n[(2, 2)].max(0.0).sqrt()))
+    }
+
+    /// The filter's covariance of the position change since the clone `tag`, `P_rr + P_cc - P_rc - P_cr`
+    /// (ECEF, m^2), propagated to now (`None` without the filter or the clone).
+    fn change_covariance_e_m2(&mut self, tag: u32) -> Option<Matrix3<f64>> {
+        let kf = self.kf.as_mut()?;
+        kf.propagate_covariance();
+        let (r, _) = kf.layout().range(BlockId::Position)?;
+        let (c, _) = kf.layout().range(BlockId::PositionClone(tag))?;
+        let p = kf.covariance();
+        Some(
+            p.fixed_view::<3, 3>(r, r) + p.fixed_view::<3, 3>(c, c)
+                - p.fixed_view::<3, 3>(r, c)
+                - p.fixed_view::<3, 3>(c, r),
+        )
     }
 
     /// Forget any pending double-difference interval (its clone is dropped).

@@ -30,8 +30,11 @@
 //!
 //! Cycle slips: a satellite whose lock time did not grow by the interval (a lock reset) is excluded; then
 //! the single time differences are compared with the INS prediction: their residuals share the receiver
-//! clock change, which the median removes; the satellite farthest from the median is excluded while it is
-//! farther than the threshold (with two satellites left, a disagreement cannot be attributed and both go).
+//! clock change, which the median removes; the satellite farthest from the median (relative to its
+//! threshold) is excluded while it is farther than its threshold (with two satellites left, a disagreement
+//! cannot be attributed and both go). The threshold is the fixed [`TdcpConfig::slip_threshold_m`], grown
+//! by the INS's uncertainty of the position change along the line of sight when the caller gives it
+//! ([`TdcpConfig::change_cov_e_m2`]).
 //! Every exclusion is recorded with its reason ([`Exclusion`]).
 //!
 //! ## Use with a filter
@@ -82,7 +85,7 @@
 
 use ins_core::{GpsTime, NavState, skew};
 use ins_kf::{BlockId, Measurement};
-use nalgebra::{DMatrix, DVector, RowVector3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, RowVector3, Vector3};
 
 use crate::SPEED_OF_LIGHT_MPS as C;
 use crate::blocks::LeverArmBlock;
@@ -181,9 +184,8 @@ pub struct TdcpConfig {
     pub sigma_floor_zenith_m: f64,
     /// Residual threshold for the cycle-slip test, m (default 0.08 m, below half an L1 cycle, so a one-cycle
     /// slip of 0.19 m is caught as long as the INS predicts the position change to better than 0.1 m).
-    /// It must also cover the INS's own error in the position change projected on the lines of sight:
-    /// fine for 1-s intervals; for a 10-s interval raise it to about `3 sqrt(u^T P_dr u) + 3 sigma_dd`
-    /// (`P_dr` the covariance of the position-change error), accepting that slips below it go unseen.
+    /// The INS's own error in the position change projected on the lines of sight must be covered too:
+    /// give [`TdcpConfig::change_cov_e_m2`] and the threshold grows by it, satellite by satellite.
     pub slip_threshold_m: f64,
     /// Tolerance on the lock-time growth, s (default 0.1 s; NovAtel lock times jitter by 1/32 s).
     pub lock_tolerance_s: f64,
@@ -195,6 +197,17 @@ pub struct TdcpConfig {
     pub selected: Option<Vec<SvId>>,
     /// Whether satellites of different systems are differenced together (default: one system).
     pub systems: SystemMixing,
+    /// Covariance of the error of the predicted position change `r(t2) - r(t1)`, ECEF, m^2 (a filter's
+    /// `P_rr + P_cc - P_rc - P_cr` for the position and its clone), or `None` (default). Given, the
+    /// residual test tolerates the INS's own error: satellite `j`'s threshold grows to
+    /// `sqrt(slip_threshold_m^2 + 9 (s_j^2 + s_max^2))`, with `s_j^2 = g_j P g_j^T` the variance of the
+    /// predicted range change along its line of sight (`g_j = d rho / d r`) and `s_max` the largest of
+    /// them (the median it is compared with belongs to another satellite): three sigma of the difference of
+    /// two lines of sight, bounded by the sum. Without it an INS whose change is a decimetre off (a velocity
+    /// error of 0.1 m/s over 1 s) makes good satellites look slipped, and the double differences are
+    /// refused exactly when they are needed. A slip smaller than the grown threshold goes unseen by this
+    /// test (the lock time still catches a loss of lock).
+    pub change_cov_e_m2: Option<Matrix3<f64>>,
 }
 
 impl TdcpConfig {
@@ -211,6 +224,7 @@ impl TdcpConfig {
             lever_arm_block: LeverArmBlock::Fixed,
             selected: None,
             systems: SystemMixing::SingleSystem,
+            change_cov_e_m2: None,
         }
     }
 
@@ -222,6 +236,20 @@ impl TdcpConfig {
         positive("phase sigma floor", self.sigma_floor_zenith_m)?;
         positive("slip threshold", self.slip_threshold_m)?;
         positive("lock tolerance", self.lock_tolerance_s)?;
+        if let Some(p) = &self.change_cov_e_m2 {
+            for v in p.iter() {
+                finite("position-change covariance", *v)?;
+            }
+            for i in 0..3 {
+                if p[(i, i)] < 0.0 {
+                    return Err(Error::OutOfRange {
+                        quantity: "position-change covariance diagonal (m^2)",
+                        value: p[(i, i)],
+                        reason: "a variance must be >= 0",
+                    });
+                }
+            }
+        }
         Ok(())
     }
 }
@@ -575,18 +603,26 @@ pub fn double_differences(
         for r in &mut res {
             *r -= med;
         }
-        let (worst, dev) = res
+        // Each satellite's threshold: the fixed one, grown by the INS's error along its line of sight.
+        let s2: Vec<f64> = match &cfg.change_cov_e_m2 {
+            Some(p) => terms.iter().map(|t| (t.g2 * p * t.g2.transpose())[(0, 0)].max(0.0)).collect(),
+            None => vec![0.0; terms.len()],
+        };
+        let s2_max = s2.iter().copied().fold(0.0, f64::max);
+        let thr: Vec<f64> = s2.iter().map(|v| (cfg.slip_threshold_m.powi(2) + 9.0 * (v + s2_max)).sqrt()).collect();
+        // The worst satellite relative to its own threshold.
+        let (worst, ratio) = res
             .iter()
+            .zip(&thr)
             .enumerate()
-            .map(|(i, r)| (i, *r))
-            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+            .map(|(i, (r, t))| (i, r.abs() / t))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
             .unwrap_or((0, 0.0));
-        if dev.abs() <= cfg.slip_threshold_m {
+        if ratio <= 1.0 {
             break;
         }
-        let thr = cfg.slip_threshold_m;
         if terms.len() == 2 {
-            for (t, r) in terms.drain(..).zip(res) {
+            for ((t, r), thr) in terms.drain(..).zip(res).zip(thr) {
                 excluded.push(Exclusion {
                     sv: t.sv,
                     reason: ExclusionReason::Residual { residual_m: r, threshold_m: thr },
@@ -595,7 +631,8 @@ pub fn double_differences(
             break;
         }
         let t = terms.remove(worst);
-        excluded.push(Exclusion { sv: t.sv, reason: ExclusionReason::Residual { residual_m: dev, threshold_m: thr } });
+        let reason = ExclusionReason::Residual { residual_m: res[worst], threshold_m: thr[worst] };
+        excluded.push(Exclusion { sv: t.sv, reason });
     }
     if terms.len() < 2 {
         return Err(Error::TooFewSatellites { usable: terms.len(), excluded });
@@ -760,5 +797,123 @@ mod selection_tests {
                 assert!(score(&e, &b, &p0) <= score(&e, &a, &p0) * (1.0 + 1e-9));
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod slip_screen_tests {
+    use super::*;
+    use ins_core::Euler;
+    use ins_core::earth::{Geodetic, c_ne};
+
+    /// A receiver driving 15 m/s north-east for 1 s, six satellites 20 000 km away (azimuths all round,
+    /// elevations 15-75 deg), noise-free phases, a receiver clock jump of 30 m; the INS predicts the move
+    /// with a velocity `dv` off. Returns the two epochs and the states (the INS's at t2).
+    fn scene(dv_e_mps: Vector3<f64>, slip_cycles: f64) -> (ObsEpoch, ObsEpoch, NavState, NavState) {
+        let g = Geodetic::from_degrees(44.23, -76.49, 80.0);
+        let t1 = GpsTime::from_week_sow(1485, 153_000.0).unwrap();
+        let nav1 = NavState::from_geodetic(t1, &g, &Vector3::zeros(), &Euler::default());
+        let c = c_ne(g.lat_rad, g.lon_rad);
+        let v = c * Vector3::new(10.6, 10.6, 0.0);
+        let r1 = nav1.pos_e_m;
+        let r2 = r1 + v;
+        let lam = crate::SPEED_OF_LIGHT_MPS / 1575.42e6;
+        let dirs = [(0.0, 75.0), (60.0, 40.0), (130.0, 25.0), (190.0, 55.0), (250.0, 15.0), (310.0, 35.0)];
+        let sats: Vec<Vector3<f64>> = dirs
+            .iter()
+            .map(|&(az, el): &(f64, f64)| {
+                let (az, el) = (az.to_radians(), el.to_radians());
+                r1 + c * Vector3::new(az.cos() * el.cos(), az.sin() * el.cos(), -el.sin()) * 2.0e7
+            })
+            .collect();
+        let epoch = |t: GpsTime, r: &Vector3<f64>, clock_m: f64, k: f64| ObsEpoch {
+            time: t,
+            sats: sats
+                .iter()
+                .enumerate()
+                .map(|(i, s)| {
+                    let rho = geometric_range(s, &Vector3::zeros(), r, SatStateEpoch::TransmitTimeReceiveFrame).range_m;
+                    let slip = if i == 2 { k * slip_cycles } else { 0.0 };
+                    SatObs {
+                        sv: SvId::gps(i as u8 + 1).unwrap(),
+                        phase_cycles: -(rho + clock_m) / lam + slip,
+                        phase_sigma_cycles: 0.01,
+                        wavelength_m: lam,
+                        cn0_dbhz: 45.0 + i as f64,
+                        lock_time_s: 100.0 + k,
+                        sat_pos_e_m: *s,
+                        sat_vel_e_mps: Vector3::zeros(),
+                        sat_clock_s: 0.0,
+                    }
+                })
+                .collect(),
+        };
+        let t2 = t1.add_seconds(1.0);
+        let nav2 = NavState { time: t2, pos_e_m: r1 + v + dv_e_mps, ..nav1 };
+        (epoch(t1, &r1, 0.0, 0.0), epoch(t2, &r2, 30.0, 1.0), nav1, nav2)
+    }
+
+    /// The position-change error the double differences imply (weighted least squares of the innovation on
+    /// the position rows), ECEF m.
+    fn implied(dd: &DoubleDifferences) -> Vector3<f64> {
+        let m = &dd.measurement;
+        let h = &m.jacobian.iter().find(|b| b.0 == BlockId::Position).unwrap().1;
+        let ri = m.noise_cov.clone().try_inverse().unwrap();
+        let x = (h.transpose() * &ri * h).try_inverse().unwrap() * h.transpose() * &ri * &m.innovation;
+        Vector3::new(x[0], x[1], x[2])
+    }
+
+    /// An INS 0.3 m/s off horizontally over 1 s (a code-fix-aided INS; the Kingston drive shows such
+    /// errors after a zero-velocity update while creeping) whose covariance says so (0.3 m sigma per axis):
+    /// with the fixed 8 cm screen the residuals (up to 0.3 m along the lines of sight, differing between
+    /// satellites) exclude good satellites, down to a refusal; with the INS's covariance all six are kept
+    /// and the double differences measure the 0.3 m error (noise-free: to a millimetre, the linearisation
+    /// at a position 0.3 m off costs 0.3 m x 2e-4 rad of line-of-sight change).
+    #[test]
+    fn an_uncertain_ins_does_not_make_good_satellites_look_slipped() {
+        let dv = Vector3::new(0.2, -0.15, 0.15);
+        let (e1, e2, n1, n2) = scene(dv, 0.0);
+        let fixed = TdcpConfig::new(PhaseSign::OppositeToRange, SatStateEpoch::TransmitTimeReceiveFrame);
+        match double_differences(&e1, &e2, &n1, &n2, &Vector3::zeros(), &fixed) {
+            Ok(dd) => assert!(dd.rows.len() < 5, "the fixed screen kept {} rows", dd.rows.len()),
+            Err(Error::TooFewSatellites { .. }) => {}
+            Err(e) => panic!("{e}"),
+        }
+        let cfg = TdcpConfig { change_cov_e_m2: Some(Matrix3::identity() * 0.09), ..fixed };
+        let dd = double_differences(&e1, &e2, &n1, &n2, &Vector3::zeros(), &cfg).unwrap();
+        assert_eq!(dd.rows.len(), 5, "excluded: {:?}", dd.excluded);
+        assert!((implied(&dd) - dv).norm() < 1e-3, "implied {:?} against {dv:?}", implied(&dd));
+    }
+
+    /// The grown threshold still catches a slip of one cycle when the INS is good (1 cm sigma) and lets
+    /// it through only when the INS cannot tell it from its own error (1 m sigma), as documented.
+    #[test]
+    fn a_one_cycle_slip_is_caught_while_the_ins_can_see_it() {
+        let (e1, e2, n1, n2) = scene(Vector3::new(0.01, 0.0, 0.0), 1.0);
+        let base = TdcpConfig::new(PhaseSign::OppositeToRange, SatStateEpoch::TransmitTimeReceiveFrame);
+        let good = TdcpConfig { change_cov_e_m2: Some(Matrix3::identity() * 1e-4), ..base.clone() };
+        let dd = double_differences(&e1, &e2, &n1, &n2, &Vector3::zeros(), &good).unwrap();
+        assert!(!dd.rows.contains(&SvId::gps(3).unwrap()) && dd.reference != SvId::gps(3).unwrap());
+        assert!(
+            dd.excluded
+                .iter()
+                .any(|x| x.sv == SvId::gps(3).unwrap() && matches!(x.reason, ExclusionReason::Residual { .. }))
+        );
+        let blind = TdcpConfig { change_cov_e_m2: Some(Matrix3::identity()), ..base };
+        let dd = double_differences(&e1, &e2, &n1, &n2, &Vector3::zeros(), &blind).unwrap();
+        assert_eq!(dd.rows.len(), 5);
+    }
+
+    #[test]
+    fn a_negative_variance_is_refused_by_name() {
+        let (e1, e2, n1, n2) = scene(Vector3::zeros(), 0.0);
+        let mut p = Matrix3::identity();
+        p[(1, 1)] = -1.0;
+        let cfg = TdcpConfig {
+            change_cov_e_m2: Some(p),
+            ..TdcpConfig::new(PhaseSign::OppositeToRange, SatStateEpoch::TransmitTimeReceiveFrame)
+        };
+        let e = double_differences(&e1, &e2, &n1, &n2, &Vector3::zeros(), &cfg).unwrap_err();
+        assert!(e.to_string().contains("position-change covariance"), "{e}");
     }
 }
