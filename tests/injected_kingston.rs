@@ -122,9 +122,10 @@ fn outage(
         return None;
     }
     let (p1, dsig, p0_corrected) = run(Some(sel))?;
+    // The displacement is linearised at the start as it was, as the sweep does.
+    let disp = sweep::carrier_displacement_e(rec, t, t_end, &p0, &dd)?;
     let p0 = if start == Start::Corrected { p0_corrected } else { p0 };
     let r0 = rec.reference_at(t)?;
-    let disp = sweep::carrier_displacement_e(rec, t, t_end, &p0, &dd)?;
     let c_en = earth::c_ne(r0.position.lat_rad, r0.position.lon_rad).transpose();
     let d = c_en * (p1 - p0 - disp);
     let drift = [d.x, d.y, -d.z];
@@ -354,17 +355,18 @@ fn injected_siimu01_kingston_partial_coverage() {
     let variants = [Variant::Sv0, Variant::Sv2, Variant::Sv3];
     let Some(p) = run_seeds(&[1, 2, 3], &variants, true) else { return };
     // Measured (seeds 1-3, 6148 common outages; README): 0 / 2 / 3 SV pooled RMS horizontal drift 1.290 /
-    // 1.005 / 0.745 m, reductions 22.1 % and 42.3 % (per seed 21-23 % and 40-45 %); the geometry-aware
-    // choice 21.3 % and 39.4 %. Bounds: +- 3 standard errors of a 3-seed mean (above). The paper claims
-    // 36 % and 60 % on its simulation; what carries over is the ordering and about two thirds of the size.
+    // 0.985 / 0.669 m, reductions 23.7 % and 48.2 % (per seed 22-24 % and 46-50 %); the geometry-aware
+    // choice 28.8 % and 62.7 %. Bounds: +- 3 standard errors of a 3-seed mean, sqrt(3) times the
+    // seed-to-seed standard deviation of the 10 seeds (0.064 m; 1.8, 3.3, 2.2, 2.9 points). The paper
+    // claims 36 % and 60 % on its simulation; the geometric choice of 3 satellites reaches it.
     assert!(p[0].pooled.count > 5000, "outages {}", p[0].pooled.count);
     assert_eq!(p.len(), 5, "0 / 2 / 3 SV and the two geometric choices");
     // The injection shows: the recording's own IMU drifts 0.57 m (recordings.rs); a SiIMU01 about twice that.
     near("0 SV RMS horizontal drift, m", p[0].pooled.rms_horizontal_m, 1.290, 0.11);
-    near("2 SV reduction", p[1].reduction(&p[0]), 0.221, 0.033);
-    near("3 SV reduction", p[2].reduction(&p[0]), 0.423, 0.062);
-    near("2 SV geometry reduction", p[3].reduction(&p[0]), 0.213, 0.032);
-    near("3 SV geometry reduction", p[4].reduction(&p[0]), 0.394, 0.034);
+    near("2 SV reduction", p[1].reduction(&p[0]), 0.237, 0.031);
+    near("3 SV reduction", p[2].reduction(&p[0]), 0.482, 0.057);
+    near("2 SV geometry reduction", p[3].reduction(&p[0]), 0.288, 0.038);
+    near("3 SV geometry reduction", p[4].reduction(&p[0]), 0.627, 0.05);
     // The geometry-aware choice spends the double differences on the axis C/N0 leaves: 2 SV north 0.755 m
     // against 0.898 m, east 0.679 against 0.451 (README: it balances north and east).
     let (geo2, cn2) = (&p[3].pooled, &p[1].pooled);
@@ -380,13 +382,15 @@ fn injected_siimu01_kingston_partial_coverage() {
         geo2.rms_neu_m,
         cn2.rms_neu_m
     );
-    // In total it is no better than C/N0 here: -0.8 and -2.9 points (2 and 3 SV).
-    near("2 SV geometry minus C/N0 reduction", p[3].reduction(&p[0]) - p[1].reduction(&p[0]), -0.008, 0.026);
-    near("3 SV geometry minus C/N0 reduction", p[4].reduction(&p[0]) - p[2].reduction(&p[0]), -0.029, 0.058);
-    // The navigator's drift sigma from the SiIMU01 preset is honest: 1-sigma shares (N/E mean) 0.695 / 0.66 /
-    // 0.655 / 0.69 / 0.67 for 0 / 2 / 3 SV / geometry 2 / 3 SV, near the Gaussian 0.683.
-    for (x, want) in p.iter().zip([0.695, 0.66, 0.655, 0.69, 0.67]) {
-        near(&format!("{}: within 1 sigma", x.variant), horizontal_within(&x.pooled), want, 0.032);
+    // In total it is better than C/N0: +5.1 and +14.5 points (2 and 3 SV); the per-seed differences
+    // spread by 1.7 and 3.9 points over the 10 seeds, so +- 3 standard errors of a 3-seed mean are 3 and 7.
+    near("2 SV geometry minus C/N0 reduction", p[3].reduction(&p[0]) - p[1].reduction(&p[0]), 0.051, 0.03);
+    near("3 SV geometry minus C/N0 reduction", p[4].reduction(&p[0]) - p[2].reduction(&p[0]), 0.145, 0.07);
+    // The navigator's drift sigma from the SiIMU01 preset: 1-sigma shares (N/E mean) 0.695 / 0.675 /
+    // 0.74 / 0.725 / 0.875 for 0 / 2 / 3 SV / geometry 2 / 3 SV (the Gaussian 0.683; the geometric 3 SV
+    // over-bounds: its low satellites have the elevation-scaled sigma and little multipath left).
+    for (x, want) in p.iter().zip([0.695, 0.675, 0.74, 0.725, 0.875]) {
+        near(&format!("{}: within 1 sigma", x.variant), horizontal_within(&x.pooled), want, 0.033);
     }
 }
 
@@ -420,21 +424,22 @@ fn injected_siimu01_kingston_ten_seeds() {
     let seeds: Vec<u64> = (1..=10).collect();
     let Some(p) = run_seeds(&seeds, &variants, true) else { return };
     assert_eq!(p.len(), 6, "0 / 2 / 3 SV, WP and the two geometric choices");
-    // The README table (20 269 outages pooled): 0 SV 1.200 m; 2 SV -21.2 %, 3 SV -39.1 %, WP +0.2 %, the
-    // geometry-aware choice -21.9 % and -41.0 %. Bounds: +- 3 standard errors of a 10-seed mean (above).
+    // The README table (20 269 outages pooled): 0 SV 1.200 m; 2 SV -22.9 %, 3 SV -45.2 %, WP -2.5 %, the
+    // geometry-aware choice -28.1 % and -62.9 %. Bounds: +- 3 standard errors of a 10-seed mean, 0.95 times
+    // the seed-to-seed standard deviation (0.064 m; 1.8, 3.3, 5.5, 2.2, 2.9 points).
     near("0 SV RMS horizontal drift, m", p[0].pooled.rms_horizontal_m, 1.200, 0.061);
     for (i, want, margin) in
-        [(1, 0.212, 0.018), (2, 0.391, 0.034), (3, -0.002, 0.054), (4, 0.219, 0.018), (5, 0.410, 0.019)]
+        [(1, 0.229, 0.017), (2, 0.452, 0.031), (3, 0.025, 0.052), (4, 0.281, 0.021), (5, 0.629, 0.028)]
     {
         near(&format!("{} reduction", p[i].variant), p[i].reduction(&p[0]), want, margin);
         eprintln!("{}: per-seed sd of the reduction {:.4}", p[i].variant, seed_sd(&p[i].per_seed_reduction(&p[0])));
     }
-    // Geometry minus C/N0: +0.7 and +1.9 points, within the seed-to-seed noise (3 standard errors 1.4 and
-    // 3.2 points): no significant gain.
-    near("2 SV geometry minus C/N0", p[4].reduction(&p[0]) - p[1].reduction(&p[0]), 0.007, 0.014);
-    near("3 SV geometry minus C/N0", p[5].reduction(&p[0]) - p[2].reduction(&p[0]), 0.019, 0.032);
-    // Within 1 sigma (N/E mean; README 66/72, 66/68, 68/64, 60/55, 70/67, 72/63 %).
-    for (x, want) in p.iter().zip([0.69, 0.67, 0.66, 0.575, 0.685, 0.675]) {
+    // Geometry minus C/N0: +5.2 and +17.7 points, per-seed differences spread 1.7 and 3.9 points: 3 standard
+    // errors 1.6 and 3.7 points. The geometric choice is significantly better.
+    near("2 SV geometry minus C/N0", p[4].reduction(&p[0]) - p[1].reduction(&p[0]), 0.052, 0.017);
+    near("3 SV geometry minus C/N0", p[5].reduction(&p[0]) - p[2].reduction(&p[0]), 0.177, 0.037);
+    // Within 1 sigma (N/E mean; README 66/72, 66/71, 71/77, 60/56, 72/73, 86/89 %).
+    for (x, want) in p.iter().zip([0.69, 0.685, 0.74, 0.58, 0.725, 0.875]) {
         near(&format!("{}: within 1 sigma", x.variant), horizontal_within(&x.pooled), want, 0.018);
     }
 }
@@ -643,7 +648,8 @@ fn outliers_among_the_highest_cn0_satellites() {
 }
 
 /// One double-difference epoch: 1 s outages from the sweep's checkpoints (seed 1), the drift against the
-/// carrier-phase displacement with nothing, with the 3 satellites of highest C/N0 and with all satellites.
+/// carrier-phase displacement (from the start as the navigator re-estimates it) with nothing, with the 3
+/// satellites of highest C/N0 and with all satellites.
 /// With all satellites the navigator's position change should approach the reference's own (centimetres).
 #[test]
 #[ignore = "one double-difference epoch with 3 and all satellites: run by hand (README)"]
@@ -675,6 +681,7 @@ fn one_double_difference_epoch() {
             }
             let run = |carrier: Option<Option<Vec<SvId>>>| -> Option<(f64, f64)> {
                 let mut s = cp.clone();
+                s.nav.start_drift_clone().ok()?;
                 let policy =
                     Policy { positions: false, velocities: false, carrier: carrier.clone(), wheel: false, nhc: false };
                 if let Some(sel) = &carrier
@@ -683,7 +690,8 @@ fn one_double_difference_epoch() {
                     s.nav.carrier_epoch(c.clone(), sel.as_deref()).ok()?;
                 }
                 s.run_until(&rec, t1, &policy, &fixes, &mut |_, _| {}).ok()?;
-                let d = c_en * (s.nav.antenna_position_e_m()? - p0 - disp);
+                // From the start as the navigator re-estimates it, as the sweep measures.
+                let d = c_en * (s.nav.antenna_position_e_m()? - s.nav.drift_start_position_e_m()? - disp);
                 Some((d.x, d.y))
             };
             let (a, b, c) = (run(None)?, run(Some(Some(sats)))?, run(Some(None))?);

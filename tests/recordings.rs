@@ -318,10 +318,15 @@ fn kingston_partial_coverage_drift_against_the_carrier_phase() {
     }
 }
 
-/// Diagnostic of one double-difference epoch (all satellites) over 1 s outages while moving: the INS
-/// position change against the all-satellite carrier-phase displacement, before and after the update, and
-/// the error of the position change the double differences themselves imply (their weighted least squares
-/// on the rows' line-of-sight differences). Run by hand.
+/// Diagnostic of the double-difference update over outages while moving (every third start, 1 s or
+/// `DIAG_LEN` s long; all satellites or the `DIAG_SV` of highest C/N0): the error of the INS position change
+/// against the all-satellite carrier-phase displacement without the update, the error the first double
+/// differences themselves imply (their weighted least squares on the rows' line-of-sight differences; it
+/// matches the 0 SV error, so the model reproduces the phases), and with the updates, measured from the
+/// start as it was and as the navigator re-estimates it; the absolute error against INSPVA. Measured (1 s,
+/// all satellites, 629 outages): 0 SV 0.059 m, implied minus 0 SV 0.027 m, updated 0.205 m from the start
+/// as it was but 0.038 m from the re-estimated start, and against INSPVA 1.291 m without and 1.260 m with
+/// the update: the update corrects the start, correctly. Run by hand.
 #[test]
 #[ignore = "diagnostic of the double-difference update on the Kingston drive: run by hand"]
 fn kingston_dd_epoch_diagnostic() {
@@ -448,8 +453,11 @@ fn kingston_dd_epoch_diagnostic() {
 }
 
 /// Diagnostic of the double-difference chain over 10 s outages while moving (all satellites, or the `k`
-/// of highest C/N0 with `DIAG_SV=k`): per second, the error of the INS position change over that second
-/// before the update (against the carrier-phase displacement of that second), and after it. Run by hand.
+/// of highest C/N0 with `DIAG_SV=k`; the phase sigma floor `DIAG_FLOOR` m): per second, the error of the
+/// INS position change over that second before the update (against the carrier-phase displacement of that
+/// second), after it, and the all-satellite least squares minus what the double differences imply; and
+/// their sums over the ten seconds. An outage whose double differences are refused is left out (that is
+/// how one refused outage, 3 m off, was found to carry most of an RMS). Run by hand.
 #[test]
 #[ignore = "diagnostic of the double-difference chain on the Kingston drive: run by hand"]
 fn kingston_dd_chain_diagnostic() {
@@ -550,8 +558,9 @@ fn kingston_dd_chain_diagnostic() {
     println!("the sum of the ten seconds' LSQ minus DD-implied: {rms:.3} m RMS horizontal");
 }
 
-/// Diagnostic: what became of the double differences in the 10 s outages of largest drift (3 SV, highest
-/// C/N0). Run by hand.
+/// Diagnostic: what became of the double differences (outcome, NIS, robust weight) in the 10 s outages
+/// starting at the seconds of week `DIAG_T` (comma-separated; default: the ones of largest 3 SV drift),
+/// 3 SV of highest C/N0, with the navigator's velocity sigma at the start. Run by hand.
 #[test]
 #[ignore = "diagnostic of the double-difference outcomes on the Kingston drive: run by hand"]
 fn kingston_dd_outcomes_diagnostic() {
