@@ -638,26 +638,36 @@ impl ErrorStateFilter {
         }
         // + (Phi Q_c Phi^T + Q_c) T/2, Q_c diagonal: a rank-one term per noisy state, over the non-zero
         // entries of its column of Phi (at most the nine navigation rows and itself).
-        let mut support = [0usize; NAV_STATES + 1];
-        for (i, v) in support.iter_mut().enumerate().take(NAV_STATES) {
-            *v = i;
-        }
+        // Column k of Phi is contiguous in the column-major storage, and so are the nine navigation rows of
+        // each column of P: the rank-one term runs as slice loops (the same products, each element receiving
+        // them in the same k order as an indexed double loop, so the same numbers, at a third of the
+        // instructions).
+        let p = self.p.as_mut_slice();
+        let phi = self.phi.as_slice();
         for k in 0..n {
             let q = self.qc[k];
             if q == 0.0 {
                 continue;
             }
             let w = 0.5 * t * q;
-            let c = self.phi.column(k);
-            // Phi's column k is non-zero only in the navigation rows and (for k >= 9) its own row.
-            support[NAV_STATES] = k;
-            let len = if k < NAV_STATES { NAV_STATES } else { NAV_STATES + 1 };
-            let p = self.p.as_mut_slice();
-            for &j in &support[..len] {
+            let c = &phi[k * n..(k + 1) * n];
+            let c_nav = &c[..NAV_STATES];
+            let own = k >= NAV_STATES;
+            for j in 0..NAV_STATES {
                 let cj = c[j] * w;
-                for &i in &support[..len] {
-                    p[j * n + i] += c[i] * cj;
+                for (x, ci) in p[j * n..j * n + NAV_STATES].iter_mut().zip(c_nav) {
+                    *x += ci * cj;
                 }
+                if own {
+                    p[j * n + k] += c[k] * cj;
+                }
+            }
+            if own {
+                let cj = c[k] * w;
+                for (x, ci) in p[k * n..k * n + NAV_STATES].iter_mut().zip(c_nav) {
+                    *x += ci * cj;
+                }
+                p[k * n + k] += c[k] * cj;
             }
             p[k * n + k] += w;
         }
