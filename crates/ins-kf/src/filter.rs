@@ -867,8 +867,11 @@ impl ErrorStateFilter {
             chol = Cholesky::new(s.clone()).ok_or(Error::NotPositiveDefinite { quantity: "innovation covariance" })?;
         }
         // K^T = S^-1 H P.
-        let k_t = chol.solve(&pht.transpose());
-        let k = k_t.transpose();
+        let k = if m <= SMALL_SOLVE_ROWS {
+            gain_rows(chol.l_dirty(), &pht)
+        } else {
+            chol.solve(&pht.transpose()).transpose()
+        };
         let ddx = &k * &r;
         // Joseph form, expanded: (I - K H) P (I - K H)^T + K R K^T = P - K H P - P H^T K^T + K S K^T with
         // S = H P H^T + R, which holds for any gain K (what makes Joseph's form robust to a gain off its
@@ -1083,6 +1086,45 @@ fn noise_psds(layout: &StateLayout) -> Vec<f64> {
         }
     }
     q
+}
+
+/// Up to this many measurement rows the gain is solved by [`gain_rows`].
+const SMALL_SOLVE_ROWS: usize = 8;
+
+/// The gain `K = P H^T S^-1` (`n x m`) from `P H^T` and the lower Cholesky factor `L` of `S` (its lower
+/// triangle; `m <=` [`SMALL_SOLVE_ROWS`]): row `j` of `K` solves `L L^T k = (P H^T)_j` by forward and back
+/// substitution. The operations and their order are those of nalgebra's `Cholesky::solve` (an axpy per
+/// forward column, a dot product from zero per back row, which is how nalgebra sums fewer than eight
+/// terms), so the gain is the same to the bit; without its generic plumbing and the two transposed copies
+/// (measured: the solve was a fifth of the update).
+fn gain_rows(l: &DMatrix<f64>, pht: &DMatrix<f64>) -> DMatrix<f64> {
+    let (n, m) = pht.shape();
+    let ls = l.as_slice();
+    let mut k = DMatrix::zeros(n, m);
+    let mut b = [0.0f64; SMALL_SOLVE_ROWS];
+    for j in 0..n {
+        for a in 0..m {
+            b[a] = pht[(j, a)];
+        }
+        for i in 0..m {
+            let coeff = b[i] / ls[i * m + i];
+            b[i] = coeff;
+            for r in i + 1..m {
+                b[r] += -coeff * ls[i * m + r];
+            }
+        }
+        for i in (0..m).rev() {
+            let mut dot = 0.0;
+            for r in i + 1..m {
+                dot += ls[i * m + r] * b[r];
+            }
+            b[i] = (b[i] - dot) / ls[i * m + i];
+        }
+        for a in 0..m {
+            k[(j, a)] = b[a];
+        }
+    }
+    k
 }
 
 /// `y += a x`.
