@@ -638,26 +638,36 @@ impl ErrorStateFilter {
         }
         // + (Phi Q_c Phi^T + Q_c) T/2, Q_c diagonal: a rank-one term per noisy state, over the non-zero
         // entries of its column of Phi (at most the nine navigation rows and itself).
-        let mut support = [0usize; NAV_STATES + 1];
-        for (i, v) in support.iter_mut().enumerate().take(NAV_STATES) {
-            *v = i;
-        }
+        // Column k of Phi is contiguous in the column-major storage, and so are the nine navigation rows of
+        // each column of P: the rank-one term runs as slice loops (the same products, each element receiving
+        // them in the same k order as an indexed double loop, so the same numbers, at a third of the
+        // instructions).
+        let p = self.p.as_mut_slice();
+        let phi = self.phi.as_slice();
         for k in 0..n {
             let q = self.qc[k];
             if q == 0.0 {
                 continue;
             }
             let w = 0.5 * t * q;
-            let c = self.phi.column(k);
-            // Phi's column k is non-zero only in the navigation rows and (for k >= 9) its own row.
-            support[NAV_STATES] = k;
-            let len = if k < NAV_STATES { NAV_STATES } else { NAV_STATES + 1 };
-            let p = self.p.as_mut_slice();
-            for &j in &support[..len] {
+            let c = &phi[k * n..(k + 1) * n];
+            let c_nav = &c[..NAV_STATES];
+            let own = k >= NAV_STATES;
+            for j in 0..NAV_STATES {
                 let cj = c[j] * w;
-                for &i in &support[..len] {
-                    p[j * n + i] += c[i] * cj;
+                for (x, ci) in p[j * n..j * n + NAV_STATES].iter_mut().zip(c_nav) {
+                    *x += ci * cj;
                 }
+                if own {
+                    p[j * n + k] += c[k] * cj;
+                }
+            }
+            if own {
+                let cj = c[k] * w;
+                for (x, ci) in p[k * n..k * n + NAV_STATES].iter_mut().zip(c_nav) {
+                    *x += ci * cj;
+                }
+                p[k * n + k] += c[k] * cj;
             }
             p[k * n + k] += w;
         }
@@ -857,8 +867,11 @@ impl ErrorStateFilter {
             chol = Cholesky::new(s.clone()).ok_or(Error::NotPositiveDefinite { quantity: "innovation covariance" })?;
         }
         // K^T = S^-1 H P.
-        let k_t = chol.solve(&pht.transpose());
-        let k = k_t.transpose();
+        let k = if m <= SMALL_SOLVE_ROWS {
+            gain_rows(chol.l_dirty(), &pht)
+        } else {
+            chol.solve(&pht.transpose()).transpose()
+        };
         let ddx = &k * &r;
         // Joseph form, expanded: (I - K H) P (I - K H)^T + K R K^T = P - K H P - P H^T K^T + K S K^T with
         // S = H P H^T + R, which holds for any gain K (what makes Joseph's form robust to a gain off its
@@ -1073,6 +1086,45 @@ fn noise_psds(layout: &StateLayout) -> Vec<f64> {
         }
     }
     q
+}
+
+/// Up to this many measurement rows the gain is solved by [`gain_rows`].
+const SMALL_SOLVE_ROWS: usize = 8;
+
+/// The gain `K = P H^T S^-1` (`n x m`) from `P H^T` and the lower Cholesky factor `L` of `S` (its lower
+/// triangle; `m <=` [`SMALL_SOLVE_ROWS`]): row `j` of `K` solves `L L^T k = (P H^T)_j` by forward and back
+/// substitution. The operations and their order are those of nalgebra's `Cholesky::solve` (an axpy per
+/// forward column, a dot product from zero per back row, which is how nalgebra sums fewer than eight
+/// terms), so the gain is the same to the bit; without its generic plumbing and the two transposed copies
+/// (measured: the solve was a fifth of the update).
+fn gain_rows(l: &DMatrix<f64>, pht: &DMatrix<f64>) -> DMatrix<f64> {
+    let (n, m) = pht.shape();
+    let ls = l.as_slice();
+    let mut k = DMatrix::zeros(n, m);
+    let mut b = [0.0f64; SMALL_SOLVE_ROWS];
+    for j in 0..n {
+        for a in 0..m {
+            b[a] = pht[(j, a)];
+        }
+        for i in 0..m {
+            let coeff = b[i] / ls[i * m + i];
+            b[i] = coeff;
+            for r in i + 1..m {
+                b[r] += -coeff * ls[i * m + r];
+            }
+        }
+        for i in (0..m).rev() {
+            let mut dot = 0.0;
+            for r in i + 1..m {
+                dot += ls[i * m + r] * b[r];
+            }
+            b[i] = (b[i] - dot) / ls[i * m + i];
+        }
+        for a in 0..m {
+            k[(j, a)] = b[a];
+        }
+    }
+    k
 }
 
 /// `y += a x`.
