@@ -475,6 +475,13 @@ fn load_run(cfg: &RunConfig, all_inputs: bool) -> Result<LoadedRun, String> {
     if let Some(c) = &run.capture {
         eprintln!("SiIMU01 capture: {c:?}");
     }
+    if let Some(m) = &run.velocity_latency {
+        eprintln!(
+            "GNSS velocity latency measured from the positions (velocity against the central difference of the \
+             fixes): {:.4} s +- {:.4} s ({} components, residual {:.3} m/s RMS); the velocity updates use it",
+            m.latency_s, m.sigma_s, m.samples, m.residual_rms_mps
+        );
+    }
     Ok(run)
 }
 

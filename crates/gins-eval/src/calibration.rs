@@ -8,12 +8,93 @@
 //!   epoch; that is what the number should say.
 //! - *unobservable*: the final sigma is more than 90 % of the prior sigma ([`UNOBSERVABLE_RATIO`]): the
 //!   measurements shrank it by less than 10 %, so the estimate is the prior's starting value plus noise.
+//!
+//! And one installation parameter measured from the GNSS file alone, before the run:
+//! [`velocity_latency_from_positions`], the receiver's velocity latency against its own positions.
 
 use std::fmt::Write as _;
 
-use gins_io::CalibrationParam;
+use gins_io::{CalibrationParam, GnssFix};
 use gins_nav::{CalibrationEstimates, NavConfig};
-use ins_core::GpsTime;
+use ins_core::{GpsTime, earth};
+use nalgebra::Vector3;
+
+/// A receiver's velocity latency measured from its fixes ([`velocity_latency_from_positions`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VelocityLatency {
+    /// The latency, s: the velocity tagged `t` is the antenna's at `t - latency_s`.
+    pub latency_s: f64,
+    /// Its standard error, s (from the residual scatter, inflated for the overlap of neighbouring
+    /// differences).
+    pub sigma_s: f64,
+    /// Horizontal velocity components used (two per epoch).
+    pub samples: usize,
+    /// RMS of the residual `p' - v - latency a` over the samples used, m/s.
+    pub residual_rms_mps: f64,
+}
+
+/// The fewest moving epochs [`velocity_latency_from_positions`] accepts.
+pub const MIN_LATENCY_EPOCHS: usize = 30;
+/// The largest standard error [`velocity_latency_from_positions`] accepts, s: beyond it the fixes are too
+/// noisy (or too still) to say; give the latency from the receiver's documentation instead.
+pub const MAX_LATENCY_SIGMA_S: f64 = 0.01;
+
+/// Measure how late a receiver's velocities are against its own positions, from the fixes alone.
+///
+/// At each fix `k` with evenly spaced neighbours (within 1 ms) while moving (1 m/s and more), the central
+/// difference of the positions `p'_k = (p_{k+1} - p_{k-1}) / (t_{k+1} - t_{k-1})` is the antenna velocity at
+/// `t_k` to second order, and the reported velocity is that at `t_k - tau`: `v_k = v(t_k) - tau a`. So
+/// `p'_k - v_k = tau a_k + e`, with `a_k` the central difference of the reported velocities (their own
+/// noise is far below the positions' differences: no errors-in-variables bias), solved by least squares
+/// over the north and east components (the vertical velocity of many receivers is smoothed differently
+/// and the vertical acceleration of a car is small). One pass of 4-sigma clipping drops float fixes and
+/// cycle slips. The standard error is the least-squares one times sqrt(2): neighbouring differences share
+/// a fix. Errors: fewer than [`MIN_LATENCY_EPOCHS`] usable epochs, or a standard error over
+/// [`MAX_LATENCY_SIGMA_S`] (metre-level fixes cannot resolve it).
+pub fn velocity_latency_from_positions(fixes: &[GnssFix]) -> Result<VelocityLatency, String> {
+    let mut pts: Vec<(f64, f64)> = Vec::new();
+    for w in fixes.windows(3) {
+        let (a, b, c) = (&w[0], &w[1], &w[2]);
+        let (Some(va), Some(vb), Some(vc)) = (a.vel_ned_mps, b.vel_ned_mps, c.vel_ned_mps) else { continue };
+        let (h1, h2) = (b.time.seconds_since(a.time), c.time.seconds_since(b.time));
+        if !(h1 > 0.0 && h2 > 0.0 && (h1 - h2).abs() < 1e-3 && h1 + h2 < 10.0) || vb.xy().norm() < 1.0 {
+            continue;
+        }
+        let h = h1 + h2;
+        let c_en = earth::c_ne(b.position.lat_rad, b.position.lon_rad).transpose();
+        let d: Vector3<f64> = c_en * (c.position.to_ecef() - a.position.to_ecef()) / h;
+        let acc = (vc - va) / h;
+        for k in 0..2 {
+            pts.push((acc[k], d[k] - vb[k]));
+        }
+    }
+    if pts.len() < 2 * MIN_LATENCY_EPOCHS {
+        return Err(format!(
+            "{} moving epochs with velocities and evenly spaced neighbours, {MIN_LATENCY_EPOCHS} needed",
+            pts.len() / 2
+        ));
+    }
+    let fit = |pts: &[(f64, f64)]| {
+        let saa: f64 = pts.iter().map(|(a, _)| a * a).sum();
+        let tau = pts.iter().map(|(a, y)| a * y).sum::<f64>() / saa;
+        let s2 = pts.iter().map(|(a, y)| (y - tau * a).powi(2)).sum::<f64>() / (pts.len() - 1) as f64;
+        (tau, s2, saa)
+    };
+    let (tau0, s20, _) = fit(&pts);
+    let kept: Vec<(f64, f64)> = pts.iter().copied().filter(|(a, y)| (y - tau0 * a).abs() <= 4.0 * s20.sqrt()).collect();
+    if kept.len() < 2 * MIN_LATENCY_EPOCHS {
+        return Err(format!("{} epochs left after clipping, {MIN_LATENCY_EPOCHS} needed", kept.len() / 2));
+    }
+    let (tau, s2, saa) = fit(&kept);
+    let sigma = (2.0 * s2 / saa).sqrt();
+    if !(tau.is_finite() && sigma.is_finite()) || sigma > MAX_LATENCY_SIGMA_S {
+        return Err(format!(
+            "latency {tau:.4} s with a standard error of {sigma:.4} s (over {MAX_LATENCY_SIGMA_S} s): the positions \
+             are too noisy, or the drive too steady, to measure it"
+        ));
+    }
+    Ok(VelocityLatency { latency_s: tau, sigma_s: sigma, samples: kept.len(), residual_rms_mps: s2.sqrt() })
+}
 
 /// A final sigma above this fraction of the prior marks a component unobservable.
 pub const UNOBSERVABLE_RATIO: f64 = 0.9;
@@ -168,5 +249,58 @@ mod tests {
         let text = table(&s);
         assert!(text.contains("warning: wheel_latency_s"), "{text}");
         assert!(!text.contains("warning: time_offset_s"), "{text}");
+    }
+
+    /// A car on a 50 m circle at 10 m/s, fixes at 4 Hz, velocities `lag_s` late and positions with white
+    /// noise of `noise_m` per axis (a fixed sequence).
+    fn circle_fixes(lag_s: f64, noise_m: f64) -> Vec<GnssFix> {
+        let here = ins_core::Geodetic::from_degrees(40.0, -105.0, 1600.0);
+        let c_ne = earth::c_ne(here.lat_rad, here.lon_rad);
+        let (r, w) = (50.0, 0.2);
+        let mut seed = 12345u64;
+        let mut noise = || {
+            // xorshift, uniform in [-1, 1] times sqrt(3): unit variance.
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            ((seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * 3f64.sqrt()
+        };
+        (0..800)
+            .map(|k| {
+                let ts = 0.25 * k as f64;
+                let p = Vector3::new(r * (w * ts).cos(), r * (w * ts).sin(), 0.0)
+                    + Vector3::new(noise(), noise(), noise()) * noise_m;
+                let tl = ts - lag_s;
+                let v = Vector3::new(-r * w * (w * tl).sin(), r * w * (w * tl).cos(), 0.0);
+                GnssFix {
+                    time: t(ts),
+                    position: earth::ecef_to_geodetic(&(here.to_ecef() + c_ne * p)),
+                    sigma_ned_m: Vector3::repeat(0.01),
+                    vel_ned_mps: Some(v),
+                    sigma_vel_ned_mps: Some(Vector3::repeat(0.05)),
+                    quality: Some(1),
+                    num_sats: Some(20),
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn velocity_latency_is_found_from_the_positions() {
+        // Exact positions: the central difference is off by r w^3 h^2 / 6 (2 mm/s at h = 0.25 s), along the
+        // velocity, so orthogonal to the acceleration: 0.125 s comes back to well under a millisecond.
+        let m = velocity_latency_from_positions(&circle_fixes(0.125, 0.0)).unwrap();
+        assert!((m.latency_s - 0.125).abs() < 5e-4, "{m:?}");
+        // RTK-like 1 cm noise: the estimate is within 3 of its standard errors, and that is a few ms
+        // (0.028 m/s of difference noise against 2 m/s^2 of acceleration over 800 epochs).
+        let m = velocity_latency_from_positions(&circle_fixes(-0.05, 0.01)).unwrap();
+        assert!((m.latency_s + 0.05).abs() < 3.0 * m.sigma_s && m.sigma_s < 2e-3, "{m:?}");
+        // Metre-level fixes cannot resolve it: an error, not a number.
+        let e = velocity_latency_from_positions(&circle_fixes(0.1, 3.0)).unwrap_err();
+        assert!(e.contains("too noisy"), "{e}");
+        // Standing still: nothing to measure.
+        let mut still = circle_fixes(0.1, 0.0);
+        still.iter_mut().for_each(|f| f.vel_ned_mps = Some(Vector3::zeros()));
+        assert!(velocity_latency_from_positions(&still).unwrap_err().contains("moving epochs"));
     }
 }

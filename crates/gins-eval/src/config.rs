@@ -618,6 +618,15 @@ pub struct GnssConfig {
     /// Velocity 1-sigma where the file gives none, m/s.
     #[serde(default)]
     pub velocity_sigma_mps: Option<f64>,
+    /// The receiver's velocity latency against its own positions, s: a velocity tagged `t` is the antenna's
+    /// at `t - velocity_latency_s` (from the receiver's documentation; default 0).
+    #[serde(default)]
+    pub velocity_latency_s: f64,
+    /// Measure that latency from the fixes instead (the velocities against the central differences of the
+    /// positions, [`crate::calibration::velocity_latency_from_positions`]): needs fixes that carry velocities
+    /// and positions at the centimetre level (RTK); the run fails, saying why, where they cannot resolve it.
+    #[serde(default)]
+    pub velocity_latency_from_positions: bool,
     /// Carrier-phase sigma floor at the zenith for the double differences, m (scaled by 1 / sin(elevation);
     /// default 0.003 m).
     #[serde(default)]
@@ -1073,6 +1082,7 @@ impl RunConfig {
             ("imu.sensor_to_body.yaw_deg", r.yaw_deg, 360.0),
             ("imu.time_offset_s", self.imu.time_offset_s, 10.0),
             ("gnss.time_offset_s", self.gnss.time_offset_s, 10.0),
+            ("gnss.velocity_latency_s", self.gnss.velocity_latency_s, 10.0),
             ("gnss.min_position_sigma_m", self.gnss.min_position_sigma_m, 100.0),
             ("gnss.position_sigma_scale", self.gnss.position_sigma_scale, 100.0),
         ];
@@ -1105,6 +1115,13 @@ impl RunConfig {
             if v.abs() > max {
                 return Err(self.bad(format!("`{k}` = {v}: beyond {max}, not a physical value for this key")));
             }
+        }
+        if self.gnss.velocity_latency_from_positions && self.gnss.velocity_latency_s != 0.0 {
+            return Err(self.bad(
+                "`gnss.velocity_latency_s` and `gnss.velocity_latency_from_positions = true` both give the velocity \
+                 latency: keep one"
+                    .into(),
+            ));
         }
         if self.gnss.min_position_sigma_m < 0.0 {
             return Err(self.bad("`gnss.min_position_sigma_m` must be >= 0".into()));

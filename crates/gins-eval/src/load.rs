@@ -37,6 +37,9 @@ pub struct LoadedRun {
     pub injection: Option<InjectionReport>,
     /// A SiIMU01 capture's decoder statistics (what was dropped and why).
     pub capture: Option<io::CaptureStats>,
+    /// The GNSS velocity latency measured from the fixes (`gnss.velocity_latency_from_positions = true`),
+    /// which [`LoadedRun::nav`] uses.
+    pub velocity_latency: Option<crate::calibration::VelocityLatency>,
 }
 
 /// Apply the configuration's `[imu.inject]` to body-frame samples: the samples with the preset's errors
@@ -160,6 +163,8 @@ fn nav_config_with(c: &RunConfig, measured: Option<&noise::NoiseEstimate>) -> Re
     n.position_sigma_floor_m = c.gnss.min_position_sigma_m.max(1e-3);
     n.position_sigma_scale = c.gnss.position_sigma_scale;
     n.use_gnss_velocity = c.measurements.velocity;
+    // Measured from the fixes instead where `gnss.velocity_latency_from_positions` (by `load`).
+    n.velocity_latency_s = c.gnss.velocity_latency_s;
     n.zupt_sigma_mps = c.measurements.zupt.then_some(0.02);
     let min_speed = c.alignment.min_speed_mps.unwrap_or(3.0);
     let sigma = c.alignment.initial_heading_sigma_deg.unwrap_or(5.0) * d;
@@ -338,6 +343,18 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
     } else {
         None
     };
+    let velocity_latency = if c.gnss.velocity_latency_from_positions {
+        Some(crate::calibration::velocity_latency_from_positions(&fixes).map_err(|e| Error::Config {
+            file: c.source.clone(),
+            reason: format!("`gnss.velocity_latency_from_positions = true` on {}: {e}", c.inputs.gnss.path.display()),
+        })?)
+    } else {
+        None
+    };
+    let mut nav = nav_config_with(c, measured.as_ref())?;
+    if let Some(m) = velocity_latency {
+        nav.velocity_latency_s = m.latency_s;
+    }
     Ok(LoadedRun {
         config: c.clone(),
         recording: Recording {
@@ -351,11 +368,12 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
             reference,
             reference_point,
         },
-        nav: nav_config_with(c, measured.as_ref())?,
+        nav,
         policy,
         imu_gaps,
         injection,
         capture,
+        velocity_latency,
     })
 }
 

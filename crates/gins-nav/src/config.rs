@@ -208,6 +208,9 @@ pub struct NavConfig {
     pub use_gnss_velocity: bool,
     /// GNSS velocity sigma floor, m/s.
     pub velocity_sigma_floor_mps: f64,
+    /// The receiver's velocity latency against its positions, s: a velocity tagged `t` is the antenna's at
+    /// GNSS time `t - velocity_latency_s` ([`gnss_obs::GnssVelocity::with_latency_s`]). 0: none.
+    pub velocity_latency_s: f64,
     /// Non-holonomic constraint sigma, m/s (lateral and vertical).
     pub nhc_sigma_mps: f64,
     /// Zero-velocity update sigma (m/s) if used while the IMU says the vehicle is at rest.
@@ -232,6 +235,11 @@ pub struct NavConfig {
     pub max_gap_s: f64,
     /// Filter settings.
     pub filter: FilterConfig,
+    /// The window over which the rate and specific force that measurement models read at an epoch are
+    /// averaged, s (the latest sample alone where it is longer). Default 0.1 s: its first null at 10 Hz
+    /// removes the engine and road vibration of a car-mounted IMU (tens of Hz) and passes the vehicle's
+    /// motion (under 2 Hz); 0 reads the latest sample.
+    pub context_window_s: f64,
     /// At-rest detector: gyro magnitude (bias removed) below this, rad/s, over the detection window.
     pub static_gyro_radps: f64,
     /// At-rest detector: specific-force standard deviation below this, m/s^2.
@@ -269,6 +277,7 @@ impl NavConfig {
             position_sigma_scale: 1.0,
             use_gnss_velocity: false,
             velocity_sigma_floor_mps: 0.03,
+            velocity_latency_s: 0.0,
             nhc_sigma_mps: 0.1,
             zupt_sigma_mps: Some(0.02),
             wheel_sigma_mps: 0.05,
@@ -280,6 +289,7 @@ impl NavConfig {
             track_min_speed_mps: 3.0,
             max_gap_s: 0.5,
             filter: FilterConfig::default(),
+            context_window_s: 0.1,
             static_gyro_radps: 3.0 * DEG,
             static_accel_std_mps2: 0.3,
             static_window_s: 1.0,
@@ -314,6 +324,9 @@ impl NavConfig {
         {
             return bad("zupt_sigma_mps", z, "must be finite and positive");
         }
+        if !self.context_window_s.is_finite() || !(0.0..=MAX_TIME_OFFSET_S).contains(&self.context_window_s) {
+            return bad("context_window_s", self.context_window_s, "must be between 0 and 10 s");
+        }
         if !self.max_gap_s.is_finite() || self.max_gap_s < 0.0 || self.max_gap_s > ins_core::MAX_SAMPLE_INTERVAL_S {
             return bad("max_gap_s", self.max_gap_s, "must be between 0 and 1 s (longer gaps re-initialise)");
         }
@@ -325,9 +338,11 @@ impl NavConfig {
             }
         }
         let cal = &self.calibration;
-        for (field, v) in
-            [("calibration.time_offset_s", cal.time_offset_s), ("calibration.wheel_latency_s", cal.wheel_latency_s)]
-        {
+        for (field, v) in [
+            ("calibration.time_offset_s", cal.time_offset_s),
+            ("calibration.wheel_latency_s", cal.wheel_latency_s),
+            ("velocity_latency_s", self.velocity_latency_s),
+        ] {
             if !v.is_finite() || v.abs() > MAX_TIME_OFFSET_S {
                 return bad(field, v, "must be finite and within 10 s");
             }

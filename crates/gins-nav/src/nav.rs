@@ -457,8 +457,11 @@ pub struct Navigator {
     comp: ImuCompensation,
     aux: AuxParams,
     last_raw: Option<ImuSample>,
+    /// The raw rate and specific force the models read: means over the last `context_window_s`.
     raw_w_b: Vector3<f64>,
     raw_f_b: Vector3<f64>,
+    /// The raw samples of that window.
+    raw_window: VecDeque<ImuSample>,
     rest: RestDetector,
     heading_known: bool,
     /// |INS heading - GNSS track| of the latest moving epochs (the validation window).
@@ -527,6 +530,7 @@ impl Navigator {
             last_raw: None,
             raw_w_b: Vector3::zeros(),
             raw_f_b: Vector3::zeros(),
+            raw_window: VecDeque::new(),
             rest: RestDetector::default(),
             heading_known: false,
             track_diff: VecDeque::new(),
@@ -652,8 +656,7 @@ impl Navigator {
             self.end_epoch()?;
         }
         let comp = self.comp.apply(raw);
-        self.raw_w_b = raw.dtheta_rad / raw.dt_s;
-        self.raw_f_b = raw.dv_mps / raw.dt_s;
+        self.push_raw_window(raw);
         let w_b = comp.dtheta_rad / raw.dt_s;
         self.rest.push(raw.dt_s, w_b, comp.dv_mps / raw.dt_s, self.cfg.static_window_s);
         let gap_s = self.mech.as_ref().map(|m| raw.t_start().seconds_since(m.state().time));
@@ -681,6 +684,32 @@ impl Navigator {
         }
         self.last_raw = Some(*raw);
         Ok(())
+    }
+
+    /// The rate and specific force the measurement models read at an epoch: the means of the raw samples
+    /// of the last [`NavConfig::context_window_s`] (at least the latest sample). A single sample of a
+    /// vibrating consumer IMU (drive_0708 in motion: 0.5 m/s^2 and 6 deg/s rms per 100 Hz sample about a
+    /// 0.25 s mean) makes the acceleration a model reads, the time offset's regressor `-a`, noisy, which
+    /// pulls the offset estimate towards zero (errors in the regressor). The mean lags by half the window
+    /// (the compensation is linear, so compensating the mean is the mean of the compensated samples).
+    fn push_raw_window(&mut self, raw: &ImuSample) {
+        if self.raw_window.back().is_some_and(|p| raw.t_start().seconds_since(p.t_end) > self.cfg.max_gap_s) {
+            self.raw_window.clear();
+        }
+        self.raw_window.push_back(*raw);
+        while self.raw_window.len() > 1
+            && self.raw_window.front().is_some_and(|p| raw.t_end.seconds_since(p.t_end) >= self.cfg.context_window_s)
+        {
+            self.raw_window.pop_front();
+        }
+        let (mut dth, mut dv, mut dt) = (Vector3::zeros(), Vector3::zeros(), 0.0);
+        for s in &self.raw_window {
+            dth += s.dtheta_rad;
+            dv += s.dv_mps;
+            dt += s.dt_s;
+        }
+        self.raw_w_b = dth / dt;
+        self.raw_f_b = dv / dt;
     }
 
     /// Drop the filter after a gap too long to bridge; the next fix restarts it from the state before the
@@ -1373,7 +1402,8 @@ impl Navigator {
             let Some(nav) = self.state().copied() else { return Ok(Outcome::NotUsed) };
             let sigma = sigma_ned_mps.map(|s| s.max(self.cfg.velocity_sigma_floor_mps));
             let model =
-                GnssVelocity::from_ned(*vel_ned_mps, &nav.geodetic(), sigma, self.aux.lever_arm_b_m, Vector3::zeros())?;
+                GnssVelocity::from_ned(*vel_ned_mps, &nav.geodetic(), sigma, self.aux.lever_arm_b_m, Vector3::zeros())?
+                    .with_latency_s(self.cfg.velocity_latency_s)?;
             return self.update(MeasurementKind::Velocity, &model, self.cfg.robust.gate());
         }
         Ok(Outcome::NotUsed)

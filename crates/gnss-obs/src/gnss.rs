@@ -27,6 +27,10 @@
 //! velocity:  h = v_a - dt a,                  H_dt = -a,    a = C f + g(r) - 2 w_ie x v
 //! ```
 //!
+//! A receiver's velocity may lag its own positions ([`GnssVelocity::with_latency_s`]: a velocity from
+//! the last epoch interval describes the middle of that interval); the velocity rows then use
+//! `dt + latency` in place of `dt`, with the same `H_dt`.
+//!
 //! with `f` the compensated specific force (the second-order term is 3.6 mm at 2 m/s^2 and 60 ms, a third
 //! of an RTK sigma, and would otherwise be a systematic error that follows the acceleration). `f` and the
 //! rate are whatever the context holds at the epoch: a single raw sample of a noisy IMU (the SiIMU01's
@@ -267,6 +271,7 @@ pub struct GnssVelocity {
     omega_ib_b_radps: Vector3<f64>,
     lever_arm_block: LeverArmBlock,
     gyro_blocks: GyroBlocks,
+    latency_s: f64,
 }
 
 impl GnssVelocity {
@@ -295,7 +300,31 @@ impl GnssVelocity {
             omega_ib_b_radps,
             lever_arm_block: LeverArmBlock::Fixed,
             gyro_blocks: GyroBlocks::None,
+            latency_s: 0.0,
         })
+    }
+
+    /// The receiver's velocity latency against its own positions, s: the velocity tagged `t` is the
+    /// antenna's at GNSS time `t - latency_s` (a receiver that derives its velocity from the last epoch
+    /// interval reports it half an interval late). Used in a context only ([`crate::MeasurementModel`]),
+    /// where it adds to the IMU-to-GNSS time offset: `h = v_a - (dt + latency_s) a`. The time-offset
+    /// column stays `-a`; the latency itself is a fixed, known value (measure it with the position fixes).
+    pub fn with_latency_s(mut self, latency_s: f64) -> Result<Self, Error> {
+        let l = finite("velocity latency [s]", latency_s)?;
+        if l.abs() > 10.0 {
+            return Err(Error::OutOfRange {
+                quantity: "velocity latency [s]",
+                value: l,
+                reason: "must be within 10 s",
+            });
+        }
+        self.latency_s = l;
+        Ok(self)
+    }
+
+    /// The velocity latency the model holds, s (see [`Self::with_latency_s`]).
+    pub fn latency_s(&self) -> f64 {
+        self.latency_s
     }
 
     /// A NED antenna velocity at a geodetic position (the fix's), rotated to ECEF; otherwise as [`Self::new`].
@@ -387,6 +416,7 @@ impl GnssVelocity {
     /// module doc).
     pub fn predict_in(&self, ctx: &ModelContext<'_>) -> Result<Vector3<f64>, Error> {
         let (l, dt) = context_lever_and_offset(ctx, &self.lever_arm_b_m)?;
+        let dt = dt + self.latency_s;
         let w = ctx.omega_ib_b_radps();
         Ok(antenna_velocity(ctx.nav, &l, &w).v_a - ctx.acceleration_e_mps2() * dt)
     }
@@ -396,6 +426,8 @@ impl GnssVelocity {
         let nav = ctx.nav;
         check_nav(nav)?;
         let (l, dt) = context_lever_and_offset(ctx, &self.lever_arm_b_m)?;
+        // The fix is the antenna's at IMU time `t - dt - latency`.
+        let dt = dt + self.latency_s;
         let w = ctx.omega_ib_b_radps();
         let f = ctx.f_ib_b_mps2();
         finite3("angular rate", &w)?;

@@ -188,6 +188,33 @@ proptest! {
     }
 
     #[test]
+    fn gnss_velocity_with_a_velocity_latency(w in world_strategy(), latency_s in -0.5f64..0.5) {
+        // The latency adds to the time offset: the columns must still be those of the prediction.
+        let layout = full_layout();
+        let z = w.nav.vel_e_mps + Vector3::new(0.1, 0.2, -0.1);
+        let model = GnssVelocity::new(z, Vector3::new(0.05, 0.05, 0.1), Vector3::new(9.0, 9.0, 9.0), Vector3::zeros())
+            .unwrap()
+            .with_latency_s(latency_s)
+            .unwrap();
+        check_all(&model, &w, &layout)?;
+        // And it is exactly an extra time offset: the same prediction as a context whose offset is larger
+        // by the latency (to 1e-9 relative: rounding of one sum).
+        let mut w2 = w.clone();
+        w2.aux.time_offset_s += latency_s;
+        let plain = GnssVelocity::new(z, Vector3::new(0.05, 0.05, 0.1), Vector3::new(9.0, 9.0, 9.0), Vector3::zeros()).unwrap();
+        let ctx = |w: &World| ModelContext {
+            nav: &w.nav,
+            compensation: &w.comp,
+            raw_omega_ib_b_radps: w.raw_w,
+            raw_f_ib_b_mps2: w.raw_f,
+            aux: &w.aux,
+            layout: &layout,
+        };
+        let with_latency = model.predict_in(&ctx(&w)).unwrap();
+        let with_offset = plain.predict_in(&ctx(&w2)).unwrap();
+        prop_assert!((with_latency - with_offset).norm() < 1e-9 * (1.0 + with_offset.norm()));
+    }
+    #[test]
     fn wheel_with_mounting_lever_arm_scale_and_latency(w in world_strategy()) {
         let layout = full_layout();
         let model = WheelSpeed::new(10.0, 0.05, Vector3::new(9.0, 9.0, 9.0), Vector3::zeros()).unwrap();
