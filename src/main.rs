@@ -482,6 +482,16 @@ fn load_run(cfg: &RunConfig, all_inputs: bool) -> Result<LoadedRun, String> {
             m.latency_s, m.sigma_s, m.samples, m.residual_rms_mps
         );
     }
+    if let Some(m) = &run.turn_time_offset {
+        eprintln!(
+            "IMU time offset measured from the turns (body z rate against the course rate of the fixes): {:.4} s +- \
+             {:.4} s ({} intervals, residual {:.2} deg/s RMS); the estimate starts there",
+            m.offset_s,
+            m.sigma_s,
+            m.intervals,
+            m.residual_rms_radps.to_degrees()
+        );
+    }
     Ok(run)
 }
 

@@ -33,6 +33,126 @@ pub struct VelocityLatency {
     pub residual_rms_mps: f64,
 }
 
+/// The IMU-to-GNSS time offset measured from the turns ([`imu_time_offset_from_turns`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TurnTimeOffset {
+    /// The offset, s, in the filter's sense: the GNSS time tag of an event is its IMU time plus this.
+    pub offset_s: f64,
+    /// Its standard error, s.
+    pub sigma_s: f64,
+    /// Fix intervals used.
+    pub intervals: usize,
+    /// RMS of the yaw-rate residual at the best offset, rad/s.
+    pub residual_rms_radps: f64,
+}
+
+/// The largest standard error [`imu_time_offset_from_turns`] accepts, s.
+pub const MAX_TURN_OFFSET_SIGMA_S: f64 = 0.02;
+
+/// Measure the IMU-to-GNSS time offset from the turns: the body z rate of the IMU against the rate of
+/// change of the course over ground of the position fixes.
+///
+/// The course at fix `k` is that of the central difference of the positions (the velocities may lag:
+/// [`velocity_latency_from_positions`]); over fix intervals of at least 1 s while faster than 5 m/s, its
+/// change divided by the interval is the yaw rate (to the cosine of roll and pitch, and for a car that does
+/// not slip), compared with the mean body z rate of the samples over the same interval shifted by `-dt`,
+/// less a constant (the gyro bias). The offset is the `dt` in +-1 s that minimises the mean square
+/// residual, refined by a parabola through the 5 ms grid; its standard error is
+/// `sigma_r / sqrt(n c)`, `c` the parabola's curvature (the mean squared yaw acceleration), times sqrt(2)
+/// for neighbouring intervals sharing a fix. Needs centimetre-to-decimetre fixes (RTK): errors name what
+/// was missing, or a standard error over [`MAX_TURN_OFFSET_SIGMA_S`].
+pub fn imu_time_offset_from_turns(
+    samples: &[ins_core::ImuSample],
+    fixes: &[GnssFix],
+) -> Result<TurnTimeOffset, String> {
+    if samples.len() < 2 {
+        return Err("fewer than 2 IMU samples".into());
+    }
+    let t0 = samples[0].t_end;
+    // Cumulative body z angle at each sample end, for interval means by difference.
+    let times: Vec<f64> = samples.iter().map(|s| s.t_end.seconds_since(t0)).collect();
+    let mut cum = Vec::with_capacity(samples.len());
+    let mut acc = 0.0;
+    for s in samples {
+        acc += s.dtheta_rad.z;
+        cum.push(acc);
+    }
+    let angle_at = |t: f64| -> Option<f64> {
+        let j = times.partition_point(|&x| x < t);
+        if j == 0 || j >= times.len() {
+            return None;
+        }
+        let w = (t - times[j - 1]) / (times[j] - times[j - 1]);
+        Some(cum[j - 1] + w * (cum[j] - cum[j - 1]))
+    };
+    // Course of the central difference at each interior fix (NED of the middle fix), with its speed.
+    let mut course: Vec<Option<(f64, f64, f64)>> = vec![None; fixes.len()];
+    for k in 1..fixes.len().saturating_sub(1) {
+        let (a, b, c) = (&fixes[k - 1], &fixes[k], &fixes[k + 1]);
+        let h = c.time.seconds_since(a.time);
+        if !(h > 0.0 && h < 5.0) {
+            continue;
+        }
+        let c_en = earth::c_ne(b.position.lat_rad, b.position.lon_rad).transpose();
+        let d: Vector3<f64> = c_en * (c.position.to_ecef() - a.position.to_ecef()) / h;
+        course[k] = Some((b.time.seconds_since(t0), d.y.atan2(d.x), d.xy().norm()));
+    }
+    // Pairs (k, m): the first fix at least 1 s after k.
+    let mut pairs = Vec::new();
+    for k in 0..fixes.len() {
+        let Some((tk, ck, vk)) = course[k] else { continue };
+        let Some(m) = (k + 1..fixes.len()).find(|&m| course[m].is_some_and(|(tm, _, _)| tm - tk >= 1.0)) else {
+            continue;
+        };
+        let (tm, cm, vm) = course[m].expect("found above");
+        if vk < 5.0 || vm < 5.0 || tm - tk > 3.0 {
+            continue;
+        }
+        let dc = (cm - ck + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
+        pairs.push((tk, tm, dc / (tm - tk)));
+    }
+    if pairs.len() < 30 {
+        return Err(format!("{} fix intervals of 1-3 s above 5 m/s, 30 needed", pairs.len()));
+    }
+    let ms_at = |dt: f64| -> Option<(f64, usize)> {
+        let r: Vec<f64> = pairs
+            .iter()
+            .filter_map(|&(a, b, rate)| Some((angle_at(b - dt)? - angle_at(a - dt)?) / (b - a) - rate))
+            .collect();
+        if r.len() < 30 {
+            return None;
+        }
+        let mean = r.iter().sum::<f64>() / r.len() as f64;
+        Some((r.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / r.len() as f64, r.len()))
+    };
+    let step = 0.005;
+    let grid: Vec<(f64, f64)> =
+        (-200..=200).filter_map(|i| ms_at(i as f64 * step).map(|(m, _)| (i as f64 * step, m))).collect();
+    let (best, _) = grid
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.1.total_cmp(&b.1.1))
+        .ok_or("no offset in +-1 s leaves 30 intervals inside the IMU record")?;
+    if best == 0 || best + 1 >= grid.len() {
+        return Err("the best offset is at the edge of +-1 s".into());
+    }
+    let (x0, y0) = grid[best];
+    let (ym, yp) = (grid[best - 1].1, grid[best + 1].1);
+    let curv = (yp - 2.0 * y0 + ym) / (step * step);
+    let offset = x0 - step * (yp - ym) / (2.0 * (yp - 2.0 * y0 + ym));
+    let (ms, n) = ms_at(offset).ok_or("the refined offset leaves too few intervals")?;
+    // MS(dt) = sigma^2 + (c / 2) (dt - dt0)^2 with c the second difference: c / 2 is the mean squared
+    // regressor, so the least-squares standard error is sigma / sqrt(n c / 2).
+    let sigma = (2.0 * ms / (n as f64 * curv / 2.0)).sqrt();
+    if !(curv > 0.0 && sigma.is_finite()) || sigma > MAX_TURN_OFFSET_SIGMA_S {
+        return Err(format!(
+            "offset {offset:.3} s with a standard error of {sigma:.3} s (over {MAX_TURN_OFFSET_SIGMA_S} s): the fixes \
+             are too noisy, or the drive has too few turns, to measure it"
+        ));
+    }
+    Ok(TurnTimeOffset { offset_s: offset, sigma_s: sigma, intervals: n, residual_rms_radps: ms.sqrt() })
+}
+
 /// The fewest moving epochs [`velocity_latency_from_positions`] accepts.
 pub const MIN_LATENCY_EPOCHS: usize = 30;
 /// The largest standard error [`velocity_latency_from_positions`] accepts, s: beyond it the fixes are too

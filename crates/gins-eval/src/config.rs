@@ -873,6 +873,11 @@ pub struct TimePrior {
     pub initial_s: f64,
     /// Prior 1-sigma, s.
     pub sigma_s: f64,
+    /// `time_offset` only: start from the offset measured on the recording, the IMU's yaw rate against the
+    /// course rate of the position fixes ([`crate::calibration::imu_time_offset_from_turns`]), instead of
+    /// `initial_s`; the run fails, saying why, where the data cannot resolve it.
+    #[serde(default)]
+    pub initial_from_turns: bool,
 }
 
 /// A lever arm's prior (it starts at the configured lever arm).
@@ -917,6 +922,18 @@ impl RunConfig {
         if let Some(t) = e.time_offset {
             checks.push(("estimate.time_offset.sigma_s", t.sigma_s, 0.0, 10.0));
             start.push(("estimate.time_offset.initial_s", t.initial_s, 10.0));
+        }
+        if e.time_offset.is_some_and(|t| t.initial_from_turns && t.initial_s != 0.0) {
+            return Err(self.bad(
+                "`estimate.time_offset`: `initial_s` and `initial_from_turns = true` both give the start: keep one"
+                    .into(),
+            ));
+        }
+        if e.wheel_latency.is_some_and(|t| t.initial_from_turns) {
+            return Err(self.bad(
+                "`estimate.wheel_latency.initial_from_turns`: only the IMU time offset is measured from the turns"
+                    .into(),
+            ));
         }
         if let Some(t) = e.wheel_latency {
             checks.push(("estimate.wheel_latency.sigma_s", t.sigma_s, 0.0, 10.0));

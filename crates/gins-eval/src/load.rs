@@ -40,6 +40,9 @@ pub struct LoadedRun {
     /// The GNSS velocity latency measured from the fixes (`gnss.velocity_latency_from_positions = true`),
     /// which [`LoadedRun::nav`] uses.
     pub velocity_latency: Option<crate::calibration::VelocityLatency>,
+    /// The IMU time offset measured from the turns (`estimate.time_offset.initial_from_turns = true`), the
+    /// estimate's start in [`LoadedRun::nav`].
+    pub turn_time_offset: Option<crate::calibration::TurnTimeOffset>,
 }
 
 /// Apply the configuration's `[imu.inject]` to body-frame samples: the samples with the preset's errors
@@ -355,6 +358,16 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
     if let Some(m) = velocity_latency {
         nav.velocity_latency_s = m.latency_s;
     }
+    let turn_time_offset = if c.estimate.time_offset.is_some_and(|t| t.initial_from_turns) {
+        let m = crate::calibration::imu_time_offset_from_turns(&imu.samples, &fixes).map_err(|e| Error::Config {
+            file: c.source.clone(),
+            reason: format!("`estimate.time_offset.initial_from_turns = true`: {e}"),
+        })?;
+        nav.calibration.time_offset_s = m.offset_s;
+        Some(m)
+    } else {
+        None
+    };
     Ok(LoadedRun {
         config: c.clone(),
         recording: Recording {
@@ -374,6 +387,7 @@ pub fn load(c: &RunConfig, what: LoadOptions) -> Result<LoadedRun, Error> {
         injection,
         capture,
         velocity_latency,
+        turn_time_offset,
     })
 }
 
