@@ -50,25 +50,77 @@ fn sweep_rms(run: &LoadedRun) -> f64 {
 
 #[test]
 fn drive_0708_time_offset_found_from_zero() {
-    // The shipped example: IMU shift 0, position fixes only, the offset estimated from 0 with a 0.1 s prior.
-    let Some(zero) = run("drive_0708_time_offset.toml", &[]) else { return };
-    let (dt, sigma) = final_offset(&zero);
-    // From -0.25 s configured the residual the filter finds, for the same total.
-    let scanned = run("drive_0708_time_offset.toml", &[("time_offset_s = 0.0", "time_offset_s = -0.25")]).unwrap();
-    let (res, _) = final_offset(&scanned);
-    eprintln!("drive_0708 time offset from 0: {dt:.4} s (sigma {sigma:.4}); from -0.25: -0.25 + {res:.4} s");
-    // Measured: -0.175 s (sigma 1.7 ms) from 0, -0.213 s from -0.25: the data put the offset near -0.19 s,
-    // not the scan's -0.25 s, and the filter's sigma is optimistic (the two starts differ by 38 ms).
-    // Bounds: within 0.1 s of the scan (75 ms measured: 25 ms margin); the two starts within 60 ms of each
-    // other (38 ms measured); the sigma shrunk to under 5 % of the 0.1 s prior (1.7 % measured).
-    assert!((dt + 0.25).abs() < 0.1, "time offset {dt} s");
-    assert!((dt - (-0.25 + res)).abs() < 0.06, "from 0: {dt}, from -0.25: {}", -0.25 + res);
+    // The shipped example: IMU shift 0, position fixes only, the offset estimated from the start measured
+    // on the turns (0.1 s prior).
+    let Some(shipped) = run("drive_0708_time_offset.toml", &[]) else { return };
+    let turns = shipped.turn_time_offset.expect("the start is measured from the turns");
+    let (dt, sigma) = final_offset(&shipped);
+    // From 0 instead.
+    let zero = run(
+        "drive_0708_time_offset.toml",
+        &[(
+            "time_offset = { initial_from_turns = true, sigma_s = 0.1 }",
+            "time_offset = { initial_s = 0.0, sigma_s = 0.1 }",
+        )],
+    )
+    .unwrap();
+    assert!(zero.turn_time_offset.is_none());
+    let (dt0, _) = final_offset(&zero);
+    eprintln!(
+        "drive_0708 time offset: from the turns {:.4} s (+- {:.4}), estimated from there {dt:.4} s (sigma \
+         {sigma:.4}), from 0 {dt0:.4} s",
+        turns.offset_s, turns.sigma_s
+    );
+    // Measured: -0.196 s +- 2.5 ms from the turns; the along-track accelerometer against the positions' speed
+    // change gives -0.20 s (an independent check, not in the code): the turn measurement within 3 of its
+    // standard errors of -0.196 s, and that standard error under 5 ms.
+    assert!((turns.offset_s + 0.196).abs() < 3.0 * turns.sigma_s.max(0.0025), "{turns:?}");
+    assert!(turns.sigma_s < 0.005, "{turns:?}");
+    // The filter from there: -0.183 s (sigma 1.8 ms); from 0 the same. Bounds: both within 30 ms of the turn
+    // measurement (13 ms measured), the sigma under 5 % of the prior.
+    assert!((dt - turns.offset_s).abs() < 0.03, "estimated {dt} s against the turns' {}", turns.offset_s);
+    assert!((dt0 - turns.offset_s).abs() < 0.03, "from 0: {dt0} s");
     assert!(sigma < 0.005, "sigma {sigma}");
-    // The 0 SV sweep (15 states) started at 0 is within 5 % of the run with the scanned shift fixed (same
-    // measurements: position fixes only).
-    // Measured: 3.81 m against 3.94 m (3 % better).
-    let Some(fixed) = run("drive_0708.toml", &[("velocity = true", "velocity = false")]) else { return };
-    let (a, b) = (sweep_rms(&zero), sweep_rms(&fixed));
-    eprintln!("drive_0708 0 SV RMS horizontal: offset estimated from 0 {a:.3} m, scanned -0.25 s fixed {b:.3} m");
+    // The 0 SV sweep (15 states) is within 5 % of the run with the scanned shift (configs/drive_0708.toml,
+    // velocities on). Measured: 3.79 m against 3.95 m (4 % better).
+    let Some(fixed) = run("drive_0708.toml", &[]) else { return };
+    let (a, b) = (sweep_rms(&shipped), sweep_rms(&fixed));
+    eprintln!("drive_0708 0 SV RMS horizontal: offset estimated {a:.3} m, scanned -0.25 s fixed {b:.3} m");
     assert!(a < 1.05 * b, "estimated {a} m vs scanned {b} m");
+}
+
+#[test]
+fn drive_0708_velocity_latency_from_the_positions() {
+    // The NAV-PVT velocities against the central differences of the RTK positions. Measured: 0.1274 s
+    // +- 0.8 ms, residual 0.027 m/s RMS. Bound: within 3 standard errors of 0.1274 s; physically half
+    // the 0.25 s epoch interval (a velocity from the last interval), which that bound contains.
+    let Some(r) = run("drive_0708_nhc.toml", &[]) else { return };
+    let m = r.velocity_latency.expect("measured");
+    eprintln!(
+        "drive_0708 velocity latency {:.4} s +- {:.4} s, residual {:.3} m/s",
+        m.latency_s, m.sigma_s, m.residual_rms_mps
+    );
+    assert!((m.latency_s - 0.1274).abs() < 3.0 * m.sigma_s.max(0.0008), "{m:?}");
+    assert!((r.nav.velocity_latency_s - m.latency_s).abs() < 1e-12);
+    // NHC all along with the mounting estimated, the measured IMU shift, this latency and the measured NHC
+    // sigmas: NHC during the outages 1.69 m RMS horizontal (15 states), against 1.87 m with the scanned
+    // -0.25 s and no latency on the same outages. The standard error of such a figure over eight blocks is 0.29 m (tests/recordings.rs,
+    // NHC): the +- 3 standard errors bound is wide, so the test also asserts the paired comparison (the same
+    // 416 outages), which the 0.18 m gain passes by a margin of 0.12 m.
+    let nhc = |r: &LoadedRun| {
+        let nav = Navigator::new(r.nav.clone()).unwrap();
+        let t0 = r.recording.sweep_t0().unwrap();
+        let cfg = SweepConfig::default();
+        let out = sweep::sweep_with_policy(&r.recording, nav, t0, &[Variant::Nhc], &cfg, &r.policy).unwrap();
+        out[0].summary(ErrorKind::EndError).rms_horizontal_m
+    };
+    let before = run(
+        "drive_0708_nhc.toml",
+        &[("time_offset_s = -0.196", "time_offset_s = -0.25"), ("velocity_latency_from_positions = true", "")],
+    )
+    .unwrap();
+    let (now, then) = (nhc(&r), nhc(&before));
+    eprintln!("drive_0708 NHC, mounting estimated: measured shift and latency {now:.3} m, scanned shift {then:.3} m");
+    assert!((now - 1.69).abs() < 0.88, "{now} m");
+    assert!(now < then - 0.06, "{now} m against {then} m");
 }

@@ -87,6 +87,9 @@ pub struct RunConfig {
     /// Wheel pickoff / odometer (needed only with `measurements.wheel_speed`).
     #[serde(default)]
     pub wheel: Option<WheelConfig>,
+    /// Non-holonomic constraint noise (with `measurements.nhc`; the navigator's 0.1 m/s without the table).
+    #[serde(default)]
+    pub nhc: Option<NhcConfig>,
     /// What is known at the start.
     #[serde(default)]
     pub initial: InitialConfig,
@@ -682,6 +685,17 @@ impl WheelConfig {
     }
 }
 
+/// `[nhc]`: the sigmas of the non-holonomic constraints, i.e. how far the constrained point's lateral and
+/// vertical velocity in the vehicle frame stray from zero (body sway, suspension, skid), m/s.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NhcConfig {
+    /// Lateral (vehicle y) sigma, m/s.
+    pub lateral_sigma_mps: f64,
+    /// Vertical (vehicle z) sigma, m/s.
+    pub vertical_sigma_mps: f64,
+}
+
 /// Extra state blocks beyond the base set.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -1156,6 +1170,8 @@ impl RunConfig {
             ("gnss.carrier_phase_sigma_m", self.gnss.carrier_phase_sigma_m, 1.0),
             ("gnss.position_sigma_scale", Some(self.gnss.position_sigma_scale), 100.0),
             ("wheel.speed_sigma_mps", self.wheel.map(|w| w.speed_sigma_mps), 10.0),
+            ("nhc.lateral_sigma_mps", self.nhc.map(|n| n.lateral_sigma_mps), 10.0),
+            ("nhc.vertical_sigma_mps", self.nhc.map(|n| n.vertical_sigma_mps), 10.0),
             ("alignment.initial_heading_sigma_deg", self.alignment.initial_heading_sigma_deg, 180.0),
             ("alignment.min_speed_mps", self.alignment.min_speed_mps, 100.0),
             ("initial.velocity_sigma_mps", self.initial.velocity_sigma_mps, 100.0),

@@ -168,6 +168,10 @@ fn nav_config_with(c: &RunConfig, measured: Option<&noise::NoiseEstimate>) -> Re
     n.use_gnss_velocity = c.measurements.velocity;
     // Measured from the fixes instead where `gnss.velocity_latency_from_positions` (by `load`).
     n.velocity_latency_s = c.gnss.velocity_latency_s;
+    if let Some(h) = c.nhc {
+        n.nhc_sigma_mps = h.lateral_sigma_mps;
+        n.nhc_vertical_sigma_mps = Some(h.vertical_sigma_mps);
+    }
     n.zupt_sigma_mps = c.measurements.zupt.then_some(0.02);
     let min_speed = c.alignment.min_speed_mps.unwrap_or(3.0);
     let sigma = c.alignment.initial_heading_sigma_deg.unwrap_or(5.0) * d;

@@ -211,8 +211,10 @@ pub struct NavConfig {
     /// The receiver's velocity latency against its positions, s: a velocity tagged `t` is the antenna's at
     /// GNSS time `t - velocity_latency_s` ([`gnss_obs::GnssVelocity::with_latency_s`]). 0: none.
     pub velocity_latency_s: f64,
-    /// Non-holonomic constraint sigma, m/s (lateral and vertical).
+    /// Non-holonomic constraint sigma, m/s (lateral, and vertical unless `nhc_vertical_sigma_mps`).
     pub nhc_sigma_mps: f64,
+    /// The vertical NHC sigma where it differs from the lateral, m/s.
+    pub nhc_vertical_sigma_mps: Option<f64>,
     /// Zero-velocity update sigma (m/s) if used while the IMU says the vehicle is at rest.
     pub zupt_sigma_mps: Option<f64>,
     /// Wheel speed sigma, m/s.
@@ -279,6 +281,7 @@ impl NavConfig {
             velocity_sigma_floor_mps: 0.03,
             velocity_latency_s: 0.0,
             nhc_sigma_mps: 0.1,
+            nhc_vertical_sigma_mps: None,
             zupt_sigma_mps: Some(0.02),
             wheel_sigma_mps: 0.05,
             dd: TdcpConfig::new(PhaseSign::SameAsRange, SatStateEpoch::TransmitTimeTransmitFrame),
@@ -318,6 +321,11 @@ impl NavConfig {
             if !v.is_finite() || v <= 0.0 {
                 return bad(field, v, "must be finite and positive");
             }
+        }
+        if let Some(z) = self.nhc_vertical_sigma_mps
+            && (!z.is_finite() || z <= 0.0)
+        {
+            return bad("nhc_vertical_sigma_mps", z, "must be finite and positive");
         }
         if let Some(z) = self.zupt_sigma_mps
             && (!z.is_finite() || z <= 0.0)

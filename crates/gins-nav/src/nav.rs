@@ -1559,7 +1559,8 @@ impl Navigator {
             return Ok(Outcome::NotUsed);
         }
         let s = self.cfg.nhc_sigma_mps;
-        let model = Nhc::new(s, s, self.cfg.wheel_lever_b_m, Vector3::zeros())?;
+        let model =
+            Nhc::new(s, self.cfg.nhc_vertical_sigma_mps.unwrap_or(s), self.cfg.wheel_lever_b_m, Vector3::zeros())?;
         self.update(MeasurementKind::Nhc, &model, self.cfg.robust.gate())
     }
 

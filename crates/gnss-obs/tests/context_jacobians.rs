@@ -202,16 +202,18 @@ proptest! {
         let mut w2 = w.clone();
         w2.aux.time_offset_s += latency_s;
         let plain = GnssVelocity::new(z, Vector3::new(0.05, 0.05, 0.1), Vector3::new(9.0, 9.0, 9.0), Vector3::zeros()).unwrap();
-        let ctx = |w: &World| ModelContext {
-            nav: &w.nav,
-            compensation: &w.comp,
-            raw_omega_ib_b_radps: w.raw_w,
-            raw_f_ib_b_mps2: w.raw_f,
-            aux: &w.aux,
-            layout: &layout,
-        };
-        let with_latency = model.predict_in(&ctx(&w)).unwrap();
-        let with_offset = plain.predict_in(&ctx(&w2)).unwrap();
+        fn ctx<'a>(w: &'a World, layout: &'a StateLayout) -> ModelContext<'a> {
+            ModelContext {
+                nav: &w.nav,
+                compensation: &w.comp,
+                raw_omega_ib_b_radps: w.raw_w,
+                raw_f_ib_b_mps2: w.raw_f,
+                aux: &w.aux,
+                layout,
+            }
+        }
+        let with_latency = model.predict_in(&ctx(&w, &layout)).unwrap();
+        let with_offset = plain.predict_in(&ctx(&w2, &layout)).unwrap();
         prop_assert!((with_latency - with_offset).norm() < 1e-9 * (1.0 + with_offset.norm()));
     }
     #[test]
