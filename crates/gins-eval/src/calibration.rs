@@ -423,4 +423,67 @@ mod tests {
         still.iter_mut().for_each(|f| f.vel_ned_mps = Some(Vector3::zeros()));
         assert!(velocity_latency_from_positions(&still).unwrap_err().contains("moving epochs"));
     }
+
+    /// A car at 10 m/s whose yaw rate swings as `0.3 sin(2 pi t / 20)` rad/s, fixes at 4 Hz (exact
+    /// positions), and an IMU at 100 Hz whose samples are tagged `delay_s` late with a z gyro bias.
+    fn weaving(delay_s: f64) -> (Vec<ins_core::ImuSample>, Vec<GnssFix>) {
+        let here = ins_core::Geodetic::from_degrees(40.0, -105.0, 1600.0);
+        let c_ne = earth::c_ne(here.lat_rad, here.lon_rad);
+        let (v, w0, p) = (10.0, 0.3, 20.0);
+        let k = 2.0 * std::f64::consts::PI / p;
+        let heading = |t: f64| w0 / k * (1.0 - (k * t).cos());
+        // Position by integrating the heading finely (1 ms).
+        let mut pos = vec![Vector3::zeros()];
+        for j in 0..300_000 {
+            let h = heading(j as f64 * 1e-3 + 5e-4);
+            let last = pos[j];
+            pos.push(last + Vector3::new(h.cos(), h.sin(), 0.0) * v * 1e-3);
+        }
+        let fixes = (0..1000)
+            .map(|n| {
+                let ts = 0.25 * n as f64 + 10.0;
+                let h = heading(ts);
+                GnssFix {
+                    time: t(ts),
+                    position: earth::ecef_to_geodetic(&(here.to_ecef() + c_ne * pos[(ts * 1000.0).round() as usize])),
+                    sigma_ned_m: Vector3::repeat(0.01),
+                    vel_ned_mps: Some(Vector3::new(h.cos(), h.sin(), 0.0) * v),
+                    sigma_vel_ned_mps: None,
+                    quality: Some(1),
+                    num_sats: Some(20),
+                }
+            })
+            .collect();
+        let bias = 0.003;
+        let samples = (1..28_000)
+            .map(|n| {
+                let te = 0.01 * n as f64;
+                // The angle turned over the sample (true interval ending at te), tagged delay_s later.
+                let dth = heading(te) - heading(te - 0.01) + bias * 0.01;
+                ins_core::ImuSample::new(t(te + delay_s), 0.01, Vector3::new(0.0, 0.0, dth), Vector3::zeros()).unwrap()
+            })
+            .collect();
+        (samples, fixes)
+    }
+
+    #[test]
+    fn imu_time_offset_is_found_from_the_turns() {
+        // Tags 0.2 s late: the GNSS tag of an event is its IMU tag - 0.2 s, so the offset is -0.2 s. Exact
+        // data: the interval means and the central-difference course are exact to O(h^2) of a 20 s swing,
+        // so 5 ms (the grid step; the parabola refines it) bounds it with margin.
+        let (s, f) = weaving(0.2);
+        let m = imu_time_offset_from_turns(&s, &f).unwrap();
+        assert!((m.offset_s + 0.2).abs() < 5e-3, "{m:?}");
+        let (s, f) = weaving(-0.07);
+        let m = imu_time_offset_from_turns(&s, &f).unwrap();
+        assert!((m.offset_s - 0.07).abs() < 5e-3, "{m:?}");
+        // Driving straight: no turns, nothing to measure (a flat curve, or too few intervals).
+        let (s, mut f) = weaving(0.1);
+        let p0 = f[0].position;
+        f.iter_mut().enumerate().for_each(|(n, x)| {
+            x.position = ins_core::Geodetic { lat_rad: p0.lat_rad + n as f64 * 4e-7, ..p0 };
+        });
+        let e = imu_time_offset_from_turns(&s, &f).unwrap_err();
+        assert!(e.contains("edge") || e.contains("standard error"), "{e}");
+    }
 }
