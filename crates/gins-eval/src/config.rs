@@ -848,6 +848,7 @@ pub struct OutputConfig {
 /// ```toml
 /// [estimate]
 /// time_offset = { initial_s = 0.0, sigma_s = 0.1 }   # IMU-to-GNSS, after `imu.time_offset_s`
+/// # or time_offset = { initial_from_turns = true, sigma_s = 0.1 }: the start measured on the recording
 /// antenna_lever_arm = { sigma_m = 0.5 }              # starts at `gnss.antenna_lever_arm_m`
 /// mounting = { sigma_deg = 2.0 }                     # IMU-to-vehicle, for NHC and the wheel
 /// wheel_scale = { sigma_ppm = 20000.0 }
