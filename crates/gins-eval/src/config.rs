@@ -87,6 +87,9 @@ pub struct RunConfig {
     /// Wheel pickoff / odometer (needed only with `measurements.wheel_speed`).
     #[serde(default)]
     pub wheel: Option<WheelConfig>,
+    /// Non-holonomic constraint noise (with `measurements.nhc`; the navigator's 0.1 m/s without the table).
+    #[serde(default)]
+    pub nhc: Option<NhcConfig>,
     /// What is known at the start.
     #[serde(default)]
     pub initial: InitialConfig,
@@ -618,6 +621,15 @@ pub struct GnssConfig {
     /// Velocity 1-sigma where the file gives none, m/s.
     #[serde(default)]
     pub velocity_sigma_mps: Option<f64>,
+    /// The receiver's velocity latency against its own positions, s: a velocity tagged `t` is the antenna's
+    /// at `t - velocity_latency_s` (from the receiver's documentation; default 0).
+    #[serde(default)]
+    pub velocity_latency_s: f64,
+    /// Measure that latency from the fixes instead (the velocities against the central differences of the
+    /// positions, [`crate::calibration::velocity_latency_from_positions`]): needs fixes that carry velocities
+    /// and positions at the centimetre level (RTK); the run fails, saying why, where they cannot resolve it.
+    #[serde(default)]
+    pub velocity_latency_from_positions: bool,
     /// Carrier-phase sigma floor at the zenith for the double differences, m (scaled by 1 / sin(elevation);
     /// default 0.003 m).
     #[serde(default)]
@@ -671,6 +683,17 @@ impl WheelConfig {
     pub fn lever_arm_b_m(&self) -> Vector3<f64> {
         Vector3::from(self.lever_arm_m)
     }
+}
+
+/// `[nhc]`: the sigmas of the non-holonomic constraints, i.e. how far the constrained point's lateral and
+/// vertical velocity in the vehicle frame stray from zero (body sway, suspension, skid), m/s.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NhcConfig {
+    /// Lateral (vehicle y) sigma, m/s.
+    pub lateral_sigma_mps: f64,
+    /// Vertical (vehicle z) sigma, m/s.
+    pub vertical_sigma_mps: f64,
 }
 
 /// Extra state blocks beyond the base set.
@@ -825,6 +848,7 @@ pub struct OutputConfig {
 /// ```toml
 /// [estimate]
 /// time_offset = { initial_s = 0.0, sigma_s = 0.1 }   # IMU-to-GNSS, after `imu.time_offset_s`
+/// # or time_offset = { initial_from_turns = true, sigma_s = 0.1 }: the start measured on the recording
 /// antenna_lever_arm = { sigma_m = 0.5 }              # starts at `gnss.antenna_lever_arm_m`
 /// mounting = { sigma_deg = 2.0 }                     # IMU-to-vehicle, for NHC and the wheel
 /// wheel_scale = { sigma_ppm = 20000.0 }
@@ -864,6 +888,11 @@ pub struct TimePrior {
     pub initial_s: f64,
     /// Prior 1-sigma, s.
     pub sigma_s: f64,
+    /// `time_offset` only: start from the offset measured on the recording, the IMU's yaw rate against the
+    /// course rate of the position fixes ([`crate::calibration::imu_time_offset_from_turns`]), instead of
+    /// `initial_s`; the run fails, saying why, where the data cannot resolve it.
+    #[serde(default)]
+    pub initial_from_turns: bool,
 }
 
 /// A lever arm's prior (it starts at the configured lever arm).
@@ -908,6 +937,18 @@ impl RunConfig {
         if let Some(t) = e.time_offset {
             checks.push(("estimate.time_offset.sigma_s", t.sigma_s, 0.0, 10.0));
             start.push(("estimate.time_offset.initial_s", t.initial_s, 10.0));
+        }
+        if e.time_offset.is_some_and(|t| t.initial_from_turns && t.initial_s != 0.0) {
+            return Err(self.bad(
+                "`estimate.time_offset`: `initial_s` and `initial_from_turns = true` both give the start: keep one"
+                    .into(),
+            ));
+        }
+        if e.wheel_latency.is_some_and(|t| t.initial_from_turns) {
+            return Err(self.bad(
+                "`estimate.wheel_latency.initial_from_turns`: only the IMU time offset is measured from the turns"
+                    .into(),
+            ));
         }
         if let Some(t) = e.wheel_latency {
             checks.push(("estimate.wheel_latency.sigma_s", t.sigma_s, 0.0, 10.0));
@@ -1073,6 +1114,7 @@ impl RunConfig {
             ("imu.sensor_to_body.yaw_deg", r.yaw_deg, 360.0),
             ("imu.time_offset_s", self.imu.time_offset_s, 10.0),
             ("gnss.time_offset_s", self.gnss.time_offset_s, 10.0),
+            ("gnss.velocity_latency_s", self.gnss.velocity_latency_s, 10.0),
             ("gnss.min_position_sigma_m", self.gnss.min_position_sigma_m, 100.0),
             ("gnss.position_sigma_scale", self.gnss.position_sigma_scale, 100.0),
         ];
@@ -1106,6 +1148,13 @@ impl RunConfig {
                 return Err(self.bad(format!("`{k}` = {v}: beyond {max}, not a physical value for this key")));
             }
         }
+        if self.gnss.velocity_latency_from_positions && self.gnss.velocity_latency_s != 0.0 {
+            return Err(self.bad(
+                "`gnss.velocity_latency_s` and `gnss.velocity_latency_from_positions = true` both give the velocity \
+                 latency: keep one"
+                    .into(),
+            ));
+        }
         if self.gnss.min_position_sigma_m < 0.0 {
             return Err(self.bad("`gnss.min_position_sigma_m` must be >= 0".into()));
         }
@@ -1122,6 +1171,8 @@ impl RunConfig {
             ("gnss.carrier_phase_sigma_m", self.gnss.carrier_phase_sigma_m, 1.0),
             ("gnss.position_sigma_scale", Some(self.gnss.position_sigma_scale), 100.0),
             ("wheel.speed_sigma_mps", self.wheel.map(|w| w.speed_sigma_mps), 10.0),
+            ("nhc.lateral_sigma_mps", self.nhc.map(|n| n.lateral_sigma_mps), 10.0),
+            ("nhc.vertical_sigma_mps", self.nhc.map(|n| n.vertical_sigma_mps), 10.0),
             ("alignment.initial_heading_sigma_deg", self.alignment.initial_heading_sigma_deg, 180.0),
             ("alignment.min_speed_mps", self.alignment.min_speed_mps, 100.0),
             ("initial.velocity_sigma_mps", self.initial.velocity_sigma_mps, 100.0),
