@@ -227,8 +227,9 @@ pub struct NavConfig {
     pub reseed_heading_rad: f64,
     /// Minimum speed for a GNSS track to be compared with the heading, m/s.
     pub track_min_speed_mps: f64,
-    /// Longest IMU gap bridged by holding the last rates, s. Longer gaps re-initialise the navigator from
-    /// the next fix (keeping attitude and IMU calibration), counted and marked in the solution.
+    /// Longest IMU gap bridged by holding the last rates, s. Longer gaps are coasted and re-initialise the
+    /// filter at the next fix (keeping the attitude, a heading still known and the IMU calibration), counted
+    /// and marked in the solution.
     pub max_gap_s: f64,
     /// Filter settings.
     pub filter: FilterConfig,

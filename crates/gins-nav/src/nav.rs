@@ -18,7 +18,10 @@
 //! ## Alignment (no gyrocompassing)
 //! 1. *Initializing*: IMU samples are averaged while the vehicle is at rest (levelling: roll and pitch from
 //!    the mean specific force). The first GNSS fix gives the position (a configured initial velocity,
-//!    attitude and biases are used as given).
+//!    attitude and biases are used as given). A rest (confirmed by a GNSS speed under 0.3 m/s) also
+//!    measures the gyro bias: the mean rate less the Earth's rotation along the levelled vertical, its
+//!    horizontal part (unknown with the heading) in the variance; it is fused with the bias prior at the
+//!    heading seed ([`Navigator::rest_gyro_bias`]).
 //! 2. *Heading*: with [`HeadingInit::GnssVelocity`] the heading is taken from the GNSS track as soon as the
 //!    speed exceeds the threshold: the receiver's velocity where there is one, else the velocity between
 //!    successive position fixes. With [`HeadingInit::Given`] the filter starts from a given heading.
@@ -42,8 +45,10 @@
 //! re-converging): the position is re-anchored. A run that starts without a jump is the INS drifting off
 //! the fixes (an overconfident filter): the position covariance is opened to the
 //! offset and the fix applied once three fixes in a row agree on the offset (multipath scatters; a drift
-//! does not). An IMU gap longer than `max_gap_s` re-initialises the navigator from the next fix, keeping
-//! the attitude and the IMU calibration; nothing before the gap is lost.
+//! does not). An IMU gap longer than `max_gap_s` is coasted (the mean of the rates on both sides) and the
+//! filter restarts at the next fix from the coasted attitude and velocity, with the IMU calibration and its
+//! sigmas; a heading still known to `reseed_heading_rad` is kept with the full state set at once. Nothing
+//! before the gap is lost.
 
 use std::collections::VecDeque;
 use std::sync::Arc;
@@ -411,6 +416,57 @@ impl RestDetector {
     }
 }
 
+/// Sums of the raw (uncompensated) IMU rates and specific forces over the current rest, for the gyro bias
+/// measured at rest ([`Navigator`]'s alignment: the turn-on bias of a MEMS gyro is hundreds of deg/h, and
+/// at rest it is simply the mean rate less the Earth's rotation).
+#[derive(Clone, Copy, Debug, Default)]
+struct RestSums {
+    /// Time at rest, s.
+    span_s: f64,
+    /// Samples.
+    n: usize,
+    /// Sum of the rates, rad/s.
+    w: Vector3<f64>,
+    /// Sum of the squared rates, per axis, rad^2/s^2.
+    w2: Vector3<f64>,
+    /// Sum of the specific forces, m/s^2.
+    f: Vector3<f64>,
+}
+
+impl RestSums {
+    fn push(&mut self, dt_s: f64, w: &Vector3<f64>, f: &Vector3<f64>) {
+        self.span_s += dt_s;
+        self.n += 1;
+        self.w += w;
+        self.w2 += w.component_mul(w);
+        self.f += f;
+    }
+
+    /// The gyro bias this rest measures, body rad/s, and its variance per axis, rad^2/s^2, at latitude
+    /// `lat_rad`. At rest the mean raw rate is the bias plus the Earth's rotation: its vertical part
+    /// `W sin(lat)` along the levelled up axis (the mean specific force) is known; its horizontal part
+    /// `W cos(lat)` points along the unknown heading, so it stays in the variance: `(W cos lat)^2 (1 - u_k^2)
+    /// / 2` on body axis `k` (`u` the up axis), its mean square over a uniformly unknown heading. The noise
+    /// of the mean is the larger of the rates' own scatter over `n` samples (vibration included) and the
+    /// angle random walk over the span (`arw^2 / T`). `None` with fewer than two samples or no specific force.
+    /// (The caller asks for a rest of at least the detector's window and 30 samples.)
+    fn gyro_bias(&self, lat_rad: f64, arw_rad_per_sqrt_s: &Vector3<f64>) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        if self.n < 2 || self.span_s <= 0.0 {
+            return None;
+        }
+        let n = self.n as f64;
+        let mean = self.w / n;
+        let up = (self.f / n).try_normalize(1e-6)?;
+        let scatter = (self.w2 / n - mean.component_mul(&mean)).map(|v| v.max(0.0) / (n - 1.0));
+        let arw = arw_rad_per_sqrt_s.component_mul(arw_rad_per_sqrt_s) / self.span_s;
+        let (sl, cl) = lat_rad.sin_cos();
+        let wh2 = (earth::OMEGA_IE_RADPS * cl).powi(2);
+        let var = scatter.sup(&arw) + up.map(|u| wh2 * (1.0 - u * u) / 2.0);
+        let bias = mean - up * (earth::OMEGA_IE_RADPS * sl);
+        (bias.iter().chain(var.iter()).all(|x| x.is_finite())).then_some((bias, var))
+    }
+}
+
 /// A pending double-difference interval: the clone and the carrier observations at its start.
 #[derive(Clone, Debug)]
 struct DdStart {
@@ -445,6 +501,21 @@ struct StartPoint {
     sigma_rph: Vector3<f64>,
     vel_ned: Vector3<f64>,
     vel_sigma_mps: f64,
+    /// Start with the full state set at once (a heading kept across an IMU gap is as good as validated).
+    full_set: bool,
+}
+
+/// How to restart the filter at the next fix after an IMU gap too long to bridge (the INS coasted across
+/// it and goes on).
+#[derive(Clone, Copy, Debug)]
+struct Resume {
+    /// 1-sigma of the tilts about north and east and of the heading, rad: the filter's before the gap and
+    /// the coast's error bound in quadrature.
+    sigma_att_ned_rad: Vector3<f64>,
+    /// 1-sigma of the velocity, m/s, likewise.
+    vel_sigma_mps: f64,
+    /// Whether the full state set was in before the gap.
+    navigating: bool,
 }
 
 /// The navigator.
@@ -474,8 +545,8 @@ pub struct Navigator {
     prev_fix: Option<(GpsTime, Vector3<f64>, Vector3<f64>)>,
     /// Estimated scale of the fixes' variances (>= 1).
     fix_variance_scale: f64,
-    /// The state before an IMU gap too long to bridge, to restart from.
-    resume: Option<NavState>,
+    /// The restart after an IMU gap too long to bridge.
+    resume: Option<Resume>,
     /// The innovation (NED, m) of the last fix used.
     last_innovation_ned: Option<Vector3<f64>>,
     /// The latest GNSS horizontal speed (receiver or between fixes), m/s: a ZUPT needs it slow too.
@@ -488,6 +559,18 @@ pub struct Navigator {
     first_motion: Option<GpsTime>,
     /// The last heading re-seed, if any.
     reseeded_at: Option<GpsTime>,
+    /// Raw IMU sums over the latest rest, while the biases are not estimated yet.
+    rest_sums: RestSums,
+    /// Whether the latest IMU sample was at rest (extending `rest_sums`).
+    rest_sums_open: bool,
+    /// The gyro bias the latest used rest measured, with its sigma.
+    rest_gyro_bias: Option<Estimate<Vector3<f64>>>,
+    /// The gyro bias prior, 1-sigma per body axis, rad/s: the IMU model's turn-on sigma, narrowed by what a
+    /// rest measured ([`RestSums::gyro_bias`]); after a re-initialising gap, the filter's sigma before it.
+    gyro_bias_sigma_radps: Vector3<f64>,
+    /// The accelerometer bias prior, 1-sigma per body axis, m/s^2 (the model's, or the filter's before a
+    /// re-initialising gap).
+    accel_bias_sigma_mps2: Vector3<f64>,
 }
 
 impl Navigator {
@@ -517,6 +600,7 @@ impl Navigator {
             odometer_scale: cal.wheel_scale,
             ..AuxParams::default()
         };
+        let (gyro_bias_sigma_radps, accel_bias_sigma_mps2) = (cfg.imu.gyro_bias.sigma, cfg.imu.accel_bias.sigma);
         Ok(Self {
             cfg,
             status: Status::Initializing,
@@ -546,6 +630,11 @@ impl Navigator {
             counters: NavCounters::default(),
             first_motion: None,
             reseeded_at: None,
+            rest_sums: RestSums::default(),
+            rest_sums_open: false,
+            rest_gyro_bias: None,
+            gyro_bias_sigma_radps,
+            accel_bias_sigma_mps2,
         })
     }
 
@@ -572,6 +661,14 @@ impl Navigator {
     /// The first epoch the navigator saw the vehicle move (GNSS speed above the track threshold).
     pub fn first_motion(&self) -> Option<GpsTime> {
         self.first_motion
+    }
+
+    /// The gyro bias measured at rest before the heading seed (or before the biases joined), body FRD,
+    /// rad/s, with its 1-sigma (the Earth-rate ambiguity of an unknown heading and the noise of the mean):
+    /// what the navigator fused into its compensation and bias prior. `None` if the vehicle was never seen at
+    /// rest before then.
+    pub fn rest_gyro_bias(&self) -> Option<Estimate<Vector3<f64>>> {
+        self.rest_gyro_bias
     }
 
     /// The INS state, once initialised.
@@ -639,10 +736,13 @@ impl Navigator {
 
     /// Integrate one raw IMU sample (body frame, before compensation). Observations pushed for the current
     /// epoch are applied first ([`Navigator::end_epoch`]). Duplicate and backwards time stamps are errors
-    /// naming the sample; gaps up to `max_gap_s` are bridged by holding the previous rates; a longer gap
-    /// re-initialises the navigator from the next fix (counted; the attitude and IMU calibration are kept).
+    /// naming the sample; gaps up to `max_gap_s` are bridged by holding the previous rates; a longer gap is
+    /// coasted on the mean of the rates on both sides and the filter restarts at the next fix (counted; the
+    /// attitude, a heading still known, and the IMU calibration are kept: module docs).
     pub fn imu(&mut self, raw: &ImuSample) -> Result<(), NavError> {
         raw.validate()?;
+        // The previous sample's compensated rates, for a coast across a gap.
+        let (w_prev, f_prev) = (self.comp.rate_radps(&self.raw_w_b), self.comp.specific_force_mps2(&self.raw_f_b));
         if let Some(prev) = self.last_raw
             && raw.t_end <= prev.t_end
         {
@@ -656,12 +756,27 @@ impl Navigator {
         self.raw_f_b = raw.dv_mps / raw.dt_s;
         let w_b = comp.dtheta_rad / raw.dt_s;
         self.rest.push(raw.dt_s, w_b, comp.dv_mps / raw.dt_s, self.cfg.static_window_s);
+        // Before the biases are estimated, a rest measures the gyro bias (raw rates). The latest rest is kept
+        // until it is used (at the heading seed or when the biases join); a new rest starts the sums again.
+        if self.status != Status::Navigating {
+            // The IMU alone cannot tell rest from a steady turn at constant acceleration: a GNSS speed must
+            // say so too (0.3 m/s, as for a ZUPT).
+            let at_rest = self.rest.at_rest(&self.cfg) && self.last_gnss_speed_mps.is_some_and(|v| v <= 0.3);
+            if at_rest {
+                if !self.rest_sums_open {
+                    self.rest_sums = RestSums::default();
+                }
+                self.rest_sums.push(raw.dt_s, &self.raw_w_b, &self.raw_f_b);
+            }
+            self.rest_sums_open = at_rest;
+        }
         let gap_s = self.mech.as_ref().map(|m| raw.t_start().seconds_since(m.state().time));
         if let Some(gap_s) = gap_s
             && gap_s > ins_core::continuity_tolerance_s(raw.dt_s)
         {
             if gap_s > self.cfg.max_gap_s {
-                self.reinitialise_after_gap();
+                let (w_next, f_next) = (w_b, comp.dv_mps / raw.dt_s);
+                self.reinitialise_after_gap(raw.t_start(), gap_s, [w_prev, w_next], [f_prev, f_next])?;
             } else if let (Some(mech), kf) = (self.mech.as_mut(), self.kf.as_mut()) {
                 // Bridge: hold the current sample's rates over the gap.
                 let bridge = ImuSample::from_rates(raw.t_start(), gap_s, w_b, comp.dv_mps / raw.dt_s)?;
@@ -683,11 +798,61 @@ impl Navigator {
         Ok(())
     }
 
-    /// Drop the filter after a gap too long to bridge; the next fix restarts it from the state before the
-    /// gap (attitude and velocity, with wide sigmas).
-    fn reinitialise_after_gap(&mut self) {
-        if let Some(m) = self.mech.take() {
-            self.resume = self.heading_known.then(|| *m.state());
+    /// Drop the filter after a gap too long to bridge; the INS coasts across the gap and goes on with the
+    /// samples after it, and the next fix restarts the filter from the INS attitude and velocity then. The
+    /// coast integrates the mean of the rates on both sides of the gap (exact for a rate that changes
+    /// linearly); a rate that changes monotonically is off that by at most `|x1 - x0| T / 2`,
+    /// which goes into the restart's attitude and velocity sigmas in quadrature with the filter's own
+    /// before the gap (`rates`, `forces`: compensated body rad/s and m/s^2 before and after). The bias
+    /// priors of the restart are the filter's sigmas before the gap: the calibration is kept with what it
+    /// was known to.
+    fn reinitialise_after_gap(
+        &mut self,
+        t_end: GpsTime,
+        gap_s: f64,
+        rates: [Vector3<f64>; 2],
+        forces: [Vector3<f64>; 2],
+    ) -> Result<(), NavError> {
+        let before = self.solution();
+        if let Some(kf) = self.kf.as_ref() {
+            if let Ok(s) = kf.block_sigma(BlockId::GyroBias) {
+                self.gyro_bias_sigma_radps = Vector3::new(s[0], s[1], s[2]);
+            }
+            if let Ok(s) = kf.block_sigma(BlockId::AccelBias) {
+                self.accel_bias_sigma_mps2 = Vector3::new(s[0], s[1], s[2]);
+            }
+        }
+        if let Some(m) = self.mech.as_mut() {
+            // In steps of at most 0.1 s (a sample is at most 1 s; the steps keep the coning of a turn small).
+            let steps = (gap_s / 0.1).ceil().max(1.0);
+            let dt = gap_s / steps;
+            let (w, f) = ((rates[0] + rates[1]) / 2.0, (forces[0] + forces[1]) / 2.0);
+            let t_start = t_end.add_seconds(-gap_s);
+            let coasted = (1..=steps as i64).all(|k| {
+                ImuSample::from_rates(t_start.add_seconds(k as f64 * dt), dt, w, f).is_ok_and(|c| m.step(&c).is_ok())
+            });
+            self.resume = match before {
+                Some(sol) if coasted && self.heading_known => {
+                    let nav = *m.state();
+                    let g = nav.geodetic();
+                    // The coast's bound, turned into NED (tilts about N and E, heading about D).
+                    let dw_n = earth::c_ne(g.lat_rad, g.lon_rad).transpose()
+                        * (nav.att_be * ((rates[1] - rates[0]).abs() * (gap_s / 2.0)));
+                    let dv = (forces[1] - forces[0]).abs().norm() * gap_s / 2.0;
+                    let quad = |a: f64, b: f64| a.hypot(b);
+                    Some(Resume {
+                        sigma_att_ned_rad: sol.sigma_att_ned_rad.zip_map(&dw_n.abs(), quad),
+                        vel_sigma_mps: quad(sol.sigma_vel_ned_mps.max(), dv),
+                        navigating: self.status == Status::Navigating,
+                    })
+                }
+                _ => None,
+            };
+        }
+        if self.resume.is_none() {
+            // Nothing to coast on: the next fix starts afresh (levelling, heading from the track).
+            self.heading_known = false;
+            self.mech = None;
         }
         self.kf = None;
         self.dd_start = None;
@@ -698,6 +863,7 @@ impl Navigator {
         self.nis_hist.clear();
         self.rest = RestDetector::default();
         self.counters.imu_gaps_reinitialised += 1;
+        Ok(())
     }
 
     /// Queue an observation for the current epoch. It must be at the INS time (the end of the last IMU
@@ -882,6 +1048,36 @@ impl Navigator {
         (0.0, 0.0, false)
     }
 
+    /// Use the latest rest's gyro bias ([`RestSums::gyro_bias`]): fused, per axis, with the compensation the
+    /// navigator applies now and its prior sigma (inverse-variance weights), so that an IMU whose turn-on
+    /// bias is already small (a tactical grade, against the Earth-rate ambiguity of about 11 deg/h at
+    /// mid-latitudes) keeps its prior, and a MEMS gyro of hundreds of deg/h starts from what it measured at
+    /// rest instead of from zero with that sigma. The sums are used once.
+    fn use_rest_gyro_bias(&mut self) -> Result<(), NavError> {
+        let sums = std::mem::take(&mut self.rest_sums);
+        self.rest_sums_open = false;
+        // A rest shorter than the detector's own window is a pause in motion, not a rest (a car creeping at
+        // a junction gives a few samples of seemingly still rates); and the scatter of fewer than 30 samples
+        // is no estimate of the noise of their mean.
+        if sums.span_s < self.cfg.static_window_s || sums.n < 30 {
+            return Ok(());
+        }
+        let Some(lat_rad) = self.state().map(|s| s.geodetic().lat_rad) else { return Ok(()) };
+        let Some((m, var_m)) = sums.gyro_bias(lat_rad, &self.cfg.imu.gyro_arw_rad_per_sqrt_s) else { return Ok(()) };
+        let (b0, var0) =
+            (self.comp.gyro_bias_radps, self.gyro_bias_sigma_radps.component_mul(&self.gyro_bias_sigma_radps));
+        let var = var0.zip_map(&var_m, |a, b| a * b / (a + b));
+        let mut comp = self.comp;
+        for k in 0..3 {
+            comp.gyro_bias_radps[k] = b0[k] + (m[k] - b0[k]) * var0[k] / (var0[k] + var_m[k]);
+        }
+        comp.refresh()?;
+        self.comp = comp;
+        self.gyro_bias_sigma_radps = var.map(f64::sqrt);
+        self.rest_gyro_bias = Some(Estimate { value: m, sigma: var_m.map(f64::sqrt) });
+        Ok(())
+    }
+
     /// The layout settings. With `consider_biases` (the 9-state phase, where the biases are not estimated)
     /// the attitude and velocity noise also cover the unestimated turn-on biases: a constant bias `b` grows
     /// the error by `b t`, which a random walk of PSD `b^2 * 1 s` matches over the 1 s filter interval.
@@ -894,14 +1090,18 @@ impl Navigator {
     ) -> Result<LayoutConfig, NavError> {
         let imu = &self.cfg.imu;
         let sq = |v: &Vector3<f64>| v.component_mul(v);
+        // The bias priors: the model's turn-on sigmas, or what a rest or the filter before a gap left.
+        let (mut gyro_bias, mut accel_bias) = (imu.gyro_bias, imu.accel_bias);
+        gyro_bias.sigma = self.gyro_bias_sigma_radps;
+        accel_bias.sigma = self.accel_bias_sigma_mps2;
         let (ga, va) = if consider_biases {
-            (sq(&imu.gyro_bias.sigma), sq(&imu.accel_bias.sigma))
+            (sq(&gyro_bias.sigma), sq(&accel_bias.sigma))
         } else {
             (Vector3::zeros(), Vector3::zeros())
         };
         Ok(LayoutConfig::new(pos_sigma_m, vel_sigma_mps, Vector3::repeat(0.01), 0.0, 0.0)?
             .with_white_noise_per_axis(sq(&imu.gyro_arw_rad_per_sqrt_s) + ga, sq(&imu.accel_vrw_mps_per_sqrt_s) + va)?
-            .with_biases(imu.gyro_bias, imu.accel_bias)
+            .with_biases(gyro_bias, accel_bias)
             .with_gyro_z_column(imu.gyro_z_column)
             .with_scale_factors(imu.gyro_scale, imu.accel_scale))
     }
@@ -952,8 +1152,8 @@ impl Navigator {
         let p_e = c_ne * Matrix3::from_diagonal(&sp.sigma_rph.component_mul(&sp.sigma_rph)) * c_ne.transpose();
         let pos_sigma = sigma_ned_m.max().max(self.cfg.position_sigma_floor_m) * self.cfg.position_sigma_scale.max(1.0);
         let set = match self.cfg.alignment {
-            AlignmentMode::NineFirst => StateSet::Nav9,
-            AlignmentMode::AllStates => self.cfg.state_set,
+            AlignmentMode::NineFirst if !sp.full_set => StateSet::Nav9,
+            _ => self.cfg.state_set,
         };
         let lc = self.layout_config(pos_sigma, sp.vel_sigma_mps, set == StateSet::Nav9)?;
         let mut blocks = lc.blocks(set)?;
@@ -987,19 +1187,25 @@ impl Navigator {
     /// The start point at the first fix (or after a long IMU gap).
     fn first_start_point(&mut self) -> StartPoint {
         let d = std::f64::consts::PI / 180.0;
-        if let Some(prev) = self.resume.take() {
-            // After a gap too long to bridge: the attitude and velocity from before it, with sigmas wide enough
-            // for a second of unobserved turning and acceleration. Moving, the heading is taken from the track
-            // again at the next GNSS velocity (the turn during the gap is unknown); standing, it is kept.
-            self.heading_known = self.last_gnss_speed_mps.is_none_or(|v| v < self.cfg.track_min_speed_mps)
+        if let Some((r, nav)) = self.resume.take().zip(self.state().copied()) {
+            // After a gap too long to bridge: the attitude and velocity coasted across it, with the filter's
+            // sigmas and the coast's bound. A heading still known to the re-seed threshold is kept, with the
+            // full state set at once (it was validated before the gap, and the biases keep their estimates);
+            // otherwise, moving, it is taken from the track again at the next GNSS velocity, and standing, it
+            // is kept and validated again.
+            let g = nav.geodetic();
+            let vel_ned = earth::c_ne(g.lat_rad, g.lon_rad).transpose() * nav.vel_e_mps;
+            let s = r.sigma_att_ned_rad;
+            let kept = s.z <= self.cfg.reseed_heading_rad;
+            self.heading_known = kept
+                || self.last_gnss_speed_mps.is_none_or(|v| v < self.cfg.track_min_speed_mps)
                 || !matches!(self.cfg.heading, HeadingInit::GnssVelocity { .. });
-            let g = prev.geodetic();
-            let vel_ned = earth::c_ne(g.lat_rad, g.lon_rad).transpose() * prev.vel_e_mps;
             return StartPoint {
-                euler: prev.euler(),
-                sigma_rph: Vector3::new(2.0 * d, 2.0 * d, 30.0 * d),
+                euler: nav.euler(),
+                sigma_rph: Vector3::new(s.x, s.y, if kept { s.z } else { s.z.max(30.0 * d) }),
                 vel_ned,
-                vel_sigma_mps: 5.0,
+                vel_sigma_mps: r.vel_sigma_mps,
+                full_set: kept && r.navigating,
             };
         }
         let (roll, pitch, levelled) = self.levelled();
@@ -1007,7 +1213,7 @@ impl Navigator {
         let (vel_ned, vel_sigma_mps) = self.cfg.initial.velocity_ned_mps.unwrap_or((Vector3::zeros(), 0.5));
         if let Some((e, s)) = self.cfg.initial.attitude {
             self.heading_known = true;
-            return StartPoint { euler: e, sigma_rph: s, vel_ned, vel_sigma_mps };
+            return StartPoint { euler: e, sigma_rph: s, vel_ned, vel_sigma_mps, full_set: false };
         }
         let (heading, heading_sigma) = match self.cfg.heading {
             HeadingInit::Given { heading_rad, sigma_rad } => {
@@ -1021,6 +1227,7 @@ impl Navigator {
             sigma_rph: Vector3::new(tilt, tilt, heading_sigma),
             vel_ned,
             vel_sigma_mps,
+            full_set: false,
         }
     }
 
@@ -1028,7 +1235,8 @@ impl Navigator {
     /// update, with the fault bridge and re-anchoring (module docs).
     fn apply_position(&mut self, fix: &GnssFix) -> Result<Outcome, NavError> {
         let kind = MeasurementKind::Position;
-        if self.mech.is_none() {
+        // No filter: the first fix, or the first after an IMU gap too long to bridge (the INS may be coasting).
+        if self.kf.is_none() {
             let Some(last) = self.last_raw else { return Ok(Outcome::NotUsed) };
             if last.t_end != fix.time {
                 // The navigator starts at an IMU sample end; the fix must be at that time.
@@ -1334,6 +1542,7 @@ impl Navigator {
                 let antenna = earth::ecef_to_geodetic(&(nav.pos_e_m + nav.att_be * self.aux.lever_arm_b_m));
                 let sig = self.kf.as_ref().and_then(|k| k.block_sigma(BlockId::Position).ok()).unwrap_or(vec![1.0; 3]);
                 self.heading_known = true;
+                self.use_rest_gyro_bias()?;
                 // Roll and pitch: keep what the INS has (levelled at rest and held by ZUPTs).
                 let e = nav.euler();
                 self.rest = RestDetector::default();
@@ -1344,6 +1553,7 @@ impl Navigator {
                     sigma_rph: Vector3::new(tilt, tilt, sigma_rad),
                     vel_ned: *vel_ned_mps,
                     vel_sigma_mps: 0.5,
+                    full_set: false,
                 };
                 self.start(time, &antenna, &Vector3::new(sig[0], sig[1], sig[2]), sp)?;
                 if as_update {
@@ -1486,7 +1696,8 @@ impl Navigator {
         let agree = self.track_diff.len() >= n && median(&self.track_diff) <= self.cfg.heading_tolerance_rad;
         if consistent && agree {
             // The full layout with the ordinary noise (no bias consideration any more), the 9 states'
-            // covariance kept and the new blocks' priors.
+            // covariance kept and the new blocks' priors (the gyro's narrowed by a rest since the seed).
+            self.use_rest_gyro_bias()?;
             let lc = self.layout_config(1.0, 1.0, false)?;
             let mut all = lc.blocks(self.cfg.state_set)?;
             all.extend(self.extra_blocks()?);
@@ -1867,6 +2078,67 @@ mod tests {
 
     fn with_velocity() -> NavConfig {
         NavConfig { use_gnss_velocity: true, ..NavConfig::siimu01() }
+    }
+
+    #[test]
+    fn a_rest_measures_the_gyro_bias_to_the_earth_rate_it_cannot_see() {
+        // At rest the raw rate is the bias plus the Earth's rotation in body axes. The vertical part is removed
+        // with the levelled up axis; the horizontal part (W cos lat, along the unknown heading) is what is
+        // left, and the sigma must cover it: on each body axis the residual is at most sqrt(2) sigma (the
+        // sigma is its RMS over headings). Noise-free samples, so the ARW term over the span is the rest.
+        let lat = 44.23f64.to_radians();
+        let bias = Vector3::new(120.0, -240.0, 630.0) * (std::f64::consts::PI / 180.0 / 3600.0);
+        let arw = Vector3::repeat(0.5f64.to_radians() / 60.0);
+        for (roll, pitch, heading) in [(0.0, 0.0, 0.0), (0.05, -0.12, 1.0), (3.1, 0.1, -2.5), (0.2, 0.3, 2.2)] {
+            let c_bn = Euler::new(roll, pitch, heading).to_quaternion().to_rotation_matrix().into_inner().transpose();
+            let w_ie_n = Vector3::new(earth::OMEGA_IE_RADPS * lat.cos(), 0.0, -earth::OMEGA_IE_RADPS * lat.sin());
+            let w = bias + c_bn * w_ie_n;
+            let f = c_bn * Vector3::new(0.0, 0.0, -9.806);
+            let mut sums = RestSums::default();
+            for _ in 0..10_000 {
+                sums.push(0.01, &w, &f);
+            }
+            let (b, var) = sums.gyro_bias(lat, &arw).unwrap();
+            for k in 0..3 {
+                let err = (b[k] - bias[k]).abs();
+                assert!(err <= std::f64::consts::SQRT_2 * var[k].sqrt() + 1e-12, "axis {k}: {err} against {var}");
+            }
+            // The ambiguity is the Earth's horizontal rate, about 11 deg/h here, and the ARW over 100 s (3 deg/h):
+            // not the 630 deg/h bias.
+            assert!(var.iter().all(|v| v.sqrt() < 12.0 * std::f64::consts::PI / 180.0 / 3600.0), "{var}");
+        }
+        assert!(RestSums::default().gyro_bias(lat, &arw).is_none());
+    }
+
+    #[test]
+    fn a_two_second_imu_gap_keeps_the_heading_and_the_full_state_set() {
+        // Moving at 14 m/s on a steady curve: the attitude coasts across the gap on the mean of the rates on
+        // both sides, exact for a constant turn; the restart at the next fix keeps the validated heading and
+        // the full state set (before, the heading was taken from the track again and validated for 10 epochs).
+        let d = Drive::new();
+        let mut nav = Navigator::new(with_velocity()).unwrap();
+        let epoch = |nav: &mut Navigator, s: i64| {
+            nav.push(Observation::Position(d.fix(s)))?;
+            nav.push(d.velocity(s))?;
+            nav.end_epoch().map(|_| ())
+        };
+        d.run(&mut nav, 60, epoch).unwrap();
+        assert_eq!(nav.status(), Status::Navigating);
+        let heading_error =
+            |nav: &Navigator, s: f64| wrap_pi(nav.state().unwrap().euler().heading_rad - 0.3 - 0.01 * s);
+        let before = heading_error(&nav, 60.0);
+        let sigma_before = nav.solution().unwrap().sigma_att_ned_rad.z;
+        // Samples from 60 s to 62 s are missing; the first fix after it is at 63 s.
+        d.run_span(&mut nav, 62, 63, epoch).unwrap();
+        assert_eq!(nav.counters().imu_gaps_reinitialised, 1, "{}", nav.counters());
+        assert_eq!(nav.status(), Status::Navigating);
+        let sol = nav.solution().unwrap();
+        let after = heading_error(&nav, 63.0);
+        // The coast of a constant turn is exact: the heading error is the one before the gap, to 0.05 deg
+        // (a second of filtering after it).
+        assert!((after - before).abs() < 0.05f64.to_radians(), "heading error {before} -> {after} rad");
+        // The heading sigma is the filter's before the gap (the coast's bound is zero for a constant turn).
+        assert!(sol.sigma_att_ned_rad.z <= sigma_before * 1.01, "{sigma_before} -> {}", sol.sigma_att_ned_rad);
     }
 
     #[test]
