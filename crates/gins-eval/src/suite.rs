@@ -81,6 +81,7 @@ impl Source {
                 reference: "reference = { path = \"${GINS_DATA}/navinst-kingston2008/csv/inspva_ref_1hz.csv\", format = \"kingston-inspva\", heights = \"ellipsoid\" }",
                 rotation_deg: [180.0, 0.0, 90.0],
                 preset: "hg1700",
+                noise_from_data: false,
                 lever_arm_m: [0.0, 0.0, 0.0],
             },
             Source::Drive0708 => SourceInfo {
@@ -93,6 +94,7 @@ impl Source {
                 reference: "reference = { path = \"${GINS_DATA}/rtklibexplorer-gnss-imu/drive_0708/gnss_1934_sf.pos\", format = \"rtklib-pos\", heights = \"msl\" }",
                 rotation_deg: [180.0, -6.79, 185.35],
                 preset: "consumer-mems",
+                noise_from_data: true,
                 lever_arm_m: [0.0, -0.05, 0.0],
             },
         }
@@ -109,6 +111,9 @@ struct SourceInfo {
     reference: &'static str,
     rotation_deg: [f64; 3],
     preset: &'static str,
+    /// Measure the white noise on the recording's static segments (`imu.noise_from_data`): for a preset
+    /// that is a class, not a product (consumer MEMS: one unit can be far off its class).
+    noise_from_data: bool,
     lever_arm_m: [f64; 3],
 }
 
@@ -147,9 +152,17 @@ fn config_text(
     let _ = writeln!(
         s,
         "[imu]\n{rotation_comment}\nsensor_to_body = {{ roll_deg = {r:?}, pitch_deg = {p:?}, yaw_deg = {y:?} }}\n\
-         preset = \"{}\"\n",
+         preset = \"{}\"",
         i.preset
     );
+    if i.noise_from_data {
+        let _ = writeln!(
+            s,
+            "# A class, not this unit: the white noise measured on the recording's static segments (`gins noise`).\n\
+             noise_from_data = true"
+        );
+    }
+    let _ = writeln!(s);
     let [x, yy, z] = i.lever_arm_m;
     let _ = writeln!(s, "[gnss]\nantenna_lever_arm_m = [{x:?}, {yy:?}, {z:?}]\n");
     let _ = writeln!(
