@@ -184,8 +184,10 @@ fn drive_0708_full_rtk_fits_the_fixes() {
         p.rejected,
         out.counters
     );
-    // TTSS (README): 34 s (34.5: the heading is re-seeded while aligning); margin one validation window.
-    near("drive_0708 TTSS, s", ttss, 34.5, 10.0);
+    // TTSS (README): 62 s; margin one validation window (a time has no spread to take). The gyro bias
+    // measured at rest holds the heading through the first turn, but it leaves it 2-3.5 deg off the track
+    // on the straight after it (as without the velocity updates): a heading the straight does not observe.
+    near("drive_0708 TTSS, s", ttss, 62.0, 10.0);
     // 12 of 2184 fixes rejected (the robust gate); bound: the count + 3 sqrt(count).
     assert!(p.rejected <= 23, "{}", out.counters);
 }

@@ -213,16 +213,15 @@ fn imu_and_gnss_gaps_are_survived() {
         let x = f.recording.fixes.iter().find(|x| x.time == row.time).unwrap();
         on_fix_m.push((row.position.to_ecef() - x.position.to_ecef()).norm());
     }
-    // README: back in full navigation 4.5 s after the IMU gap starts at four of the five starts, 54 s at the
-    // fifth (T0 + 260 s: moving, the heading must come from the track again and be validated). A time has no
-    // spread to take: each within one validation window (10 s) of the measured one.
+    // README: back in full navigation 2.25 s after the IMU gap starts at all five starts: at the first fix
+    // after the 2 s gap (4 Hz). The INS coasts across the gap on the mean of the rates on both sides and
+    // the validated heading is kept with the full state set (before: 4.5 s at four starts, 54 s at the
+    // fifth, where the heading was taken from the track again and validated). A time has no spread to
+    // take: bound one fix interval (0.25 s) beyond the measured.
     let (_, _, worst) = over_cases("IMU gap: full navigation again after, s", &back_s);
-    let mut sorted = back_s.clone();
-    sorted.sort_by(f64::total_cmp);
-    near("IMU gap: median time to full navigation, s", sorted[2], 4.5, 10.0);
-    near("IMU gap: longest time to full navigation, s", worst, 54.0, 10.0);
-    // 10 s after the GNSS gap the IMU point is 0.096 m from the fix on average (worst 0.21 m; standard error
-    // 0.032 m): back on the RTK fixes.
+    near("IMU gap: longest time to full navigation, s", worst, 2.25, 0.25);
+    // 10 s after the GNSS gap the IMU point is 0.089 m from the fix on average (worst 0.18 m; standard error
+    // 0.025 m): back on the RTK fixes.
     let (d, _, _) = over_cases("GNSS gap: distance to the fix 10 s after it, m", &on_fix_m);
-    near("GNSS gap: distance to the fix 10 s after, m", d, 0.096, 0.095);
+    near("GNSS gap: distance to the fix 10 s after, m", d, 0.089, 0.076);
 }

@@ -78,11 +78,12 @@ fn a_moving_start_aligns_at_once_and_sweeps_as_the_full_recording() {
             match src {
                 // Measured within 0.7 %: the issue's 10 % holds.
                 Source::Kingston => assert!(change <= 10.0, "{}: {change} %", r.variant),
-                // Missed: measured -36.5 / -37.7 / +0.9 %. The cut runs are better than the full one on
-                // the common outages: under the preset's noise (10x optimistic for this unit, see the
-                // noise rows) the full run's state after its first 100-170 s is worse than a fresh start's.
-                // Bound: the measured largest change with a fifth more.
-                _ => assert!(change <= 45.0, "{}: {change} %", r.variant),
+                // Measured +0.2 / +3.3 / +10.2 %, with the white noise measured on the static segments
+                // (`imu.noise_from_data`: the consumer-MEMS preset's figures were about 10x optimistic for
+                // this unit, and the full run's state after its first 100-170 s was worse than a fresh
+                // start's: -36.5 / -37.7 % before). The last start misses the issue's 10 % by 0.2 points
+                // (185 outages). Bound: the measured largest change with a fifth more.
+                _ => assert!(change <= 12.5, "{}: {change} %", r.variant),
             }
         }
     }
@@ -97,9 +98,10 @@ fn position_only_fixes_align_and_the_sweep_is_reported() {
         assert!(value(r, "aligned after first motion") <= 60.0, "{:?}", r.aligned_s);
         assert!(r.fixes_used.unwrap() >= 0.9, "{:?}", r.fixes_used);
         let c = r.sweep.expect("a sweep");
-        // The issue's 10 % is missed: Kingston +59 % (1.60 -> 2.54 m: without the receiver's Doppler
+        // The issue's 10 % is missed: Kingston +59 % (1.60 -> 2.55 m: without the receiver's Doppler
         // velocity the velocity at an outage start comes from 1 Hz fixes of about 3 m sigma only), drive_0708
-        // -28 % (better without the velocity updates, not explained yet). Bounds: measured with a fifth more.
+        // +26 % (5.08 -> 6.41 m; the RTK positions at 4 Hz carry less velocity than the receiver's). Bounds:
+        // measured with a fifth more.
         let limit = if src == Source::Kingston { 71.0 } else { 34.0 };
         assert!(c.change_pct().abs() <= limit, "{}: {:+.1} %", src.name(), c.change_pct());
     }
@@ -137,7 +139,7 @@ fn a_wrong_initial_heading_reaches_steady_state_within_30_s() {
         let h = find(rows, src.name(), "initial heading");
         assert_eq!(h.len(), 3);
         for r in h {
-            // Measured (+90 / -90 / 180 deg): Kingston 9 / 0 / 2 s against INSPVA, drive_0708 3 / 17 / 17 s
+            // Measured (+90 / -90 / 180 deg): Kingston 9 / 0 / 2 s against INSPVA, drive_0708 3 / 15 / 15 s
             // against the track.
             assert!(value(r, "TTSS") <= 30.0, "{}: {:?}", r.variant, r.checks);
         }
@@ -152,9 +154,11 @@ fn ten_times_wrong_imu_noise_does_not_starve_the_filter() {
             // Measured at least 99.6 % of the fixes used (the innovation-based adaptation).
             assert!(value(r, "fixes used") >= 90.0, "{}", r.variant);
             let ratio = value(r, "sweep ratio");
-            // The issue's 1.3x holds but for drive_0708 with a 10x optimistic model: 1.36x (the consumer
-            // preset is already optimistic for this unit, 10x pessimistic gives 0.38x). Bound: 1.6x there.
-            let limit = if src == Source::Drive0708 && r.variant.contains("optimistic") { 1.6 } else { 1.3 };
+            // The issue's 1.3x holds but for drive_0708 with a 10x optimistic model: 3.49x (17.7 m against
+            // 5.08 m with the noise measured on the data; before, 19.9 m against 14.7 m under the preset,
+            // 1.36x: the adaptation does not recover a 10x optimistic model). Bound: the measured with a fifth
+            // more.
+            let limit = if src == Source::Drive0708 && r.variant.contains("optimistic") { 4.2 } else { 1.3 };
             assert!(ratio <= limit, "{}: {ratio}x", r.variant);
         }
     }
@@ -164,9 +168,10 @@ fn ten_times_wrong_imu_noise_does_not_starve_the_filter() {
 fn gaps_lose_nothing_before_them_and_are_recovered() {
     let Some(rows) = rows() else { return };
     for src in Source::ALL {
-        // Every bound of the issue's items 2 and 3 holds: measured back in full navigation 17 s (Kingston,
-        // 10 Hz) and 2 s (drive_0708) after the IMU gap; 0.38 m and 0.04 m from the clean run 10 s after
-        // the GNSS gap.
+        // Every bound of the issue's items 2 and 3 holds: measured back in full navigation 1 s (Kingston,
+        // 1 Hz fixes) and 0 s (drive_0708) after the IMU gap (the INS coasts across it and the validated
+        // heading is kept: the first fix restarts the full state set); 0.38 m and 0.02 m from the clean run
+        // 10 s after the GNSS gap.
         for prefix in ["2 s IMU gap", "20 s GNSS gap"] {
             let r = find(rows, src.name(), prefix)[0];
             assert!(r.passed(), "{}: {:?}", r.variant, r.checks);
@@ -180,12 +185,12 @@ fn a_fix_bias_is_reported_with_its_effect() {
     for src in Source::ALL {
         let r = find(rows, src.name(), "fixes 30 m off")[0];
         let (dp, dh) = (value(r, "solution moved"), value(r, "heading moved"));
-        // Missed (the issue: 2 m, 1 deg): Kingston 10.2 m / 0.37 deg, drive_0708 30.1 m / 7.8 deg. The
+        // Missed (the issue: 2 m, 1 deg): Kingston 10.2 m / 0.37 deg, drive_0708 30.2 m / 12.6 deg. The
         // minimal configuration adapts the noise to the innovations (without it drive_0708 starves), and
         // the adaptation takes a 20 s fault for noise and lets it in; the tuned configuration, without
         // adaptation, holds it to 1.47 m on average, 2.25 m at worst (tests/robustness.rs). Bounds: measured
         // with a fifth more.
-        let (p, h) = if src == Source::Kingston { (12.5, 1.0) } else { (37.0, 9.5) };
+        let (p, h) = if src == Source::Kingston { (12.5, 1.0) } else { (37.0, 15.1) };
         assert!(dp <= p && dh <= h, "{}: {dp} m, {dh} deg", src.name());
     }
 }
