@@ -98,9 +98,9 @@ fn position_only_fixes_align_and_the_sweep_is_reported() {
         assert!(value(r, "aligned after first motion") <= 60.0, "{:?}", r.aligned_s);
         assert!(r.fixes_used.unwrap() >= 0.9, "{:?}", r.fixes_used);
         let c = r.sweep.expect("a sweep");
-        // The 10 % is missed: Kingston +59 % (1.60 -> 2.55 m: without the receiver's Doppler
+        // The 10 % is missed: Kingston +58 % (1.59 -> 2.52 m: without the receiver's Doppler
         // velocity the velocity at an outage start comes from 1 Hz fixes of about 3 m sigma only), drive_0708
-        // +26 % (5.08 -> 6.41 m; the RTK positions at 4 Hz carry less velocity than the receiver's). Bounds:
+        // +27 % (5.08 -> 6.43 m; the RTK positions at 4 Hz carry less velocity than the receiver's). Bounds:
         // measured with a fifth more.
         let limit = if src == Source::Kingston { 71.0 } else { 34.0 };
         assert!(c.change_pct().abs() <= limit, "{}: {:+.1} %", src.name(), c.change_pct());

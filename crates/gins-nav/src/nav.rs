@@ -959,7 +959,7 @@ impl Navigator {
                     out
                 }
                 Observation::Velocity { time, vel_ned_mps, sigma_ned_mps } => {
-                    self.apply_velocity(time, &vel_ned_mps, &sigma_ned_mps, true)?
+                    self.apply_velocity(time, &vel_ned_mps, &sigma_ned_mps, true, 0.0)?
                 }
                 Observation::Carrier { obs, select } => self.apply_carrier(obs, select.as_deref())?,
                 Observation::Wheel(w) => self.apply_wheel(&w)?,
@@ -1457,7 +1457,8 @@ impl Navigator {
         if v.iter().any(|x| !x.is_finite() || x.abs() > MAX_GNSS_SPEED_MPS) {
             return Ok(());
         }
-        self.apply_velocity(fix.time, &v, &s, false).map(|_| ())
+        // The change between fixes is the velocity at the interval's midpoint, dt / 2 ago.
+        self.apply_velocity(fix.time, &v, &s, false, dt / 2.0).map(|_| ())
     }
 
     fn push_nis(&mut self, nis_per_dof: f64) {
@@ -1516,6 +1517,22 @@ impl Navigator {
         }
     }
 
+    /// The IMU's heading that an antenna velocity (NED, m/s) `age_s` old implies. A vehicle does not slip
+    /// sideways: its IMU point moves along body x at speed `u`, and the antenna, at the lever arm `l`, with
+    /// `u x_b + w x l`, whose direction is turned from body x by `atan2((w x l)_y, u + (w x l)_x)` (body
+    /// axes; the tilt is ignored in this angle), so the heading is the track less that angle. A velocity
+    /// `age_s` old (the midpoint of two fixes) saw the heading of then: the yaw rate (the body rate about the
+    /// local vertical) times the age is added.
+    fn heading_from_track(&self, vel_ned_mps: &Vector3<f64>, age_s: f64) -> f64 {
+        let track = vel_ned_mps.y.atan2(vel_ned_mps.x);
+        let w = self.comp.rate_radps(&self.raw_w_b);
+        let wl = w.cross(&self.aux.lever_arm_b_m);
+        // The antenna's speed is the hypotenuse: |v_a|^2 = (u + (w x l)_x)^2 + (w x l)_y^2.
+        let slip = wl.y.atan2((vel_ned_mps.xy().norm_squared() - wl.y * wl.y).max(0.0).sqrt());
+        let yaw_rate = self.state().map_or(w.z, |s| (s.q_ne().inverse() * s.att_be * w).z);
+        wrap_pi(track - slip + yaw_rate * age_s)
+    }
+
     /// A GNSS velocity (`as_update`: the receiver's; otherwise derived from the fixes): first motion,
     /// heading initialisation and validation; an update too if `use_gnss_velocity` and from the receiver.
     fn apply_velocity(
@@ -1524,12 +1541,13 @@ impl Navigator {
         vel_ned_mps: &Vector3<f64>,
         sigma_ned_mps: &Vector3<f64>,
         as_update: bool,
+        age_s: f64,
     ) -> Result<Outcome, NavError> {
         if self.mech.is_none() {
             return Ok(Outcome::NotUsed);
         }
         let speed = vel_ned_mps.xy().norm();
-        let track = vel_ned_mps.y.atan2(vel_ned_mps.x);
+        let track = self.heading_from_track(vel_ned_mps, age_s);
         self.last_gnss_speed_mps = Some(speed);
         if speed >= self.cfg.track_min_speed_mps && self.first_motion.is_none() {
             self.first_motion = Some(time);
@@ -2108,6 +2126,28 @@ mod tests {
             assert!(var.iter().all(|v| v.sqrt() < 12.0 * std::f64::consts::PI / 180.0 / 3600.0), "{var}");
         }
         assert!(RestSums::default().gyro_bias(lat, &arw).is_none());
+    }
+
+    #[test]
+    fn the_heading_from_a_track_removes_the_lever_arm_swing_and_the_track_age() {
+        // An antenna 1 m ahead of the IMU on a car turning at 0.5 rad/s at 3 m/s moves 9.5 deg off the car's
+        // heading (w x l = 0.5 m/s sideways); a velocity between fixes is half an interval old.
+        let t0 = GpsTime::from_week_sow(2200, 100_000.0).unwrap();
+        let (heading, w) = (0.3f64, Vector3::new(0.0, 0.0, 0.5));
+        for (lever, age_s) in
+            [(Vector3::new(1.0, 0.0, 0.0), 0.0), (Vector3::zeros(), 0.5), (Vector3::new(-2.0, 0.3, 0.0), 0.5)]
+        {
+            let cfg = NavConfig { antenna_lever_b_m: lever, ..NavConfig::siimu01() };
+            let mut nav = Navigator::new(cfg).unwrap();
+            nav.imu(&ImuSample::from_rates(t0, 0.01, w, Vector3::new(0.0, 0.0, -9.8)).unwrap()).unwrap();
+            // The antenna velocity of then (the heading `age_s` earlier), body to NED by that heading.
+            let then = heading - w.z * age_s;
+            let v_b = Vector3::new(3.0, 0.0, 0.0) + w.cross(&lever);
+            let v_n = Euler::new(0.0, 0.0, then).to_quaternion() * v_b;
+            let h = nav.heading_from_track(&v_n, age_s);
+            // Exact for a level vehicle: 1e-12 rad of rounding.
+            assert!(wrap_pi(h - heading).abs() < 1e-12, "{lever} {age_s}: {h} against {heading}");
+        }
     }
 
     #[test]
