@@ -84,8 +84,8 @@ fn duplicate_backwards_and_gapped_imu_samples() {
         }
         assert_eq!(*s.nav.state().unwrap(), before);
     }
-    // A 0.2 s gap is bridged (counted); a 2 s gap re-initialises from the next fix (counted), keeping the
-    // attitude; non-finite increments are refused.
+    // A 0.2 s gap is bridged (counted); a 2 s gap is coasted and re-initialises the filter from the next fix
+    // (counted), keeping the attitude; non-finite increments are refused.
     let bridged = s.nav.counters().imu_gaps_bridged;
     let after_gap = ImuSample { t_end: before.time.add_seconds(0.21), ..last };
     s.nav.imu(&after_gap).unwrap();
@@ -95,20 +95,22 @@ fn duplicate_backwards_and_gapped_imu_samples() {
         ImuSample { t_end: after_gap.t_end.add_seconds(0.01), dtheta_rad: Vector3::new(f64::NAN, 0.0, 0.0), ..last };
     assert!(s.nav.imu(&nan).is_err());
     assert_eq!(s.nav.state().unwrap().time, after_gap.t_end);
-    let kept = s.nav.state().unwrap().euler();
     let far = ImuSample { t_end: after_gap.t_end.add_seconds(2.0), ..last };
     s.nav.imu(&far).unwrap();
     assert_eq!(s.nav.counters().imu_gaps_reinitialised, 1);
     assert_eq!(s.nav.status(), Status::Initializing);
-    assert!(s.nav.state().is_none());
-    // The next fix restarts it from before the gap: moving, it holds the position (initialising) until the
-    // GNSS track gives the heading again (the turn during the gap is unknown); roll and pitch are kept.
+    assert!(s.nav.solution().is_none(), "no filter until the next fix");
+    // The INS coasted across the gap and integrated the sample after it.
+    assert_eq!(s.nav.state().unwrap().time, far.t_end);
+    let kept = s.nav.state().unwrap().euler();
+    // The next fix restarts the filter from the coasted attitude: the heading was validated before the gap
+    // and the coast's bound is zero here (the same rates on both sides), so it is kept with the full set.
     let near = rec.fixes.iter().min_by_key(|f| f.time.seconds_since(far.t_end).abs().to_bits()).unwrap();
     let fix = GnssFix { time: far.t_end, ..*near };
     assert!(s.nav.gnss_position(&fix).unwrap());
-    assert_eq!(s.nav.status(), Status::Initializing);
+    assert_eq!(s.nav.status(), Status::Navigating);
     let restarted = s.nav.state().unwrap().euler();
-    // Roll and pitch are the ones from before the gap, to 1e-7 rad: they are kept as Euler angles against the
+    // Roll and pitch are the coasted ones, to 1e-7 rad: they are kept as Euler angles against the
     // local level at the fix, and the IMU point the state is resolved at is 0.27 m horizontally from the
     // antenna (the drive's lever arm), which tilts the local level by 0.27 m / R = 4e-8 rad.
     assert!((restarted.roll_rad - kept.roll_rad).abs() < 1e-7, "roll {restarted:?} against {kept:?}");
