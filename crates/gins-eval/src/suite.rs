@@ -1018,7 +1018,13 @@ mod tests {
             let keys = |t: &str| -> Vec<String> { v[t].as_table().unwrap().keys().cloned().collect() };
             let mut imu = keys("imu");
             imu.sort();
-            assert_eq!(imu, ["preset", "sensor_to_body"], "{src:?}");
+            // A class preset also has its white noise measured on the recording (no figure is given).
+            let want: &[&str] = if src.info().noise_from_data {
+                &["noise_from_data", "preset", "sensor_to_body"]
+            } else {
+                &["preset", "sensor_to_body"]
+            };
+            assert_eq!(imu, want, "{src:?}");
             assert_eq!(keys("gnss"), ["antenna_lever_arm_m"]);
             assert!(!text.contains("[imu.noise]") && !text.contains("time_offset"));
         }
