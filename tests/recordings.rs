@@ -168,9 +168,10 @@ fn drive_0708_full_rtk_fits_the_fixes() {
     let rows = compared_rows(&out, from);
     let parts: Vec<report::Comparison> =
         blocks(&rows).map(|b| report::compare(b, &lever, &run.recording, from).unwrap()).collect();
-    // Residual to the RTK fixes at the antenna from steady state, as `gins run` gives it (README): 3.7 / 5.5 /
-    // 1.2 cm; measured 3.74 / 5.54 / 1.18 cm, standard errors over the eight blocks 0.43 / 0.92 / 0.15 cm.
-    for (i, (want, margin)) in [(0.0374, 0.013), (0.0554, 0.028), (0.0118, 0.0045)].into_iter().enumerate() {
+    // Residual to the RTK fixes at the antenna from steady state, as `gins run` gives it (README): 3.9 / 5.8 /
+    // 1.2 cm; measured 3.86 / 5.84 / 1.19 cm, standard errors over the eight blocks 0.35 / 1.01 / 0.16 cm
+    // (from 62 s; 3.74 / 5.54 / 1.18 cm from 34 s before the gyro bias was measured at rest).
+    for (i, (want, margin)) in [(0.0386, 0.0105), (0.0584, 0.030), (0.0119, 0.0048)].into_iter().enumerate() {
         let x = rms_figure("drive_0708 residual", &c, &parts, i);
         near(&format!("drive_0708 residual RMS {}, m", ["N", "E", "U"][i]), x, want, margin);
     }
