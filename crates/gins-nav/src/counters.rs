@@ -140,6 +140,12 @@ pub struct NavCounters {
     pub reanchors: u64,
     /// Covariance scaled up because the filter was overconfident (fading memory).
     pub fadings: u64,
+    /// Fix faults detected: runs of rejected fixes that began with a jump against the INS prediction.
+    pub faults_detected: u64,
+    /// Fix faults over: the fixes came back to the INS prediction (a fault shorter than the fault window).
+    pub faults_ended: u64,
+    /// Updates of the fixes' sigma scale from an accepted fix's innovation (variance-component estimate).
+    pub noise_adaptations: u64,
     /// Per measurement kind.
     pub kinds: BTreeMap<MeasurementKind, KindCounters>,
 }
@@ -179,13 +185,17 @@ impl fmt::Display for NavCounters {
         }
         write!(
             f,
-            "IMU samples {}, gaps bridged {}, gaps re-initialised {}, heading re-seeds {}, re-anchors {}, fadings {}",
+            "IMU samples {}, gaps bridged {}, gaps re-initialised {}, heading re-seeds {}, re-anchors {}, fadings {}, \
+             faults detected {}, faults over {}, noise adaptations {}",
             self.imu_samples,
             self.imu_gaps_bridged,
             self.imu_gaps_reinitialised,
             self.heading_reseeds,
             self.reanchors,
-            self.fadings
+            self.fadings,
+            self.faults_detected,
+            self.faults_ended,
+            self.noise_adaptations
         )
     }
 }

@@ -83,12 +83,20 @@ const TRACK_HEADING_SIGMA_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
 /// 3): the target of the fix-sigma scale estimate.
 const MEDIAN_NIS_PER_DOF_3: f64 = 0.7887;
 
+/// The longest interval between two fixes whose noise is estimated from their difference, s (the INS
+/// error grown over it must stay small against the fix noise).
+const FIX_NOISE_MAX_INTERVAL_S: f64 = 2.5;
+
 /// Fixes in the fading test's window.
 const FADING_WINDOW: usize = 10;
 
 /// The fading test fires when the median NIS per degree of freedom of the window is this many times a
 /// consistent filter's: 3 is far in the tail for a median of 10 (its 99.9 % point is about 2.2).
 const FADING_RATIO: f64 = 3.0;
+
+/// A gate that rejects every measurement: the fault detector's verdict on a fix of an open fault, through
+/// the one update path (which still reports the fix's NIS and counts it).
+const REJECT_ALL: Gate = Gate::Robust { downweight_from: 1e-12, reject_from: 2e-12 };
 
 /// Errors of the navigator.
 #[derive(Debug, thiserror::Error)]
@@ -478,6 +486,9 @@ pub struct Navigator {
     resume: Option<NavState>,
     /// The innovation (NED, m) of the last fix used.
     last_innovation_ned: Option<Vector3<f64>>,
+    /// The post-fit residual (NED, m) of the last fix used, with its time and the fix's sigmas before the
+    /// adapted scale: the fix-noise estimate differences the next innovation against it.
+    last_residual_ned: Option<(GpsTime, Vector3<f64>, Vector3<f64>)>,
     /// The latest GNSS horizontal speed (receiver or between fixes), m/s: a ZUPT needs it slow too.
     last_gnss_speed_mps: Option<f64>,
     /// NIS per degree of freedom of the latest fixes (used and rejected), for the fading test.
@@ -539,6 +550,7 @@ impl Navigator {
             fix_variance_scale: 1.0,
             resume: None,
             last_innovation_ned: None,
+            last_residual_ned: None,
             last_gnss_speed_mps: None,
             fix_nis_window: VecDeque::new(),
             pending: Vec::new(),
@@ -971,6 +983,7 @@ impl Navigator {
         self.correlate_time_offset()?;
         self.dd_start = None;
         self.fault = FaultState::default();
+        self.last_residual_ned = None;
         self.last_innovation_ned = None;
         self.fix_nis_window.clear();
         self.status = if !self.heading_known {
@@ -1044,8 +1057,8 @@ impl Navigator {
             self.prev_fix = Some((fix.time, fix.position.to_ecef(), fix.sigma_ned_m));
             return Ok(Outcome::Ungated);
         }
-        let sigma = (fix.sigma_ned_m * self.cfg.position_sigma_scale * self.fix_variance_scale.sqrt())
-            .map(|s| s.max(self.cfg.position_sigma_floor_m));
+        let base_sigma = (fix.sigma_ned_m * self.cfg.position_sigma_scale).map(|s| s.max(self.cfg.position_sigma_floor_m));
+        let sigma = base_sigma * self.fix_variance_scale.sqrt();
         let model = GnssPosition::new(FixPosition::Geodetic(fix.position), sigma, self.aux.lever_arm_b_m)?;
         let m = match self.measurement_of(&model) {
             None => return Ok(Outcome::NotUsed),
@@ -1058,33 +1071,57 @@ impl Navigator {
         // While the heading is unknown, hold the solution to the fixes without a gate, within reach (10 km):
         // a wrong fix that far off is refused whatever the filter thinks.
         let within_reach = m.innovation.amax() < MAX_UNGATED_INNOVATION_M;
-        let gate =
-            if self.status == Status::Initializing && within_reach { Gate::None } else { self.cfg.robust.gate() };
-        if self.cfg.robust.adapt_noise && gate != Gate::None {
+        let c_en = earth::c_ne(fix.position.lat_rad, fix.position.lon_rad).transpose();
+        let dz_ned = c_en * Vector3::new(m.innovation[0], m.innovation[1], m.innovation[2]);
+        // The fault detector judges the fix against the run it may belong to: while a fix fault is open (a
+        // run that began with a jump), a fix nearer the run's offset than the INS prediction is one more fix
+        // of the fault, whatever the gate would say of it (the covariance may have grown while coasting, or
+        // have been opened by the adaptation, until a 30 m fault looks like a 5 sigma fix).
+        let in_fault = self.fault.jump && self.fault.since.is_some();
+        let fault_offset = (!self.fault.innovations.is_empty())
+            .then(|| self.fault.innovations.iter().sum::<Vector3<f64>>() / self.fault.innovations.len() as f64);
+        let belongs_to_fault = in_fault && fault_offset.is_some_and(|o| (dz_ned - o).norm() < dz_ned.norm());
+        let gate = if self.status == Status::Initializing && within_reach {
+            Gate::None
+        } else if belongs_to_fault {
+            REJECT_ALL
+        } else {
+            self.cfg.robust.gate()
+        };
+        // Adaptation only on what the fault detector lets through: an open fault does not fade the covariance.
+        if self.cfg.robust.adapt_noise && gate != Gate::None && !in_fault {
             self.fade_if_overconfident()?;
         }
         let mut outcome = self.apply_measurement(kind, &m, gate)?;
-        // Rejected fixes count too: a filter so overconfident that it rejects everything is the case fading
-        // is for. (The price: with adaptation on, a long run of faulty fixes also opens the covariance; the
-        // fault handling alone is the default.)
-        if let Outcome::Applied { nis, .. } | Outcome::Rejected { nis } = outcome {
-            self.fix_nis_window.push_back(nis / 3.0);
-            while self.fix_nis_window.len() > FADING_WINDOW {
-                self.fix_nis_window.pop_front();
-            }
-        }
         let r_fix = fix.position.to_ecef();
+        if let Outcome::Rejected { .. } = outcome
+            && in_fault
+            && !belongs_to_fault
+        {
+            // The fixes came back to the INS: the fault is over. What is left between them is the INS's own
+            // drift over the fault (its covariance did not cover it): a new run, judged as a drift.
+            self.end_fault()?;
+            self.counters.faults_ended += 1;
+            self.last_innovation_ned = Some(dz_ned);
+        }
         match &outcome {
-            Outcome::Rejected { .. } => {
+            Outcome::Rejected { nis } => {
                 self.push_nis(f64::INFINITY);
-                let c_en = earth::c_ne(fix.position.lat_rad, fix.position.lon_rad).transpose();
-                let dz_ned = c_en * Vector3::new(m.innovation[0], m.innovation[1], m.innovation[2]);
+                self.last_residual_ned = None;
                 if self.fault.since.is_none() {
                     // The onset: a jump if the innovation changed by more than 5 sigma of a fix difference
                     // since the last fix used.
                     let jump_m = self.last_innovation_ned.map_or(0.0, |l| (dz_ned - l).norm());
                     self.fault.jump = jump_m > 5.0 * std::f64::consts::SQRT_2 * sigma.norm();
                     self.fault.since = Some(fix.time);
+                    if self.fault.jump {
+                        self.counters.faults_detected += 1;
+                    }
+                }
+                // A fix of a fault says nothing of the noise; one the filter drifted off does (an
+                // overconfident filter is what fading is for).
+                if !self.fault.jump {
+                    self.push_fix_nis(nis / 3.0);
                 }
                 self.fault.count += 1;
                 self.fault.innovations.push(dz_ned);
@@ -1101,19 +1138,16 @@ impl Navigator {
                 if reanchor && within_reach {
                     outcome = self.reanchor(&m, &c_en.transpose(), &sigma)?;
                     self.last_innovation_ned = None;
+                    self.last_residual_ned = None;
                 }
             }
             Outcome::Applied { weight, nis } => {
                 self.push_nis(nis / 3.0);
+                self.push_fix_nis(nis / 3.0);
                 self.end_fault()?;
-                let c_en = earth::c_ne(fix.position.lat_rad, fix.position.lon_rad).transpose();
-                self.last_innovation_ned = Some(c_en * Vector3::new(m.innovation[0], m.innovation[1], m.innovation[2]));
+                self.last_innovation_ned = Some(dz_ned);
                 if self.cfg.robust.adapt_noise && self.status != Status::Initializing && *weight > 0.0 {
-                    // Variance-component estimate of the fixes' sigma scale: a slow multiplicative update
-                    // towards the scale that makes the median NIS per degree of freedom that of a consistent
-                    // 3-row measurement, never below the reported sigmas.
-                    let ratio = (nis / 3.0 / MEDIAN_NIS_PER_DOF_3).clamp(0.5, 2.0);
-                    self.fix_variance_scale = (self.fix_variance_scale * ratio.powf(0.05)).clamp(1.0, 100.0);
+                    self.adapt_fix_noise(fix, &model, &dz_ned, &base_sigma)?;
                 }
             }
             Outcome::Ungated => self.end_fault()?,
@@ -1250,6 +1284,45 @@ impl Navigator {
             return Ok(());
         }
         self.apply_velocity(fix.time, &v, &s, false).map(|_| ())
+    }
+
+    /// The fixes' noise from the data (a variance-component estimate of the scale of their reported
+    /// variances, never below 1). The innovation of a fix holds the fix's noise and the INS error; the
+    /// post-fit residual of the previous fix holds the same INS error (corrected by that fix) and the
+    /// previous fix's noise: their difference is the two fixes' noise plus the INS error grown over one
+    /// interval (small: centimetres over a second). So the scale learns the fix noise, not an optimistic IMU
+    /// model (which the fading memory answers): a slow multiplicative update towards the scale that makes
+    /// the median of the normalised difference per degree of freedom that of a consistent 3-row measurement.
+    fn adapt_fix_noise(
+        &mut self,
+        fix: &GnssFix,
+        model: &GnssPosition,
+        dz_ned: &Vector3<f64>,
+        base_sigma: &Vector3<f64>,
+    ) -> Result<(), NavError> {
+        let Some(Ok(after)) = self.measurement_of(model) else { return Ok(()) };
+        let c_en = earth::c_ne(fix.position.lat_rad, fix.position.lon_rad).transpose();
+        let residual = c_en * Vector3::new(after.innovation[0], after.innovation[1], after.innovation[2]);
+        if let Some((t_prev, r_prev, s_prev)) = self.last_residual_ned
+            && fix.time.seconds_since(t_prev) <= FIX_NOISE_MAX_INTERVAL_S
+        {
+            let d = dz_ned - r_prev;
+            let var = base_sigma.component_mul(base_sigma) + s_prev.component_mul(&s_prev);
+            let q = (0..3).map(|k| d[k] * d[k] / var[k]).sum::<f64>() / 3.0;
+            let ratio = (q / self.fix_variance_scale / MEDIAN_NIS_PER_DOF_3).clamp(0.5, 2.0);
+            self.fix_variance_scale = (self.fix_variance_scale * ratio.powf(0.05)).clamp(1.0, 100.0);
+            self.counters.noise_adaptations += 1;
+        }
+        self.last_residual_ned = Some((fix.time, residual, *base_sigma));
+        Ok(())
+    }
+
+    /// The fading test's window of fix NIS per degree of freedom.
+    fn push_fix_nis(&mut self, nis_per_dof: f64) {
+        self.fix_nis_window.push_back(nis_per_dof);
+        while self.fix_nis_window.len() > FADING_WINDOW {
+            self.fix_nis_window.pop_front();
+        }
     }
 
     fn push_nis(&mut self, nis_per_dof: f64) {
