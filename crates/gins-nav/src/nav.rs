@@ -91,8 +91,11 @@ const FIX_NOISE_MAX_INTERVAL_S: f64 = 2.5;
 const FADING_WINDOW: usize = 10;
 
 /// The fading test fires when the median NIS per degree of freedom of the window is this many times a
-/// consistent filter's: 3 is far in the tail for a median of 10 (its 99.9 % point is about 2.2).
-const FADING_RATIO: f64 = 3.0;
+/// consistent filter's: for a consistent filter each fix exceeds 2 x 0.79 with probability 0.19, so the
+/// median of 10 does about once in a hundred windows, and then fades by barely more than 1. With 3 (the
+/// earlier value) an optimistic IMU model kept the filter at up to 3x overconfidence between fadings: 1.27x
+/// the tuned residual on drive_0708 instead of 0.67x.
+const FADING_RATIO: f64 = 2.0;
 
 /// A gate that rejects every measurement: the fault detector's verdict on a fix of an open fault, through
 /// the one update path (which still reports the fix's NIS and counts it).
