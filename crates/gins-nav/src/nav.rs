@@ -87,6 +87,13 @@ const MEDIAN_NIS_PER_DOF_3: f64 = 0.7887;
 /// error grown over it must stay small against the fix noise).
 const FIX_NOISE_MAX_INTERVAL_S: f64 = 2.5;
 
+/// The least change of the innovation between two fixes that is a jump of the fixes (a fault's onset)
+/// rather than the INS drifting off them, m.
+const MIN_JUMP_M: f64 = 1.0;
+
+/// The last seconds of a fix fault whose innovations must agree for the fixes to be taken as real, s.
+const FAULT_TAIL_S: f64 = 5.0;
+
 /// Fixes in the fading test's window.
 const FADING_WINDOW: usize = 10;
 
@@ -443,6 +450,8 @@ struct FaultState {
     count: u32,
     /// Innovations (NED, m) of the rejected fixes of the current run.
     innovations: Vec<Vector3<f64>>,
+    /// Their times.
+    times: Vec<GpsTime>,
     /// The previous rejected fix: its antenna position (ECEF) and NED sigmas, with the IMU position estimate
     /// and attitude at that epoch (kept corrected like the clone).
     clone: Option<(Vector3<f64>, Vector3<f64>, NavState)>,
@@ -1112,10 +1121,12 @@ impl Navigator {
                 self.push_nis(f64::INFINITY);
                 self.last_residual_ned = None;
                 if self.fault.since.is_none() {
-                    // The onset: a jump if the innovation changed by more than 5 sigma of a fix difference
-                    // since the last fix used.
+                    // The onset: a jump if the innovation changed since the last fix used by more than 5
+                    // sigma of a fix difference and more than an INS can drift off in one fix interval
+                    // (a metre: 4 m/s of velocity error at 4 Hz, 1 m/s at 1 Hz). Less is the INS drifting
+                    // off the fixes (an optimistic IMU model), which the fixes must pull back.
                     let jump_m = self.last_innovation_ned.map_or(0.0, |l| (dz_ned - l).norm());
-                    self.fault.jump = jump_m > 5.0 * std::f64::consts::SQRT_2 * sigma.norm();
+                    self.fault.jump = jump_m > (5.0 * std::f64::consts::SQRT_2 * sigma.norm()).max(MIN_JUMP_M);
                     self.fault.since = Some(fix.time);
                     if self.fault.jump {
                         self.counters.faults_detected += 1;
@@ -1128,11 +1139,19 @@ impl Navigator {
                 }
                 self.fault.count += 1;
                 self.fault.innovations.push(dz_ned);
+                self.fault.times.push(fix.time);
                 let since = self.fault.since.unwrap_or(fix.time);
                 let reanchor = if self.fault.jump {
                     self.bridge_rejected_fix(r_fix, &sigma)?;
-                    fix.time.seconds_since(since) >= self.cfg.robust.fault_window_s
-                        && consistent_offset(&self.fault.innovations, &sigma)
+                    // After the fault window the fixes are taken as real once they agree among themselves:
+                    // the run's last seconds show one offset (the whole run need not: the INS drifts while
+                    // it coasts). Past twice the window the INS has coasted too long to be trusted against
+                    // any fixes: re-anchored whatever the spread.
+                    let elapsed_s = fix.time.seconds_since(since);
+                    let tail = self.fault.times.iter().filter(|t| fix.time.seconds_since(**t) <= FAULT_TAIL_S).count();
+                    let recent = &self.fault.innovations[self.fault.innovations.len() - tail..];
+                    (elapsed_s >= self.cfg.robust.fault_window_s && consistent_offset(recent, &sigma))
+                        || elapsed_s >= 2.0 * self.cfg.robust.fault_window_s
                 } else {
                     // The INS drifted off (its covariance was too small): once three fixes in a row agree on
                     // the offset (multipath scatters, a drift does not), open the position covariance to it.
