@@ -501,6 +501,9 @@ pub struct Navigator {
     /// The post-fit residual (NED, m) of the last fix used, with its time and the fix's sigmas before the
     /// adapted scale: the fix-noise estimate differences the next innovation against it.
     last_residual_ned: Option<(GpsTime, Vector3<f64>, Vector3<f64>)>,
+    /// After the last fix used: its post-fit residual and sigmas (NED, m) and the position covariance
+    /// (NED, m^2), for the jump test.
+    last_post_fit: Option<(Vector3<f64>, Vector3<f64>, Matrix3<f64>)>,
     /// The latest GNSS horizontal speed (receiver or between fixes), m/s: a ZUPT needs it slow too.
     last_gnss_speed_mps: Option<f64>,
     /// NIS per degree of freedom of the latest fixes (used and rejected), for the fading test.
@@ -563,6 +566,7 @@ impl Navigator {
             resume: None,
             last_innovation_ned: None,
             last_residual_ned: None,
+            last_post_fit: None,
             last_gnss_speed_mps: None,
             fix_nis_window: VecDeque::new(),
             pending: Vec::new(),
@@ -996,6 +1000,7 @@ impl Navigator {
         self.dd_start = None;
         self.fault = FaultState::default();
         self.last_residual_ned = None;
+        self.last_post_fit = None;
         self.last_innovation_ned = None;
         self.fix_nis_window.clear();
         self.status = if !self.heading_known {
@@ -1069,7 +1074,8 @@ impl Navigator {
             self.prev_fix = Some((fix.time, fix.position.to_ecef(), fix.sigma_ned_m));
             return Ok(Outcome::Ungated);
         }
-        let base_sigma = (fix.sigma_ned_m * self.cfg.position_sigma_scale).map(|s| s.max(self.cfg.position_sigma_floor_m));
+        let base_sigma =
+            (fix.sigma_ned_m * self.cfg.position_sigma_scale).map(|s| s.max(self.cfg.position_sigma_floor_m));
         let sigma = base_sigma * self.fix_variance_scale.sqrt();
         let model = GnssPosition::new(FixPosition::Geodetic(fix.position), sigma, self.aux.lever_arm_b_m)?;
         let m = match self.measurement_of(&model) {
@@ -1093,9 +1099,19 @@ impl Navigator {
         let fault_offset = (!self.fault.innovations.is_empty())
             .then(|| self.fault.innovations.iter().sum::<Vector3<f64>>() / self.fault.innovations.len() as f64);
         let belongs_to_fault = in_fault && fault_offset.is_some_and(|o| (dz_ned - o).norm() < dz_ned.norm());
+        let jump = self.status != Status::Initializing && self.is_jump(&dz_ned, &sigma, &c_en);
+        // The onset of a fault where the fixes are noisy (metres): a fix the gate would down-weight whose
+        // innovation jumped opens a fault run instead of pulling the solution.
+        let onset = !in_fault
+            && jump
+            && self.position_covariance_ned(&c_en).is_some_and(|p| {
+                let s = p + Matrix3::from_diagonal(&sigma.component_mul(&sigma));
+                s.cholesky()
+                    .is_some_and(|c| dz_ned.dot(&c.solve(&dz_ned)) / 3.0 > self.cfg.robust.downweight_from.powi(2))
+            });
         let gate = if self.status == Status::Initializing && within_reach {
             Gate::None
-        } else if belongs_to_fault {
+        } else if belongs_to_fault || onset {
             REJECT_ALL
         } else {
             self.cfg.robust.gate()
@@ -1120,13 +1136,13 @@ impl Navigator {
             Outcome::Rejected { nis } => {
                 self.push_nis(f64::INFINITY);
                 self.last_residual_ned = None;
+                // A jump is judged only against an INS just anchored to a fix it used: after a rejection the
+                // INS may be the one that is off.
+                self.last_post_fit = None;
                 if self.fault.since.is_none() {
-                    // The onset: a jump if the innovation changed since the last fix used by more than 5
-                    // sigma of a fix difference and more than an INS can drift off in one fix interval
-                    // (a metre: 4 m/s of velocity error at 4 Hz, 1 m/s at 1 Hz). Less is the INS drifting
-                    // off the fixes (an optimistic IMU model), which the fixes must pull back.
-                    let jump_m = self.last_innovation_ned.map_or(0.0, |l| (dz_ned - l).norm());
-                    self.fault.jump = jump_m > (5.0 * std::f64::consts::SQRT_2 * sigma.norm()).max(MIN_JUMP_M);
+                    // The onset: a jump of the fixes (`is_jump`), or the INS drifting off them (an optimistic
+                    // IMU model), which the fixes must pull back.
+                    self.fault.jump = jump;
                     self.fault.since = Some(fix.time);
                     if self.fault.jump {
                         self.counters.faults_detected += 1;
@@ -1164,6 +1180,7 @@ impl Navigator {
                 }
             }
             Outcome::Applied { weight, nis } => {
+                self.record_post_fit(&model, &sigma, &c_en);
                 self.push_nis(nis / 3.0);
                 self.push_fix_nis(nis / 3.0);
                 self.end_fault()?;
@@ -1172,7 +1189,10 @@ impl Navigator {
                     self.adapt_fix_noise(fix, &model, &dz_ned, &base_sigma)?;
                 }
             }
-            Outcome::Ungated => self.end_fault()?,
+            Outcome::Ungated => {
+                self.end_fault()?;
+                self.record_post_fit(&model, &sigma, &c_en);
+            }
             _ => {}
         }
         self.prev_fix = Some((fix.time, r_fix, fix.sigma_ned_m));
@@ -1262,6 +1282,14 @@ impl Navigator {
         let dz_ned = c_ne.transpose() * Vector3::new(m.innovation[0], m.innovation[1], m.innovation[2]);
         let var = dz_ned.component_mul(&dz_ned) + sigma_ned_m.component_mul(sigma_ned_m);
         let pe = c_ne * Matrix3::from_diagonal(&var) * c_ne.transpose();
+        // The rate at which the innovations of the run changed is the INS velocity error while it drifted
+        // off the fixes (zero for a step of the fixes): the velocity variance is opened by its square too,
+        // else a velocity the filter is sure of keeps the INS running away after the position is re-anchored.
+        let f = &self.fault;
+        let rate = match (f.innovations.first(), f.innovations.last(), f.times.first(), f.times.last()) {
+            (Some(a), Some(b), Some(ta), Some(tb)) if tb.seconds_since(*ta) > 0.0 => (b - a) / tb.seconds_since(*ta),
+            _ => Vector3::zeros(),
+        };
         let mut p = kf.covariance().clone();
         for i in 0..p.nrows() {
             for k in o..o + 3 {
@@ -1270,6 +1298,11 @@ impl Navigator {
             }
         }
         p.view_mut((o, o), (3, 3)).copy_from(&pe);
+        if let Some((ov, _)) = kf.layout().range(BlockId::Velocity) {
+            let pv = c_ne * Matrix3::from_diagonal(&rate.component_mul(&rate)) * c_ne.transpose();
+            let v = p.view((ov, ov), (3, 3)) + pv;
+            p.view_mut((ov, ov), (3, 3)).copy_from(&v);
+        }
         kf.set_covariance(p)?;
         self.end_fault()?;
         self.counters.reanchors += 1;
@@ -1337,6 +1370,40 @@ impl Navigator {
         }
         self.last_residual_ned = Some((fix.time, residual, *base_sigma));
         Ok(())
+    }
+
+    /// After a fix was used: its post-fit residual (NED, m), its sigmas and the position covariance (NED).
+    fn record_post_fit(&mut self, model: &GnssPosition, sigma: &Vector3<f64>, c_en: &Matrix3<f64>) {
+        let residual = match self.measurement_of(model) {
+            Some(Ok(after)) => c_en * Vector3::new(after.innovation[0], after.innovation[1], after.innovation[2]),
+            _ => return,
+        };
+        if let Some(p) = self.position_covariance_ned(c_en) {
+            self.last_post_fit = Some((residual, *sigma, p));
+        }
+    }
+
+    /// Whether a fix jumped against the INS: its innovation minus the post-fit residual of the last fix
+    /// used is the two fixes' noise plus what the INS drifted since (the INS error at the last fix cancels),
+    /// so its covariance is the two fixes' plus the growth of the position covariance since, however large
+    /// that covariance is. A jump is beyond 5 sigma of that, and at least [`MIN_JUMP_M`].
+    fn is_jump(&mut self, dz_ned: &Vector3<f64>, sigma: &Vector3<f64>, c_en: &Matrix3<f64>) -> bool {
+        let Some((r_prev, s_prev, p_prev)) = self.last_post_fit else { return false };
+        let Some(p_now) = self.position_covariance_ned(c_en) else { return false };
+        let d = dz_ned - r_prev;
+        let growth = (p_now - p_prev).map_diagonal(|x| x.max(0.0));
+        let var = sigma.component_mul(sigma) + s_prev.component_mul(&s_prev) + growth;
+        let nis = (0..3).map(|k| d[k] * d[k] / var[k]).sum::<f64>();
+        d.norm() > MIN_JUMP_M && nis > 25.0
+    }
+
+    /// The position covariance, NED, m^2, propagated to now.
+    fn position_covariance_ned(&mut self, c_en: &Matrix3<f64>) -> Option<Matrix3<f64>> {
+        let kf = self.kf.as_mut()?;
+        kf.propagate_covariance();
+        let (o, _) = kf.layout().range(BlockId::Position)?;
+        let p: Matrix3<f64> = kf.covariance().fixed_view::<3, 3>(o, o).into_owned();
+        Some(c_en * p * c_en.transpose())
     }
 
     /// The fading test's window of fix NIS per degree of freedom.
