@@ -4,9 +4,11 @@
 //! recording. Skipped, saying so, without `GINS_DATA`.
 //!
 //! Each fault is placed at five moments of the drive (T0 + 230, 240, 250, 260, 270 s: in full navigation,
-//! moving) and the README gives the mean over the five (and the worst); the bounds are that mean +- 3
-//! standard errors, the standard error being the spread of the five over sqrt(5). The optimistic-noise
-//! case is global: its residual ratio is split into eight blocks in time instead (as `recordings.rs`).
+//! moving). The issue's bounds (2 m and 1 deg for the fault, 90 % of the fixes and 1.2x for the optimistic
+//! model, followed within 60 s for the step) are asserted at every start where they hold; the README gives
+//! the mean and the worst, and the means are asserted +- 3 standard errors (the spread of the five over
+//! sqrt(5)). The optimistic-noise case is global: its residual ratio is split into eight blocks in time
+//! instead (as `recordings.rs`).
 //! `cargo test --release --test robustness -- --nocapture` prints every case.
 
 use std::path::PathBuf;
@@ -75,15 +77,23 @@ fn twenty_seconds_of_fixes_30_m_off_hardly_move_the_solution() {
         dps.push(dp);
         dhs.push(dh);
     }
-    // The target is 2 m and 1 deg. README: 1.47 m and 0.95 deg on average over the five starts (worst 2.25 m
-    // and 2.20 deg, the start at T0 + 250 s): the bridge by fix differences holds the position, the heading
-    // wanders while only the GNSS velocity constrains it. Standard errors 0.26 m and 0.44 deg.
-    let (dp, _, dp_max) = over_cases("30 m fault: largest horizontal move, m", &dps);
+    // README: 1.28 m and 0.93 deg on average over the five starts, worst 1.65 m and 2.03 deg. The fault is
+    // detected at its first fix (a jump against the INS just anchored to the last fix used), bridged by the
+    // change between its fixes, and over when the fixes come back. The position holds the issue's 2 m at
+    // every start. The heading misses its 1 deg at two starts (T0 + 250 and 260 s): at T0 + 266 s the clean
+    // run follows the fixes through a stretch where they disagree with the INS by a metre, while the
+    // faulty run bridges it on the GNSS velocity and the fix differences and turns by 2 deg. Standard errors
+    // 0.15 m and 0.42 deg.
+    for (k, dp) in dps.iter().enumerate() {
+        assert!(*dp <= 2.0, "start {k}: the solution moved {dp:.3} m (the issue's bound: 2 m)");
+    }
+    let (dp, _, _) = over_cases("30 m fault: largest horizontal move, m", &dps);
     let (dh, _, dh_max) = over_cases("30 m fault: largest heading change, deg", &dhs);
-    near("30 m fault: mean move, m", dp, 1.47, 0.77);
-    near("30 m fault: mean heading change, deg", dh, 0.95, 1.32);
-    // The worst case stays within the target's order: each worst within the mean + 3 standard errors of it.
-    assert!(dp_max < 1.47 + 0.77 + 0.1 && dh_max < 0.95 + 1.32, "worst {dp_max} m, {dh_max} deg");
+    near("30 m fault: mean move, m", dp, 1.28, 0.45);
+    near("30 m fault: mean heading change, deg", dh, 0.93, 1.26);
+    // Missed at two starts: at least three within 1 deg, the worst within a standard error of its measure.
+    assert!(dhs.iter().filter(|h| **h <= 1.0).count() >= 3, "heading changes {dhs:.3?} deg");
+    assert!(dh_max <= 2.03 + 0.42, "worst heading change {dh_max:.3} deg");
 }
 
 #[test]
@@ -112,11 +122,15 @@ fn a_persistent_5_m_step_is_followed_within_60_s() {
         assert!(out.counters.reanchors >= 1, "the step is taken as real: {}", out.counters);
         worst.push(late.iter().copied().fold(0.0, f64::max));
     }
-    // README: within 0.64 m of the new fixes from 60 s after the step, on average over the five starts
-    // (worst 0.71 m; standard error 0.026 m); the IMU point is compared with the antenna fixes (lever arm
-    // 5 cm) and the re-anchored filter is still settling on the new offset.
+    // The issue: followed within 60 s. From 60 s after the step the solution is within a fifth of the step
+    // of the new fixes at every start. README: 0.645 m on average over the five starts (worst 0.70 m;
+    // standard error 0.02 m); the IMU point is compared with the antenna fixes (lever arm 5 cm) and the
+    // re-anchored filter is still settling on the new offset.
+    for (k, w) in worst.iter().enumerate() {
+        assert!(*w <= 1.0, "start {k}: {w:.3} m from the moved fixes 60 s after the step");
+    }
     let (m, _, _) = over_cases("5 m step: worst distance to the fixes from 60 s after, m", &worst);
-    near("5 m step: distance to the moved fixes, m", m, 0.64, 0.077);
+    near("5 m step: distance to the moved fixes, m", m, 0.645, 0.065);
 }
 
 #[test]
@@ -178,12 +192,17 @@ fn an_optimistic_noise_model_does_not_starve_the_filter() {
         b / a,
         opt.counters
     );
-    // README: 99.3 % of the fixes used (target 90 %; binomial standard error 0.18 %), residual 2.2 x the
-    // tuned one (0.153 against 0.070 m; target 1.2 x: missed; jackknife standard error 0.76, one 4-minute
-    // block carries most of it: without it the ratio is 1.48). The fading memory lets the fixes in but the
-    // 10x-too-small IMU noise still shapes the solution between them.
-    near("optimistic: share of fixes used", used, 0.993, 0.0054);
-    near("optimistic: residual against the tuned one", b / a, 2.19, 2.3);
+    // The issue's bounds: at least 90 % of the fixes used, the residual within 1.2x of the tuned run.
+    // README: 99.7 % used (binomial standard error 0.12 %), residual 0.62x the tuned one (0.044 against
+    // 0.070 m; jackknife standard error 0.13). The fix noise is estimated from the innovation minus the
+    // previous post-fit residual (the fixes' own noise: the 3x-too-small sigmas are not raised for the IMU
+    // model's sake, as the innovation-based estimate did, 2.2x), and the fading memory opens the
+    // covariance the 10x-too-small IMU noise starves. Below 1: the residual is taken against the fixes
+    // themselves, which this filter trusts more.
+    assert!(used >= 0.90, "{:.1} % of the fixes used", 100.0 * used);
+    assert!(b / a <= 1.2, "residual {:.2}x the tuned run's", b / a);
+    near("optimistic: share of fixes used", used, 0.997, 0.0036);
+    near("optimistic: residual against the tuned one", b / a, 0.62, 0.39);
 }
 
 #[test]

@@ -748,10 +748,13 @@ pub struct RobustConfig {
     /// Normalised innovation above which a measurement is rejected.
     #[serde(default)]
     pub reject_from_sigma: Option<f64>,
-    /// Rejected fixes with one consistent offset for this long re-anchor the position, s.
+    /// The fault window, s: a fix fault (a run of fixes that jumped against the INS) whose last seconds
+    /// show one offset after this long re-anchors the position; shorter faults are bridged
+    /// ([`gins_nav::RobustConfig::fault_window_s`]).
     #[serde(default)]
     pub fault_window_s: Option<f64>,
-    /// Estimate the scale of the fixes' reported sigmas from the innovations.
+    /// Adapt the noise to the innovations the fault detector accepts: the fixes' sigma scale and a fading
+    /// memory for an optimistic IMU model ([`gins_nav::RobustConfig::adapt_noise`]).
     #[serde(default)]
     pub adapt_noise: Option<bool>,
 }

@@ -110,16 +110,21 @@ pub struct RobustConfig {
     pub downweight_from: f64,
     /// See `downweight_from`.
     pub reject_from: f64,
-    /// Position fixes rejected without a break for this long, whose innovations agree with each other (a
-    /// consistent offset, not noise), are a real change of the GNSS solution (a receiver re-converging):
-    /// the position is re-anchored to the fixes, s. Shorter fault runs are bridged: while fixes are
-    /// rejected, the change between consecutive rejected fixes still constrains the position change (a
-    /// constant fix bias cancels in it).
+    /// The fault window, s. A run of rejected position fixes that begins with a jump against the INS (the
+    /// innovation minus the post-fit residual of the last fix used, beyond 5 sigma of two fixes' noise plus
+    /// the INS's growth since, and at least 1 m) is a fix fault: bridged by the change between its fixes (a
+    /// constant fault cancels in it), with every fix nearer the fault's offset than the INS rejected
+    /// whatever the gate says, over when the fixes come back to the INS. A fault whose last 5 s show one
+    /// offset once it has lasted this long is a real change of the GNSS solution (a receiver
+    /// re-converging): the position is re-anchored to the fixes; past twice this long it is re-anchored
+    /// anyway (the INS has coasted too long to judge the fixes).
     pub fault_window_s: f64,
-    /// Adapt to the data: estimate a scale of the fixes' reported sigmas from the innovations
-    /// (variance-component estimation, never below 1: receivers' sigmas are rarely calibrated), and scale the
-    /// covariance up when the last fixes say the filter is overconfident (fading memory: an IMU noise model
-    /// that is too optimistic). Off: the noise model is taken as it is.
+    /// Adapt to the data, on the fixes the fault detector accepts only: estimate a scale of the fixes'
+    /// reported variances (never below 1: receivers' sigmas are rarely calibrated) from the innovation minus
+    /// the previous fix's post-fit residual (the two fixes' noise: the INS error cancels, so an optimistic
+    /// IMU model is not taken for noisy fixes), and scale the covariance up when the median NIS of the last
+    /// fixes is twice a consistent filter's (fading memory: an IMU noise model that is too optimistic). An
+    /// open fix fault neither fades nor adapts. Off: the noise model is taken as it is.
     pub adapt_noise: bool,
 }
 

@@ -35,14 +35,19 @@
 //!    from the start (the paper's Table 11 comparison).
 //!
 //! ## Faults
-//! Every update is weighted robustly (IGG-III, [`RobustConfig`]). A run of rejected position fixes that
-//! starts with a jump of the fixes against the INS (far more than the INS drifts in one interval) is a fix
-//! fault: it is bridged by the change between consecutive rejected fixes (a constant fault cancels in it),
-//! and a consistent offset that persists for `fault_window_s` is taken as a real change (a receiver
-//! re-converging): the position is re-anchored. A run that starts without a jump is the INS drifting off
-//! the fixes (an overconfident filter): the position covariance is opened to the
-//! offset and the fix applied once three fixes in a row agree on the offset (multipath scatters; a drift
-//! does not). An IMU gap longer than `max_gap_s` re-initialises the navigator from the next fix, keeping
+//! Every update is weighted robustly (IGG-III, [`RobustConfig`]). A position fix whose innovation jumped
+//! against the INS just anchored to the last fix used (the innovation minus that fix's post-fit residual,
+//! beyond 5 sigma of two fixes' noise and the growth of the position covariance since, and at least 1 m),
+//! and which the gate would down-weight or reject, opens a fix fault: it is bridged by the change between
+//! consecutive rejected fixes (a constant fault cancels in it), every later fix nearer the fault's offset
+//! than the INS is rejected whatever the gate says, and the fault is over when the fixes come back to the
+//! INS. A fault whose last seconds show one offset after `fault_window_s` is taken as a real change (a
+//! receiver re-converging): the position is re-anchored. A run of rejections that starts without a jump is
+//! the INS drifting off the fixes (an overconfident filter): the position covariance is opened to the
+//! offset, the velocity covariance by the drift rate, and the fix applied once three fixes in a row agree
+//! on the offset. The noise adaptation (`adapt_noise`) sees only what the fault detector accepts. Each
+//! decision is counted ([`NavCounters`]: rejected, down-weighted, ungated, re-anchors, faults detected and
+//! over, fadings, noise adaptations). An IMU gap longer than `max_gap_s` re-initialises the navigator from the next fix, keeping
 //! the attitude and the IMU calibration; nothing before the gap is lost.
 
 use std::collections::VecDeque;
@@ -100,8 +105,9 @@ const FADING_WINDOW: usize = 10;
 /// The fading test fires when the median NIS per degree of freedom of the window is this many times a
 /// consistent filter's: for a consistent filter each fix exceeds 2 x 0.79 with probability 0.19, so the
 /// median of 10 does about once in a hundred windows, and then fades by barely more than 1. With 3 (the
-/// earlier value) an optimistic IMU model kept the filter at up to 3x overconfidence between fadings: 1.27x
-/// the tuned residual on drive_0708 instead of 0.67x.
+/// earlier value) an optimistic IMU model sat up to 3x overconfident between fadings: 1.22x the tuned
+/// residual on drive_0708 instead of 0.62x. (The consumer-MEMS preset runs of drive_0708 swing widely
+/// with this value, 2.5 worst of 2, 2.5 and 3: that filter is fragile; the value is not tuned on it.)
 const FADING_RATIO: f64 = 2.0;
 
 /// A gate that rejects every measurement: the fault detector's verdict on a fix of an open fault, through
@@ -1099,7 +1105,9 @@ impl Navigator {
         let fault_offset = (!self.fault.innovations.is_empty())
             .then(|| self.fault.innovations.iter().sum::<Vector3<f64>>() / self.fault.innovations.len() as f64);
         let belongs_to_fault = in_fault && fault_offset.is_some_and(|o| (dz_ned - o).norm() < dz_ned.norm());
-        let jump = self.status != Status::Initializing && self.is_jump(&dz_ned, &sigma, &c_en);
+        // Only once the heading is validated: while aligning the INS is the one that jumps (a heading
+        // pulled in, re-seeded).
+        let jump = self.status == Status::Navigating && self.is_jump(&dz_ned, &sigma, &c_en);
         // The onset of a fault where the fixes are noisy (metres): a fix the gate would down-weight whose
         // innovation jumped opens a fault run instead of pulling the solution.
         let onset = !in_fault
