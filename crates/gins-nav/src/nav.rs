@@ -1191,6 +1191,10 @@ impl Navigator {
                 self.record_post_fit(&model, &sigma, &c_en);
                 self.push_nis(nis / 3.0);
                 self.push_fix_nis(nis / 3.0);
+                if in_fault {
+                    // The fixes came back to the INS within the gate: the fault is over.
+                    self.counters.faults_ended += 1;
+                }
                 self.end_fault()?;
                 self.last_innovation_ned = Some(dz_ned);
                 if self.cfg.robust.adapt_noise && self.status != Status::Initializing && *weight > 0.0 {
@@ -2124,6 +2128,50 @@ mod tests {
         .unwrap();
         phases.dedup();
         assert_eq!(phases, [(Status::Initializing, 18), (Status::Navigating, 18)]);
+    }
+
+    #[test]
+    fn a_run_of_fixes_30_m_off_is_a_fault_the_adaptation_does_not_learn() {
+        // Fixes of 2 cm (the gate rejects the fault) and fixes reported at 3 m (the gate alone would only
+        // down-weight a 30 m fix, about 6 sigma per degree of freedom): either way the run is detected as
+        // a fault at its first fix, bridged, over when the fixes come back, and neither fades the
+        // covariance nor raises the fixes' noise scale.
+        for sigma_m in [0.02, 3.0] {
+            let d = Drive::new();
+            let mut cfg = NavConfig::siimu01();
+            cfg.robust.adapt_noise = true;
+            let mut nav = Navigator::new(cfg).unwrap();
+            let fix = |s: i64| {
+                let mut f = d.fix(s);
+                f.sigma_ned_m = Vector3::repeat(sigma_m);
+                if (41..61).contains(&s) {
+                    f.position.lat_rad += 30.0 / earth::A_M;
+                }
+                f
+            };
+            d.run(&mut nav, 40, |nav, s| nav.gnss_position(&fix(s)).map(|_| ())).unwrap();
+            assert_eq!(nav.status(), Status::Navigating);
+            let (fadings, scale) = (nav.counters().fadings, nav.fix_variance_scale());
+            let mut worst_m: f64 = 0.0;
+            d.run_span(&mut nav, 40, 90, |nav, s| {
+                nav.gnss_position(&fix(s))?;
+                let truth = d.truth.at(s as f64).pos_e_m;
+                worst_m = worst_m.max((nav.state().unwrap().pos_e_m - truth).norm());
+                Ok(())
+            })
+            .unwrap();
+            let c = nav.counters();
+            assert_eq!((c.faults_detected, c.faults_ended, c.reanchors), (1, 1, 0), "sigma {sigma_m} m: {c}");
+            assert_eq!(c.kind(MeasurementKind::Position).rejected, 20, "sigma {sigma_m} m: {c}");
+            assert_eq!(c.fadings, fadings, "sigma {sigma_m} m: {c}");
+            // The scale may move with the fixes' own scatter (centimetres), not by the fault.
+            assert!(nav.fix_variance_scale() <= scale.max(1.0) * 1.5, "{} from {scale}", nav.fix_variance_scale());
+            // Error-free increments: the INS coasts the 20 s on the velocity the fixes gave it, to
+            // centimetres with 2 cm fixes (bound 0.5 m); with 3 m fixes 40 s give the velocity to about
+            // 0.1 m/s, so metres over 20 s are physical: the bound is the 2 m (measured 1.53 m).
+            let bound_m = if sigma_m < 1.0 { 0.5 } else { 2.0 };
+            assert!(worst_m < bound_m, "sigma {sigma_m} m: {worst_m} m from the truth");
+        }
     }
 
     #[test]
