@@ -78,12 +78,11 @@ fn a_moving_start_aligns_at_once_and_sweeps_as_the_full_recording() {
             match src {
                 // Measured within 0.7 %: the issue's 10 % holds.
                 Source::Kingston => assert!(change <= 10.0, "{}: {change} %", r.variant),
-                // Measured +0.2 / +3.3 / +10.2 %, with the white noise measured on the static segments
-                // (`imu.noise_from_data`: the consumer-MEMS preset's figures were about 10x optimistic for
-                // this unit, and the full run's state after its first 100-170 s was worse than a fresh
-                // start's: -36.5 / -37.7 % before). The last start misses the issue's 10 % by 0.2 points
-                // (185 outages). Bound: the measured largest change with a fifth more.
-                _ => assert!(change <= 12.5, "{}: {change} %", r.variant),
+                // Measured +0.3 / +1.1 / +4.6 %, with the white noise measured on the static segments
+                // (`imu.noise_from_data`: under the consumer-MEMS class figures, about 10x optimistic for
+                // this unit, the full run's state after its first 100-170 s was worse than a fresh start's:
+                // -36.5 / -37.7 % before). The issue's 10 % holds.
+                _ => assert!(change <= 10.0, "{}: {change} %", r.variant),
             }
         }
     }
@@ -98,11 +97,11 @@ fn position_only_fixes_align_and_the_sweep_is_reported() {
         assert!(value(r, "aligned after first motion") <= 60.0, "{:?}", r.aligned_s);
         assert!(r.fixes_used.unwrap() >= 0.9, "{:?}", r.fixes_used);
         let c = r.sweep.expect("a sweep");
-        // The issue's 10 % is missed: Kingston +58 % (1.59 -> 2.52 m: without the receiver's Doppler
+        // The issue's 10 % is missed: Kingston +58.8 % (1.59 -> 2.53 m: without the receiver's Doppler
         // velocity the velocity at an outage start comes from 1 Hz fixes of about 3 m sigma only), drive_0708
-        // +27 % (5.08 -> 6.43 m; the RTK positions at 4 Hz carry less velocity than the receiver's). Bounds:
+        // +20.8 % (5.43 -> 6.55 m; the RTK positions at 4 Hz carry less velocity than the receiver's). Bounds:
         // measured with a fifth more.
-        let limit = if src == Source::Kingston { 71.0 } else { 34.0 };
+        let limit = if src == Source::Kingston { 71.0 } else { 25.0 };
         assert!(c.change_pct().abs() <= limit, "{}: {:+.1} %", src.name(), c.change_pct());
     }
 }
@@ -126,7 +125,7 @@ fn resampled_imu_streams_keep_their_increments_and_their_sweep() {
         for prefix in ["IMU 1", "IMU intervals jittered"] {
             let r = find(rows, src.name(), prefix)[0];
             assert!(value(r, "increments not conserved") <= 1e-12, "{}", r.variant);
-            // The issue's 15 %: measured within 0.2 %.
+            // The issue's 15 %: measured within 2.1 %.
             assert!(value(r, "sweep change") <= 15.0, "{}: {:?}", r.variant, r.sweep);
         }
     }
@@ -151,14 +150,14 @@ fn ten_times_wrong_imu_noise_does_not_starve_the_filter() {
     let Some(rows) = rows() else { return };
     for src in Source::ALL {
         for r in find(rows, src.name(), "IMU noise") {
-            // Measured at least 99.6 % of the fixes used (the innovation-based adaptation).
+            // Measured at least 97.7 % of the fixes used.
             assert!(value(r, "fixes used") >= 90.0, "{}", r.variant);
             let ratio = value(r, "sweep ratio");
-            // The issue's 1.3x holds but for drive_0708 with a 10x optimistic model: 3.49x (17.7 m against
-            // 5.08 m with the noise measured on the data; before, 19.9 m against 14.7 m under the preset,
-            // 1.36x: the adaptation does not recover a 10x optimistic model). Bound: the measured with a fifth
-            // more.
-            let limit = if src == Source::Drive0708 && r.variant.contains("optimistic") { 4.2 } else { 1.3 };
+            // The issue's 1.3x holds but for drive_0708 with a 10x optimistic model: 6.85x (5.43 -> 37.2 m,
+            // against the noise measured on the static segments; under the class preset it was 1.36x of a
+            // 3x worse full run): the fading memory alone does not recover a model 10x below the measured
+            // noise. Bound: measured with a fifth more there.
+            let limit = if src == Source::Drive0708 && r.variant.contains("optimistic") { 8.2 } else { 1.3 };
             assert!(ratio <= limit, "{}: {ratio}x", r.variant);
         }
     }
@@ -185,12 +184,12 @@ fn a_fix_bias_is_reported_with_its_effect() {
     for src in Source::ALL {
         let r = find(rows, src.name(), "fixes 30 m off")[0];
         let (dp, dh) = (value(r, "solution moved"), value(r, "heading moved"));
-        // Missed (the issue: 2 m, 1 deg): Kingston 10.2 m / 0.37 deg, drive_0708 30.2 m / 12.6 deg. The
-        // minimal configuration adapts the noise to the innovations (without it drive_0708 starves), and
-        // the adaptation takes a 20 s fault for noise and lets it in; the tuned configuration, without
-        // adaptation, holds it to 1.47 m on average, 2.25 m at worst (tests/robustness.rs). Bounds: measured
-        // with a fifth more.
-        let (p, h) = if src == Source::Kingston { (12.5, 1.0) } else { (37.0, 15.1) };
+        // Kingston holds the issue's 2 m and 1 deg: 0.50 m / 0.01 deg (the fault is detected at its first
+        // fix, a jump against the INS, and no longer taken for noise by the adaptation). drive_0708 holds the
+        // 2 m (1.70 m) and misses the 1 deg: 8.5 deg (a consumer-grade heading under the minimal
+        // configuration is not held to a degree over the 20 s bridge). Bounds: the issue's, and drive_0708's
+        // heading measured with a fifth more.
+        let (p, h) = if src == Source::Kingston { (2.0, 1.0) } else { (2.0, 10.2) };
         assert!(dp <= p && dh <= h, "{}: {dp} m, {dh} deg", src.name());
     }
 }

@@ -38,17 +38,22 @@
 //!    from the start (the paper's Table 11 comparison).
 //!
 //! ## Faults
-//! Every update is weighted robustly (IGG-III, [`RobustConfig`]). A run of rejected position fixes that
-//! starts with a jump of the fixes against the INS (far more than the INS drifts in one interval) is a fix
-//! fault: it is bridged by the change between consecutive rejected fixes (a constant fault cancels in it),
-//! and a consistent offset that persists for `fault_window_s` is taken as a real change (a receiver
-//! re-converging): the position is re-anchored. A run that starts without a jump is the INS drifting off
-//! the fixes (an overconfident filter): the position covariance is opened to the
-//! offset and the fix applied once three fixes in a row agree on the offset (multipath scatters; a drift
-//! does not). An IMU gap longer than `max_gap_s` is coasted (the mean of the rates on both sides) and the
-//! filter restarts at the next fix from the coasted attitude and velocity, with the IMU calibration and its
-//! sigmas; a heading still known to `reseed_heading_rad` is kept with the full state set at once. Nothing
-//! before the gap is lost.
+//! Every update is weighted robustly (IGG-III, [`RobustConfig`]). A position fix whose innovation jumped
+//! against the INS just anchored to the last fix used (the innovation minus that fix's post-fit residual,
+//! beyond 5 sigma of two fixes' noise and the growth of the position covariance since, and at least 1 m), and
+//! which the gate would down-weight or reject, opens a fix fault: it is bridged by the change between
+//! consecutive rejected fixes (a constant fault cancels in it), every later fix nearer the fault's offset
+//! than the INS is rejected whatever the gate says, and the fault is over when the fixes come back to the
+//! INS. A fault whose last seconds show one offset after `fault_window_s` is taken as a real change (a
+//! receiver re-converging): the position is re-anchored. A run of rejections that starts without a jump is
+//! the INS drifting off the fixes (an overconfident filter): the position covariance is opened to the offset,
+//! the velocity covariance by the drift rate, and the fix applied once three fixes in a row agree on the
+//! offset. The noise adaptation (`adapt_noise`) sees only what the fault detector accepts. Each decision is
+//! counted ([`NavCounters`]: rejected, down-weighted, ungated, re-anchors, faults detected and over, fadings,
+//! noise adaptations). An IMU gap longer than `max_gap_s` is coasted (the mean of the rates on both sides)
+//! and the filter restarts at the next fix from the coasted attitude and velocity, with the IMU calibration
+//! and its sigmas; a heading still known to `reseed_heading_rad` is kept with the full state set at once.
+//! Nothing before the gap is lost.
 
 use std::collections::VecDeque;
 use std::sync::Arc;
@@ -88,12 +93,31 @@ const TRACK_HEADING_SIGMA_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
 /// 3): the target of the fix-sigma scale estimate.
 const MEDIAN_NIS_PER_DOF_3: f64 = 0.7887;
 
+/// The longest interval between two fixes whose noise is estimated from their difference, s (the INS
+/// error grown over it must stay small against the fix noise).
+const FIX_NOISE_MAX_INTERVAL_S: f64 = 2.5;
+
+/// The least change of the innovation between two fixes that is a jump of the fixes (a fault's onset)
+/// rather than the INS drifting off them, m.
+const MIN_JUMP_M: f64 = 1.0;
+
+/// The last seconds of a fix fault whose innovations must agree for the fixes to be taken as real, s.
+const FAULT_TAIL_S: f64 = 5.0;
+
 /// Fixes in the fading test's window.
 const FADING_WINDOW: usize = 10;
 
 /// The fading test fires when the median NIS per degree of freedom of the window is this many times a
-/// consistent filter's: 3 is far in the tail for a median of 10 (its 99.9 % point is about 2.2).
-const FADING_RATIO: f64 = 3.0;
+/// consistent filter's: for a consistent filter each fix exceeds 2 x 0.79 with probability 0.19, so the
+/// median of 10 does about once in a hundred windows, and then fades by barely more than 1. With 3 (the
+/// earlier value) an optimistic IMU model sat up to 3x overconfident between fadings: 1.22x the tuned
+/// residual on drive_0708 instead of 0.62x. (The consumer-MEMS preset runs of drive_0708 swing widely
+/// with this value, 2.5 worst of 2, 2.5 and 3: that filter is fragile; the value is not tuned on it.)
+const FADING_RATIO: f64 = 2.0;
+
+/// A gate that rejects every measurement: the fault detector's verdict on a fix of an open fault, through
+/// the one update path (which still reports the fix's NIS and counts it).
+const REJECT_ALL: Gate = Gate::Robust { downweight_from: 1e-12, reject_from: 2e-12 };
 
 /// Errors of the navigator.
 #[derive(Debug, thiserror::Error)]
@@ -488,6 +512,8 @@ struct FaultState {
     count: u32,
     /// Innovations (NED, m) of the rejected fixes of the current run.
     innovations: Vec<Vector3<f64>>,
+    /// Their times.
+    times: Vec<GpsTime>,
     /// The previous rejected fix: its antenna position (ECEF) and NED sigmas, with the IMU position estimate
     /// and attitude at that epoch (kept corrected like the clone).
     clone: Option<(Vector3<f64>, Vector3<f64>, NavState)>,
@@ -552,6 +578,12 @@ pub struct Navigator {
     resume: Option<Resume>,
     /// The innovation (NED, m) of the last fix used.
     last_innovation_ned: Option<Vector3<f64>>,
+    /// The post-fit residual (NED, m) of the last fix used, with its time and the fix's sigmas before the
+    /// adapted scale: the fix-noise estimate differences the next innovation against it.
+    last_residual_ned: Option<(GpsTime, Vector3<f64>, Vector3<f64>)>,
+    /// After the last fix used: its post-fit residual and sigmas (NED, m) and the position covariance
+    /// (NED, m^2), for the jump test.
+    last_post_fit: Option<(Vector3<f64>, Vector3<f64>, Matrix3<f64>)>,
     /// The latest GNSS horizontal speed (receiver or between fixes), m/s: a ZUPT needs it slow too.
     last_gnss_speed_mps: Option<f64>,
     /// NIS per degree of freedom of the latest fixes (used and rejected), for the fading test.
@@ -627,6 +659,8 @@ impl Navigator {
             fix_variance_scale: 1.0,
             resume: None,
             last_innovation_ned: None,
+            last_residual_ned: None,
+            last_post_fit: None,
             last_gnss_speed_mps: None,
             fix_nis_window: VecDeque::new(),
             pending: Vec::new(),
@@ -1200,6 +1234,8 @@ impl Navigator {
         self.correlate_time_offset()?;
         self.dd_start = None;
         self.fault = FaultState::default();
+        self.last_residual_ned = None;
+        self.last_post_fit = None;
         self.last_innovation_ned = None;
         self.fix_nis_window.clear();
         self.status = if !self.heading_known {
@@ -1281,8 +1317,9 @@ impl Navigator {
             self.prev_fix = Some((fix.time, fix.position.to_ecef(), fix.sigma_ned_m));
             return Ok(Outcome::Ungated);
         }
-        let sigma = (fix.sigma_ned_m * self.cfg.position_sigma_scale * self.fix_variance_scale.sqrt())
-            .map(|s| s.max(self.cfg.position_sigma_floor_m));
+        let base_sigma =
+            (fix.sigma_ned_m * self.cfg.position_sigma_scale).map(|s| s.max(self.cfg.position_sigma_floor_m));
+        let sigma = base_sigma * self.fix_variance_scale.sqrt();
         let model = GnssPosition::new(FixPosition::Geodetic(fix.position), sigma, self.aux.lever_arm_b_m)?;
         let m = match self.measurement_of(&model) {
             None => return Ok(Outcome::NotUsed),
@@ -1295,41 +1332,87 @@ impl Navigator {
         // While the heading is unknown, hold the solution to the fixes without a gate, within reach (10 km):
         // a wrong fix that far off is refused whatever the filter thinks.
         let within_reach = m.innovation.amax() < MAX_UNGATED_INNOVATION_M;
-        let gate =
-            if self.status == Status::Initializing && within_reach { Gate::None } else { self.cfg.robust.gate() };
-        if self.cfg.robust.adapt_noise && gate != Gate::None {
+        let c_en = earth::c_ne(fix.position.lat_rad, fix.position.lon_rad).transpose();
+        let dz_ned = c_en * Vector3::new(m.innovation[0], m.innovation[1], m.innovation[2]);
+        // The fault detector judges the fix against the run it may belong to: while a fix fault is open (a
+        // run that began with a jump), a fix nearer the run's offset than the INS prediction is one more fix
+        // of the fault, whatever the gate would say of it (the covariance may have grown while coasting, or
+        // have been opened by the adaptation, until a 30 m fault looks like a 5 sigma fix).
+        let in_fault = self.fault.jump && self.fault.since.is_some();
+        let fault_offset = (!self.fault.innovations.is_empty())
+            .then(|| self.fault.innovations.iter().sum::<Vector3<f64>>() / self.fault.innovations.len() as f64);
+        let belongs_to_fault = in_fault && fault_offset.is_some_and(|o| (dz_ned - o).norm() < dz_ned.norm());
+        // Only once the heading is validated: while aligning the INS is the one that jumps (a heading
+        // pulled in, re-seeded).
+        let jump = self.status == Status::Navigating && self.is_jump(&dz_ned, &sigma, &c_en);
+        // The onset of a fault where the fixes are noisy (metres): a fix the gate would down-weight whose
+        // innovation jumped opens a fault run instead of pulling the solution.
+        let onset = !in_fault
+            && jump
+            && self.position_covariance_ned(&c_en).is_some_and(|p| {
+                let s = p + Matrix3::from_diagonal(&sigma.component_mul(&sigma));
+                s.cholesky()
+                    .is_some_and(|c| dz_ned.dot(&c.solve(&dz_ned)) / 3.0 > self.cfg.robust.downweight_from.powi(2))
+            });
+        let gate = if self.status == Status::Initializing && within_reach {
+            Gate::None
+        } else if belongs_to_fault || onset {
+            REJECT_ALL
+        } else {
+            self.cfg.robust.gate()
+        };
+        // Adaptation only on what the fault detector lets through: an open fault does not fade the covariance.
+        if self.cfg.robust.adapt_noise && gate != Gate::None && !in_fault {
             self.fade_if_overconfident()?;
         }
         let mut outcome = self.apply_measurement(kind, &m, gate)?;
-        // Rejected fixes count too: a filter so overconfident that it rejects everything is the case fading
-        // is for. (The price: with adaptation on, a long run of faulty fixes also opens the covariance; the
-        // fault handling alone is the default.)
-        if let Outcome::Applied { nis, .. } | Outcome::Rejected { nis } = outcome {
-            self.fix_nis_window.push_back(nis / 3.0);
-            while self.fix_nis_window.len() > FADING_WINDOW {
-                self.fix_nis_window.pop_front();
-            }
-        }
         let r_fix = fix.position.to_ecef();
+        if let Outcome::Rejected { .. } = outcome
+            && in_fault
+            && !belongs_to_fault
+        {
+            // The fixes came back to the INS: the fault is over. What is left between them is the INS's own
+            // drift over the fault (its covariance did not cover it): a new run, judged as a drift.
+            self.end_fault()?;
+            self.counters.faults_ended += 1;
+            self.last_innovation_ned = Some(dz_ned);
+        }
         match &outcome {
-            Outcome::Rejected { .. } => {
+            Outcome::Rejected { nis } => {
                 self.push_nis(f64::INFINITY);
-                let c_en = earth::c_ne(fix.position.lat_rad, fix.position.lon_rad).transpose();
-                let dz_ned = c_en * Vector3::new(m.innovation[0], m.innovation[1], m.innovation[2]);
+                self.last_residual_ned = None;
+                // A jump is judged only against an INS just anchored to a fix it used: after a rejection the
+                // INS may be the one that is off.
+                self.last_post_fit = None;
                 if self.fault.since.is_none() {
-                    // The onset: a jump if the innovation changed by more than 5 sigma of a fix difference
-                    // since the last fix used.
-                    let jump_m = self.last_innovation_ned.map_or(0.0, |l| (dz_ned - l).norm());
-                    self.fault.jump = jump_m > 5.0 * std::f64::consts::SQRT_2 * sigma.norm();
+                    // The onset: a jump of the fixes (`is_jump`), or the INS drifting off them (an optimistic
+                    // IMU model), which the fixes must pull back.
+                    self.fault.jump = jump;
                     self.fault.since = Some(fix.time);
+                    if self.fault.jump {
+                        self.counters.faults_detected += 1;
+                    }
+                }
+                // A fix of a fault says nothing of the noise; one the filter drifted off does (an
+                // overconfident filter is what fading is for).
+                if !self.fault.jump {
+                    self.push_fix_nis(nis / 3.0);
                 }
                 self.fault.count += 1;
                 self.fault.innovations.push(dz_ned);
+                self.fault.times.push(fix.time);
                 let since = self.fault.since.unwrap_or(fix.time);
                 let reanchor = if self.fault.jump {
                     self.bridge_rejected_fix(r_fix, &sigma)?;
-                    fix.time.seconds_since(since) >= self.cfg.robust.fault_window_s
-                        && consistent_offset(&self.fault.innovations, &sigma)
+                    // After the fault window the fixes are taken as real once they agree among themselves:
+                    // the run's last seconds show one offset (the whole run need not: the INS drifts while
+                    // it coasts). Past twice the window the INS has coasted too long to be trusted against
+                    // any fixes: re-anchored whatever the spread.
+                    let elapsed_s = fix.time.seconds_since(since);
+                    let tail = self.fault.times.iter().filter(|t| fix.time.seconds_since(**t) <= FAULT_TAIL_S).count();
+                    let recent = &self.fault.innovations[self.fault.innovations.len() - tail..];
+                    (elapsed_s >= self.cfg.robust.fault_window_s && consistent_offset(recent, &sigma))
+                        || elapsed_s >= 2.0 * self.cfg.robust.fault_window_s
                 } else {
                     // The INS drifted off (its covariance was too small): once three fixes in a row agree on
                     // the offset (multipath scatters, a drift does not), open the position covariance to it.
@@ -1338,22 +1421,27 @@ impl Navigator {
                 if reanchor && within_reach {
                     outcome = self.reanchor(&m, &c_en.transpose(), &sigma)?;
                     self.last_innovation_ned = None;
+                    self.last_residual_ned = None;
                 }
             }
             Outcome::Applied { weight, nis } => {
+                self.record_post_fit(&model, &sigma, &c_en);
                 self.push_nis(nis / 3.0);
+                self.push_fix_nis(nis / 3.0);
+                if in_fault {
+                    // The fixes came back to the INS within the gate: the fault is over.
+                    self.counters.faults_ended += 1;
+                }
                 self.end_fault()?;
-                let c_en = earth::c_ne(fix.position.lat_rad, fix.position.lon_rad).transpose();
-                self.last_innovation_ned = Some(c_en * Vector3::new(m.innovation[0], m.innovation[1], m.innovation[2]));
+                self.last_innovation_ned = Some(dz_ned);
                 if self.cfg.robust.adapt_noise && self.status != Status::Initializing && *weight > 0.0 {
-                    // Variance-component estimate of the fixes' sigma scale: a slow multiplicative update
-                    // towards the scale that makes the median NIS per degree of freedom that of a consistent
-                    // 3-row measurement, never below the reported sigmas.
-                    let ratio = (nis / 3.0 / MEDIAN_NIS_PER_DOF_3).clamp(0.5, 2.0);
-                    self.fix_variance_scale = (self.fix_variance_scale * ratio.powf(0.05)).clamp(1.0, 100.0);
+                    self.adapt_fix_noise(fix, &model, &dz_ned, &base_sigma)?;
                 }
             }
-            Outcome::Ungated => self.end_fault()?,
+            Outcome::Ungated => {
+                self.end_fault()?;
+                self.record_post_fit(&model, &sigma, &c_en);
+            }
             _ => {}
         }
         self.prev_fix = Some((fix.time, r_fix, fix.sigma_ned_m));
@@ -1443,6 +1531,14 @@ impl Navigator {
         let dz_ned = c_ne.transpose() * Vector3::new(m.innovation[0], m.innovation[1], m.innovation[2]);
         let var = dz_ned.component_mul(&dz_ned) + sigma_ned_m.component_mul(sigma_ned_m);
         let pe = c_ne * Matrix3::from_diagonal(&var) * c_ne.transpose();
+        // The rate at which the innovations of the run changed is the INS velocity error while it drifted
+        // off the fixes (zero for a step of the fixes): the velocity variance is opened by its square too,
+        // else a velocity the filter is sure of keeps the INS running away after the position is re-anchored.
+        let f = &self.fault;
+        let rate = match (f.innovations.first(), f.innovations.last(), f.times.first(), f.times.last()) {
+            (Some(a), Some(b), Some(ta), Some(tb)) if tb.seconds_since(*ta) > 0.0 => (b - a) / tb.seconds_since(*ta),
+            _ => Vector3::zeros(),
+        };
         let mut p = kf.covariance().clone();
         for i in 0..p.nrows() {
             for k in o..o + 3 {
@@ -1451,6 +1547,11 @@ impl Navigator {
             }
         }
         p.view_mut((o, o), (3, 3)).copy_from(&pe);
+        if let Some((ov, _)) = kf.layout().range(BlockId::Velocity) {
+            let pv = c_ne * Matrix3::from_diagonal(&rate.component_mul(&rate)) * c_ne.transpose();
+            let v = p.view((ov, ov), (3, 3)) + pv;
+            p.view_mut((ov, ov), (3, 3)).copy_from(&v);
+        }
         kf.set_covariance(p)?;
         self.end_fault()?;
         self.counters.reanchors += 1;
@@ -1488,6 +1589,79 @@ impl Navigator {
         }
         // The change between fixes is the velocity at the interval's midpoint, dt / 2 ago.
         self.apply_velocity(fix.time, &v, &s, false, dt / 2.0).map(|_| ())
+    }
+
+    /// The fixes' noise from the data (a variance-component estimate of the scale of their reported
+    /// variances, never below 1). The innovation of a fix holds the fix's noise and the INS error; the
+    /// post-fit residual of the previous fix holds the same INS error (corrected by that fix) and the
+    /// previous fix's noise: their difference is the two fixes' noise plus the INS error grown over one
+    /// interval (small: centimetres over a second). So the scale learns the fix noise, not an optimistic IMU
+    /// model (which the fading memory answers): a slow multiplicative update towards the scale that makes
+    /// the median of the normalised difference per degree of freedom that of a consistent 3-row measurement.
+    fn adapt_fix_noise(
+        &mut self,
+        fix: &GnssFix,
+        model: &GnssPosition,
+        dz_ned: &Vector3<f64>,
+        base_sigma: &Vector3<f64>,
+    ) -> Result<(), NavError> {
+        let Some(Ok(after)) = self.measurement_of(model) else { return Ok(()) };
+        let c_en = earth::c_ne(fix.position.lat_rad, fix.position.lon_rad).transpose();
+        let residual = c_en * Vector3::new(after.innovation[0], after.innovation[1], after.innovation[2]);
+        if let Some((t_prev, r_prev, s_prev)) = self.last_residual_ned
+            && fix.time.seconds_since(t_prev) <= FIX_NOISE_MAX_INTERVAL_S
+        {
+            let d = dz_ned - r_prev;
+            let var = base_sigma.component_mul(base_sigma) + s_prev.component_mul(&s_prev);
+            let q = (0..3).map(|k| d[k] * d[k] / var[k]).sum::<f64>() / 3.0;
+            let ratio = (q / self.fix_variance_scale / MEDIAN_NIS_PER_DOF_3).clamp(0.5, 2.0);
+            self.fix_variance_scale = (self.fix_variance_scale * ratio.powf(0.05)).clamp(1.0, 100.0);
+            self.counters.noise_adaptations += 1;
+        }
+        self.last_residual_ned = Some((fix.time, residual, *base_sigma));
+        Ok(())
+    }
+
+    /// After a fix was used: its post-fit residual (NED, m), its sigmas and the position covariance (NED).
+    fn record_post_fit(&mut self, model: &GnssPosition, sigma: &Vector3<f64>, c_en: &Matrix3<f64>) {
+        let residual = match self.measurement_of(model) {
+            Some(Ok(after)) => c_en * Vector3::new(after.innovation[0], after.innovation[1], after.innovation[2]),
+            _ => return,
+        };
+        if let Some(p) = self.position_covariance_ned(c_en) {
+            self.last_post_fit = Some((residual, *sigma, p));
+        }
+    }
+
+    /// Whether a fix jumped against the INS: its innovation minus the post-fit residual of the last fix
+    /// used is the two fixes' noise plus what the INS drifted since (the INS error at the last fix cancels),
+    /// so its covariance is the two fixes' plus the growth of the position covariance since, however large
+    /// that covariance is. A jump is beyond 5 sigma of that, and at least [`MIN_JUMP_M`].
+    fn is_jump(&mut self, dz_ned: &Vector3<f64>, sigma: &Vector3<f64>, c_en: &Matrix3<f64>) -> bool {
+        let Some((r_prev, s_prev, p_prev)) = self.last_post_fit else { return false };
+        let Some(p_now) = self.position_covariance_ned(c_en) else { return false };
+        let d = dz_ned - r_prev;
+        let growth = (p_now - p_prev).map_diagonal(|x| x.max(0.0));
+        let var = sigma.component_mul(sigma) + s_prev.component_mul(&s_prev) + growth;
+        let nis = (0..3).map(|k| d[k] * d[k] / var[k]).sum::<f64>();
+        d.norm() > MIN_JUMP_M && nis > 25.0
+    }
+
+    /// The position covariance, NED, m^2, propagated to now.
+    fn position_covariance_ned(&mut self, c_en: &Matrix3<f64>) -> Option<Matrix3<f64>> {
+        let kf = self.kf.as_mut()?;
+        kf.propagate_covariance();
+        let (o, _) = kf.layout().range(BlockId::Position)?;
+        let p: Matrix3<f64> = kf.covariance().fixed_view::<3, 3>(o, o).into_owned();
+        Some(c_en * p * c_en.transpose())
+    }
+
+    /// The fading test's window of fix NIS per degree of freedom.
+    fn push_fix_nis(&mut self, nis_per_dof: f64) {
+        self.fix_nis_window.push_back(nis_per_dof);
+        while self.fix_nis_window.len() > FADING_WINDOW {
+            self.fix_nis_window.pop_front();
+        }
     }
 
     fn push_nis(&mut self, nis_per_dof: f64) {
@@ -2314,6 +2488,50 @@ mod tests {
         .unwrap();
         phases.dedup();
         assert_eq!(phases, [(Status::Initializing, 18), (Status::Navigating, 18)]);
+    }
+
+    #[test]
+    fn a_run_of_fixes_30_m_off_is_a_fault_the_adaptation_does_not_learn() {
+        // Fixes of 2 cm (the gate rejects the fault) and fixes reported at 3 m (the gate alone would only
+        // down-weight a 30 m fix, about 6 sigma per degree of freedom): either way the run is detected as
+        // a fault at its first fix, bridged, over when the fixes come back, and neither fades the
+        // covariance nor raises the fixes' noise scale.
+        for sigma_m in [0.02, 3.0] {
+            let d = Drive::new();
+            let mut cfg = NavConfig::siimu01();
+            cfg.robust.adapt_noise = true;
+            let mut nav = Navigator::new(cfg).unwrap();
+            let fix = |s: i64| {
+                let mut f = d.fix(s);
+                f.sigma_ned_m = Vector3::repeat(sigma_m);
+                if (41..61).contains(&s) {
+                    f.position.lat_rad += 30.0 / earth::A_M;
+                }
+                f
+            };
+            d.run(&mut nav, 40, |nav, s| nav.gnss_position(&fix(s)).map(|_| ())).unwrap();
+            assert_eq!(nav.status(), Status::Navigating);
+            let (fadings, scale) = (nav.counters().fadings, nav.fix_variance_scale());
+            let mut worst_m: f64 = 0.0;
+            d.run_span(&mut nav, 40, 90, |nav, s| {
+                nav.gnss_position(&fix(s))?;
+                let truth = d.truth.at(s as f64).pos_e_m;
+                worst_m = worst_m.max((nav.state().unwrap().pos_e_m - truth).norm());
+                Ok(())
+            })
+            .unwrap();
+            let c = nav.counters();
+            assert_eq!((c.faults_detected, c.faults_ended, c.reanchors), (1, 1, 0), "sigma {sigma_m} m: {c}");
+            assert_eq!(c.kind(MeasurementKind::Position).rejected, 20, "sigma {sigma_m} m: {c}");
+            assert_eq!(c.fadings, fadings, "sigma {sigma_m} m: {c}");
+            // The scale may move with the fixes' own scatter (centimetres), not by the fault.
+            assert!(nav.fix_variance_scale() <= scale.max(1.0) * 1.5, "{} from {scale}", nav.fix_variance_scale());
+            // Error-free increments: the INS coasts the 20 s on the velocity the fixes gave it, to
+            // centimetres with 2 cm fixes (bound 0.5 m); with 3 m fixes 40 s give the velocity to about
+            // 0.1 m/s, so metres over 20 s are physical: the bound is the 2 m (measured 1.53 m).
+            let bound_m = if sigma_m < 1.0 { 0.5 } else { 2.0 };
+            assert!(worst_m < bound_m, "sigma {sigma_m} m: {worst_m} m from the truth");
+        }
     }
 
     #[test]
