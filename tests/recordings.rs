@@ -168,10 +168,10 @@ fn drive_0708_full_rtk_fits_the_fixes() {
     let rows = compared_rows(&out, from);
     let parts: Vec<report::Comparison> =
         blocks(&rows).map(|b| report::compare(b, &lever, &run.recording, from).unwrap()).collect();
-    // Residual to the RTK fixes at the antenna from steady state, as `gins run` gives it (README): 3.9 / 5.8 /
-    // 1.2 cm; measured 3.86 / 5.84 / 1.19 cm, standard errors over the eight blocks 0.35 / 1.01 / 0.16 cm
-    // (from 62 s; 3.74 / 5.54 / 1.18 cm from 34 s before the gyro bias was measured at rest).
-    for (i, (want, margin)) in [(0.0386, 0.0105), (0.0584, 0.030), (0.0119, 0.0048)].into_iter().enumerate() {
+    // Residual to the RTK fixes at the antenna from steady state, as `gins run` gives it (README): 3.9 / 5.6 /
+    // 1.2 cm; measured 3.90 / 5.55 / 1.21 cm, standard errors over the eight blocks 0.46 / 0.93 / 0.17 cm
+    // (from 39 s; 3.74 / 5.54 / 1.18 cm from 34 s before the gyro bias was measured at rest).
+    for (i, (want, margin)) in [(0.0390, 0.0138), (0.0555, 0.028), (0.0121, 0.0051)].into_iter().enumerate() {
         let x = rms_figure("drive_0708 residual", &c, &parts, i);
         near(&format!("drive_0708 residual RMS {}, m", ["N", "E", "U"][i]), x, want, margin);
     }
@@ -185,10 +185,10 @@ fn drive_0708_full_rtk_fits_the_fixes() {
         p.rejected,
         out.counters
     );
-    // TTSS (README): 62 s; margin one validation window (a time has no spread to take). The gyro bias
+    // TTSS (README): 39 s (38.75); margin one validation window (a time has no spread to take). The gyro bias
     // measured at rest holds the heading through the first turn, but it leaves it 2-3.5 deg off the track
     // on the straight after it (as without the velocity updates): a heading the straight does not observe.
-    near("drive_0708 TTSS, s", ttss, 62.0, 10.0);
+    near("drive_0708 TTSS, s", ttss, 38.75, 10.0);
     // 12 of 2184 fixes rejected (the robust gate); bound: the count + 3 sqrt(count).
     assert!(p.rejected <= 23, "{}", out.counters);
 }
