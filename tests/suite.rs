@@ -99,7 +99,7 @@ fn position_only_fixes_align_and_the_sweep_is_reported() {
         let c = r.sweep.expect("a sweep");
         // The 10 % is missed: Kingston +58.8 % (1.59 -> 2.53 m: without the receiver's Doppler
         // velocity the velocity at an outage start comes from 1 Hz fixes of about 3 m sigma only), drive_0708
-        // +20.8 % (5.43 -> 6.55 m; the RTK positions at 4 Hz carry less velocity than the receiver's). Bounds:
+        // +20.2 % (5.43 -> 6.52 m; the RTK positions at 4 Hz carry less velocity than the receiver's). Bounds:
         // measured with a fifth more.
         let limit = if src == Source::Kingston { 71.0 } else { 25.0 };
         assert!(c.change_pct().abs() <= limit, "{}: {:+.1} %", src.name(), c.change_pct());

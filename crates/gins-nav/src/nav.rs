@@ -18,7 +18,7 @@
 //! ## Alignment (no gyrocompassing)
 //! 1. *Initializing*: IMU samples are averaged while the vehicle is at rest (levelling: roll and pitch from
 //!    the mean specific force). The first GNSS fix gives the position (a configured initial velocity,
-//!    attitude and biases are used as given). A rest (confirmed by a GNSS speed under 0.3 m/s) also
+//!    attitude and biases are used as given). A rest (confirmed by a GNSS speed under 0.1 m/s) also
 //!    measures the gyro bias: the mean rate less the Earth's rotation along the levelled vertical, its
 //!    horizontal part (unknown with the heading) in the variance; it is fused with the bias prior at the
 //!    heading seed ([`Navigator::rest_gyro_bias`]).
@@ -56,6 +56,14 @@
 //! Nothing before the gap is lost.
 
 use std::collections::VecDeque;
+
+/// The GNSS horizontal speed, m/s, under which a rest the IMU detects is taken as one (a zero-velocity
+/// update, and the gyro bias measured at rest). The IMU detector alone cannot tell rest from creeping or a
+/// smooth constant acceleration. Measured on the Kingston drive: the receiver's speed (BESTGPSVEL) while
+/// INSPVA says the car stands (under 1 cm/s, 814 epochs) has median 0.018, 99th percentile 0.088, largest
+/// 0.119 m/s; a car creeping at 0.1-0.3 m/s in traffic passed the former 0.3 m/s (a walking pace), and the
+/// update held it at rest with a 2 cm/s sigma: 37 outages started from a 0.3 m/s velocity error.
+const REST_GNSS_SPEED_MPS: f64 = 0.1;
 use std::sync::Arc;
 
 use gnss_obs::tdcp::{self, ObsEpoch};
@@ -797,8 +805,9 @@ impl Navigator {
         // until it is used (at the heading seed or when the biases join); a new rest starts the sums again.
         if self.status != Status::Navigating {
             // The IMU alone cannot tell rest from a steady turn at constant acceleration: a GNSS speed must
-            // say so too (0.3 m/s, as for a ZUPT).
-            let at_rest = self.rest.at_rest(&self.cfg) && self.last_gnss_speed_mps.is_some_and(|v| v <= 0.3);
+            // say so too (as for a ZUPT).
+            let at_rest =
+                self.rest.at_rest(&self.cfg) && self.last_gnss_speed_mps.is_some_and(|v| v <= REST_GNSS_SPEED_MPS);
             if at_rest {
                 if !self.rest_sums_open {
                     self.rest_sums = RestSums::default();
@@ -1704,8 +1713,8 @@ impl Navigator {
     fn zupt_if_at_rest(&mut self) -> Result<Option<Outcome>, NavError> {
         let Some(sigma) = self.cfg.zupt_sigma_mps else { return Ok(None) };
         // The IMU detector alone cannot tell rest from a smooth constant acceleration: the GNSS speed, where
-        // there is one, must say slow too (0.3 m/s: a walking pace, far above a static receiver's noise).
-        if !self.rest.at_rest(&self.cfg) || self.last_gnss_speed_mps.is_some_and(|v| v > 0.3) {
+        // there is one, must say slow too.
+        if !self.rest.at_rest(&self.cfg) || self.last_gnss_speed_mps.is_some_and(|v| v > REST_GNSS_SPEED_MPS) {
             return Ok(None);
         }
         self.counters.bump(MeasurementKind::Zupt).offered += 1;
