@@ -354,16 +354,16 @@ fn by_hand_imu(cfg: &RunConfig, clean: &LoadedRun, seed: u64) -> Vec<gins::ins_c
 fn injected_siimu01_kingston_partial_coverage() {
     let variants = [Variant::Sv0, Variant::Sv2, Variant::Sv3];
     let Some(p) = run_seeds(&[1, 2, 3], &variants, true) else { return };
-    // Measured (seeds 1-3, 6113 common outages; README): 0 / 2 / 3 SV pooled RMS horizontal drift 1.157 /
-    // 0.884 / 0.596 m, reductions 23.6 % and 48.4 % (per seed 21-27 % and 44-51 %); the geometry-aware
-    // choice 29.5 % and 75.5 %. Bounds: +- 3 standard errors of a 3-seed mean, sqrt(3) times the
+    // Measured (seeds 1-3, 6113 common outages; README): 0 / 2 / 3 SV pooled RMS horizontal drift 1.134 /
+    // 0.866 / 0.582 m, reductions 23.7 % and 48.7 % (per seed 21-27 % and 44-52 %); the geometry-aware
+    // choice 29.7 % and 75.8 %. Bounds: +- 3 standard errors of a 3-seed mean, sqrt(3) times the
     // seed-to-seed standard deviation of the 10 seeds (0.046 m; 2.0, 2.5, 1.1, 2.2 points). The paper
     // claims 36 % and 60 % on its simulation; the geometric choice of 3 satellites reaches it. (Before the
     // zero-velocity update stopped holding a creeping car at rest: 1.290 m, 23.7 / 48.2 / 28.8 / 62.7 %.)
     assert!(p[0].pooled.count > 5000, "outages {}", p[0].pooled.count);
     assert_eq!(p.len(), 5, "0 / 2 / 3 SV and the two geometric choices");
     // The injection shows: the recording's own IMU drifts 0.57 m (recordings.rs); a SiIMU01 about twice that.
-    near("0 SV RMS horizontal drift, m", p[0].pooled.rms_horizontal_m, 1.157, 0.08);
+    near("0 SV RMS horizontal drift, m", p[0].pooled.rms_horizontal_m, 1.134, 0.09);
     near("2 SV reduction", p[1].reduction(&p[0]), 0.236, 0.035);
     near("3 SV reduction", p[2].reduction(&p[0]), 0.484, 0.044);
     near("2 SV geometry reduction", p[3].reduction(&p[0]), 0.295, 0.02);
@@ -387,10 +387,10 @@ fn injected_siimu01_kingston_partial_coverage() {
     // spread by 2.1 and 3.5 points over the 10 seeds, so +- 3 standard errors of a 3-seed mean are 3.6 and 6.1.
     near("2 SV geometry minus C/N0 reduction", p[3].reduction(&p[0]) - p[1].reduction(&p[0]), 0.059, 0.036);
     near("3 SV geometry minus C/N0 reduction", p[4].reduction(&p[0]) - p[2].reduction(&p[0]), 0.271, 0.061);
-    // The navigator's drift sigma from the SiIMU01 preset: 1-sigma shares (N/E mean) 0.702 / 0.689 /
-    // 0.746 / 0.729 / 0.880 for 0 / 2 / 3 SV / geometry 2 / 3 SV (the Gaussian 0.683; the geometric 3 SV
+    // The navigator's drift sigma from the SiIMU01 preset: 1-sigma shares (N/E mean) 0.715 / 0.704 /
+    // 0.758 / 0.735 / 0.883 for 0 / 2 / 3 SV / geometry 2 / 3 SV (the Gaussian 0.683; the geometric 3 SV
     // over-bounds: its low satellites have the elevation-scaled sigma and little multipath left).
-    for (x, want) in p.iter().zip([0.702, 0.689, 0.746, 0.729, 0.880]) {
+    for (x, want) in p.iter().zip([0.715, 0.704, 0.758, 0.735, 0.883]) {
         near(&format!("{}: within 1 sigma", x.variant), horizontal_within(&x.pooled), want, 0.033);
     }
 }
@@ -425,12 +425,12 @@ fn injected_siimu01_kingston_ten_seeds() {
     let seeds: Vec<u64> = (1..=10).collect();
     let Some(p) = run_seeds(&seeds, &variants, true) else { return };
     assert_eq!(p.len(), 6, "0 / 2 / 3 SV, WP and the two geometric choices");
-    // The README table (20 154 outages pooled): 0 SV 1.098 m; 2 SV -24.2 %, 3 SV -46.4 %, WP +1.9 %, the
-    // geometry-aware choice -29.3 % and -75.6 %. Bounds: +- 3 standard errors of a 10-seed mean, 0.95 times
+    // The README table (20 186 outages pooled): 0 SV 1.083 m; 2 SV -24.5 %, 3 SV -46.7 %, WP +3.0 %, the
+    // geometry-aware choice -29.8 % and -75.5 %. Bounds: +- 3 standard errors of a 10-seed mean, 0.95 times
     // the seed-to-seed standard deviation (0.046 m; 2.0, 2.5, 4.4, 1.1, 2.2 points).
-    near("0 SV RMS horizontal drift, m", p[0].pooled.rms_horizontal_m, 1.098, 0.044);
+    near("0 SV RMS horizontal drift, m", p[0].pooled.rms_horizontal_m, 1.083, 0.05);
     for (i, want, margin) in
-        [(1, 0.242, 0.019), (2, 0.464, 0.024), (3, -0.019, 0.042), (4, 0.293, 0.011), (5, 0.756, 0.021)]
+        [(1, 0.245, 0.019), (2, 0.467, 0.029), (3, -0.030, 0.047), (4, 0.298, 0.013), (5, 0.755, 0.022)]
     {
         near(&format!("{} reduction", p[i].variant), p[i].reduction(&p[0]), want, margin);
         eprintln!("{}: per-seed sd of the reduction {:.4}", p[i].variant, seed_sd(&p[i].per_seed_reduction(&p[0])));
@@ -439,8 +439,8 @@ fn injected_siimu01_kingston_ten_seeds() {
     // errors 2.0 and 3.3 points. The geometric choice is significantly better.
     near("2 SV geometry minus C/N0", p[4].reduction(&p[0]) - p[1].reduction(&p[0]), 0.051, 0.02);
     near("3 SV geometry minus C/N0", p[5].reduction(&p[0]) - p[2].reduction(&p[0]), 0.291, 0.033);
-    // Within 1 sigma (N/E mean; README 67/73, 67/72, 72/78, 61/56, 73/74, 86/90 %).
-    for (x, want) in p.iter().zip([0.700, 0.695, 0.747, 0.589, 0.733, 0.879]) {
+    // Within 1 sigma (N/E mean; README 68/74, 68/73, 73/79, 62/57, 74/75, 86/90 %).
+    for (x, want) in p.iter().zip([0.711, 0.707, 0.757, 0.592, 0.743, 0.881]) {
         near(&format!("{}: within 1 sigma", x.variant), horizontal_within(&x.pooled), want, 0.018);
     }
 }

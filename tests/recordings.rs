@@ -122,14 +122,14 @@ fn kingston_full_gnss_attitude_and_position_against_inspva() {
         )
     };
     // Attitude against INSPVA (the SPAN solution of the same IMU class), mounting offset removed, from steady
-    // state (README): 0.013 / 0.011 / 0.096 deg; measured 0.0128 / 0.0111 / 0.0960 deg, standard errors over
-    // the eight blocks 0.0004 / 0.0006 / 0.0087 deg.
+    // state (README): 0.013 / 0.011 / 0.092 deg; measured 0.0128 / 0.0109 / 0.0917 deg, standard errors over
+    // the eight blocks 0.0004 / 0.0006 / 0.0081 deg.
     near("Kingston roll std, deg", att(0), 0.0128, 0.0013);
-    near("Kingston pitch std, deg", att(1), 0.0111, 0.0019);
-    near("Kingston heading std, deg", att(2), 0.096, 0.027);
-    // Position against INSPVA with GPS-only fixes (median sigma 3 m), README 0.96 / 0.81 / 1.10 m; standard
+    near("Kingston pitch std, deg", att(1), 0.0109, 0.0019);
+    near("Kingston heading std, deg", att(2), 0.0917, 0.025);
+    // Position against INSPVA with GPS-only fixes (median sigma 3 m), README 0.96 / 0.81 / 1.09 m; standard
     // errors 0.12 / 0.14 / 0.12 m.
-    for (i, (want, margin)) in [(0.955, 0.37), (0.805, 0.42), (1.10, 0.37)].into_iter().enumerate() {
+    for (i, (want, margin)) in [(0.958, 0.38), (0.812, 0.42), (1.095, 0.37)].into_iter().enumerate() {
         near(
             &format!("Kingston position RMS {}, m", ["N", "E", "U"][i]),
             rms_figure("Kingston position", &c, &parts, i),
@@ -263,15 +263,15 @@ fn kingston_0sv_drift_against_inspva_positions() {
     )
     .unwrap();
     let s = print_variant("Kingston 0 SV drift vs INSPVA positions", &res[0].outages, ErrorKind::Drift);
-    // README (the protocol's reference, 15 states, 2974 outages): 1.01 m RMS horizontal drift (N 0.75,
-    // E 0.67, U 0.47), 54 / 66 / 44 % within 1 sigma; standard errors over the eight blocks 0.072 m (0.062 /
-    // 0.098 / 0.042 m), 4.3 / 4.2 / 3.0 points.
+    // README (the protocol's reference, 15 states, 2974 outages): 1.00 m RMS horizontal drift (N 0.75,
+    // E 0.67, U 0.47), 55 / 66 / 44 % within 1 sigma; standard errors over the eight blocks 0.072 m (0.062 /
+    // 0.097 / 0.042 m), 4.4 / 4.2 / 3.0 points.
     assert_eq!(s.count, 2974, "outages");
-    near("Kingston 0 SV drift RMS horizontal, m", s.rms_horizontal_m, 1.006, 0.22);
-    for (i, (want, margin)) in [(0.750, 0.19), (0.671, 0.30), (0.471, 0.125)].into_iter().enumerate() {
+    near("Kingston 0 SV drift RMS horizontal, m", s.rms_horizontal_m, 1.004, 0.22);
+    for (i, (want, margin)) in [(0.748, 0.19), (0.671, 0.30), (0.471, 0.125)].into_iter().enumerate() {
         near(&format!("Kingston 0 SV drift RMS {}, m", ["N", "E", "U"][i]), s.rms_neu_m[i], want, margin);
     }
-    for (i, (want, margin)) in [(0.540, 0.13), (0.657, 0.127), (0.439, 0.091)].into_iter().enumerate() {
+    for (i, (want, margin)) in [(0.545, 0.131), (0.658, 0.126), (0.439, 0.091)].into_iter().enumerate() {
         near(&format!("Kingston 0 SV drift within 1 sigma {}", ["N", "E", "U"][i]), s.within_sigma[i], want, margin);
     }
 }
@@ -300,20 +300,20 @@ fn kingston_partial_coverage_drift_against_the_carrier_phase() {
         .collect();
     // README table (15 states, drift against the all-satellite carrier-phase displacement, from the start
     // as the navigator re-estimates it, on the 2064 outages where at least 5 satellites hold): 0 / 2 / 3 SV
-    // / WP 0.471 / 0.364 / 0.234 / 0.600 m RMS horizontal (standard errors over the eight blocks 0.046 /
-    // 0.030 / 0.025 / 0.060 m); the double differences cut the drift by 22.7 % (2 SV) and 50.2 % (3 SV),
-    // standard errors 2.6 and 5.3 points (the paper: 36 and 60 %); within 1 sigma N / E 83 / 87, 83 / 87,
-    // 89 / 91 % (standard errors 2.7 / 3.2, 2.8 / 2.8, 2.7 / 2.0 points). Before the zero-velocity update
+    // / WP 0.461 / 0.356 / 0.229 / 0.593 m RMS horizontal (standard errors over the eight blocks 0.046 /
+    // 0.031 / 0.025 / 0.060 m); the double differences cut the drift by 22.7 % (2 SV) and 50.4 % (3 SV),
+    // standard errors 2.9 and 5.5 points (the paper: 36 and 60 %); within 1 sigma N / E 84 / 89, 83 / 89,
+    // 89 / 92 % (standard errors 2.6 / 3.0, 2.7 / 2.7, 2.7 / 2.2 points). Before the zero-velocity update
     // stopped holding a creeping car at rest (GNSS speed under 0.3 m/s, now 0.1): 0.571 / 0.433 / 0.324 m.
     assert!(o.iter().all(|x| x.len() == 2064), "outages {:?}", o.iter().map(Vec::len).collect::<Vec<_>>());
-    for (i, (want, margin)) in [(0.471, 0.14), (0.364, 0.09), (0.234, 0.075), (0.600, 0.18)].into_iter().enumerate() {
+    for (i, (want, margin)) in [(0.461, 0.14), (0.356, 0.093), (0.229, 0.077), (0.593, 0.181)].into_iter().enumerate() {
         let what = format!("Kingston carrier {} RMS horizontal, m", variants[i].label());
         near(&what, sum[i].rms_horizontal_m, want, margin);
     }
-    near("Kingston carrier 2 SV reduction", red[0], 0.227, 0.078);
-    near("Kingston carrier 3 SV reduction", red[1], 0.502, 0.16);
+    near("Kingston carrier 2 SV reduction", red[0], 0.227, 0.086);
+    near("Kingston carrier 3 SV reduction", red[1], 0.504, 0.164);
     assert!(red[1] > red[0], "3 SV cut the drift more than 2 SV: {red:?}");
-    let shares = [([0.830, 0.870], [0.081, 0.096]), ([0.826, 0.874], [0.084, 0.085]), ([0.888, 0.906], [0.080, 0.061])];
+    let shares = [([0.840, 0.890], [0.077, 0.091]), ([0.830, 0.889], [0.080, 0.082]), ([0.895, 0.916], [0.081, 0.065])];
     for (i, (want, margin)) in shares.into_iter().enumerate() {
         for k in 0..2 {
             let what = format!("Kingston carrier {} within 1 sigma {}", variants[i].label(), ["N", "E"][k]);

@@ -1013,6 +1013,12 @@ impl Navigator {
         obs.sort_by_key(Observation::rank);
         let mut report = EpochReport::default();
         let has_velocity = obs.iter().any(|o| matches!(o, Observation::Velocity { .. }));
+        // The rest gate of the ZUPT (after the position) reads this epoch's receiver speed, not the last one.
+        if let Some(Observation::Velocity { vel_ned_mps, .. }) =
+            obs.iter().find(|o| matches!(o, Observation::Velocity { .. }))
+        {
+            self.last_gnss_speed_mps = Some(vel_ned_mps.xy().norm());
+        }
         for o in obs {
             let kind = o.kind();
             let outcome = match o {
@@ -2357,6 +2363,36 @@ mod tests {
             assert!(var.iter().all(|v| v.sqrt() < 12.0 * std::f64::consts::PI / 180.0 / 3600.0), "{var}");
         }
         assert!(RestSums::default().gyro_bias(lat, &arw).is_none());
+    }
+
+    #[test]
+    fn a_creeping_car_is_not_held_at_rest() {
+        // A car creeping at 0.2 m/s on a straight looks still to the IMU (no rotation, no vibration): only
+        // the GNSS speed tells it from rest. A zero-velocity update there would hold a 0.2 m/s error with a
+        // 2 cm/s sigma (Kingston in traffic, before the gate was 0.1 m/s); standing, the update is applied.
+        let zupts = |speed_mps: f64| {
+            let d = Drive {
+                truth: TurnTrajectory {
+                    origin: Geodetic::from_degrees(44.23, -76.49, 90.0),
+                    speed0_mps: speed_mps,
+                    accel_mps2: 0.0,
+                    heading0_rad: 0.3,
+                    // A straight line (the trajectory needs a non-zero rate).
+                    turn_rate_radps: 1e-6,
+                },
+                t0: GpsTime::from_week_sow(2200, 100_000.0).unwrap(),
+            };
+            let mut nav = Navigator::new(with_velocity()).unwrap();
+            d.run(&mut nav, 20, |nav, s| {
+                nav.push(Observation::Position(d.fix(s)))?;
+                nav.push(d.velocity(s))?;
+                nav.end_epoch().map(|_| ())
+            })
+            .unwrap();
+            nav.counters().kind(MeasurementKind::Zupt).offered
+        };
+        assert_eq!(zupts(0.2), 0, "a zero-velocity update while creeping at 0.2 m/s");
+        assert!(zupts(0.0) >= 10, "standing, the zero-velocity update holds the velocity");
     }
 
     #[test]
