@@ -222,7 +222,8 @@ struct SweepArgs {
     /// has the data for)
     #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = parse_variant)]
     variants: Vec<Variant>,
-    /// State sets, comma-separated: 9, 15, 18, 21 (15 plus gyro and accelerometer scale factors)
+    /// State sets, comma-separated: 9, 15, 18, 21 (15 plus gyro and accelerometer scale factors); 18 and 21
+    /// take their extra blocks' priors from the configuration (or its `imu.preset`), which must give them
     #[arg(long, value_name = "LIST", value_delimiter = ',', default_value = "15,18", value_parser = parse_states)]
     states: Vec<u32>,
     /// Outage length, s, in (0, 3600]
@@ -737,6 +738,21 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), String> {
     let requested = unique(&a.variants);
 
     let run_cfg = read_config(&a.config)?;
+    // Each state set's priors for the blocks only it estimates come from the configuration, checked before
+    // the data is read: a state set the configuration does not name needs them there too (never a
+    // placeholder).
+    let priors = states
+        .iter()
+        .map(|&n| {
+            let set = match n {
+                9 => gins::eval::config::StateSet::Nine,
+                15 => gins::eval::config::StateSet::Fifteen,
+                18 => gins::eval::config::StateSet::Eighteen,
+                _ => gins::eval::config::StateSet::TwentyOne,
+            };
+            load::block_priors(&run_cfg, set).map_err(|e| format!("--states {n}: {e}"))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let run = load_run(&run_cfg, true)?;
     let rec = &run.recording;
     let variants: Vec<Variant> = if requested.is_empty() {
@@ -776,8 +792,11 @@ fn cmd_sweep(a: &SweepArgs) -> Result<(), String> {
     let bar = progress_bar("sweep (outage windows)", !a.no_progress, None);
     let mut named = Vec::new();
     let t = Instant::now();
-    for &n in &states {
+    for (&n, p) in states.iter().zip(&priors) {
         let mut nav_cfg = run.nav.clone();
+        nav_cfg.imu.gyro_z_column = ins_kf::ErrorModel::random_constant(p.gyro_z_column);
+        nav_cfg.imu.gyro_scale = ins_kf::ErrorModel::random_constant(p.gyro_scale);
+        nav_cfg.imu.accel_scale = ins_kf::ErrorModel::random_constant(p.accel_scale);
         nav_cfg.state_set = match n {
             9 => ins_kf::StateSet::Nav9,
             15 => ins_kf::StateSet::Bias15,

@@ -437,3 +437,18 @@ fn noise_and_noise_from_data_fail_without_a_static_segment_long_enough() {
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("gyro_arw_deg_per_sqrt_h") && err.contains("keep one"), "{err}");
 }
+
+#[test]
+fn sweep_states_beyond_the_config_need_their_priors_in_it() {
+    // The config names 15 states and gives no prior for the gyro z column or the scale factors: a sweep of 18
+    // or 21 states must not make one up (it took a 1e-3 placeholder). The recording is too short for any
+    // outage, so an error that is not about the prior means the prior was not checked first.
+    let dir = temp_dir("states-priors");
+    let config = stationary_recording(&dir, 60);
+    for (n, key) in [("18", "initial_gyro_z_column_sigma_ppm"), ("21", "initial_gyro_scale_sigma_ppm")] {
+        let o = gins(&["sweep", config.to_str().unwrap(), "--variants", "0sv", "--states", n]);
+        let (_, err) = text(&o);
+        assert_eq!(o.status.code(), Some(1), "--states {n}: {err}");
+        assert!(err.contains(&format!("--states {n}")) && err.contains(key), "--states {n}: {err}");
+    }
+}

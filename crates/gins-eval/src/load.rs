@@ -86,29 +86,8 @@ fn nav_config_with(c: &RunConfig, measured: Option<&noise::NoiseEstimate>) -> Re
             si.accel_bias_sigma_mps2[k] = b.unwrap_or(si.accel_bias_sigma_mps2[k]);
         }
     }
-    // The priors only some state sets use: required by those, never silently defaulted for them.
-    let need = |v: Option<f64>, key: &str, why: &str| {
-        v.ok_or_else(|| bad(format!("`imu.noise.{key}` is missing: {why} (or give an `imu.preset`)")))
-    };
-    let uses_matrix = c.extra(ExtraState::GyroScaleMisalignment) || c.extra(ExtraState::AccelScaleMisalignment);
-    // A prior for a block that is never in the layout: any valid value, unused.
-    const UNUSED: f64 = 1e-3;
-    let z_col = match c.filter.states {
-        StateSet::Eighteen => need(
-            si.initial_gyro_z_column_sigma,
-            "initial_gyro_z_column_sigma_ppm",
-            "18 states estimate the gyro z column",
-        )?,
-        _ => si.initial_gyro_z_column_sigma.unwrap_or(UNUSED),
-    };
-    let (g_scale, a_scale) = if matches!(c.filter.states, StateSet::TwentyOne) || uses_matrix {
-        (
-            need(si.initial_gyro_scale_sigma, "initial_gyro_scale_sigma_ppm", "the scale-factor states need it")?,
-            need(si.initial_accel_scale_sigma, "initial_accel_scale_sigma_ppm", "the scale-factor states need it")?,
-        )
-    } else {
-        (UNUSED, UNUSED)
-    };
+    let BlockPriors { gyro_z_column: z_col, gyro_scale: g_scale, accel_scale: a_scale } =
+        block_priors_of(c, &si, c.filter.states)?;
     let d = std::f64::consts::PI / 180.0;
     // Turn-on bias as the prior of a random walk whose PSD is the Gauss-Markov instability's
     // (2 sigma^2 / tau): a decaying Gauss-Markov state would forget the turn-on uncertainty it cannot
@@ -230,6 +209,56 @@ fn apply_estimate(e: &config::EstimateConfig, n: &mut NavConfig) {
         n.calibration.wheel_scale = k.initial_ppm * 1e-6;
         n.odometer_scale = Some(ErrorModel::random_constant(k.sigma_ppm * 1e-6));
     }
+}
+
+/// The priors (1-sigma, dimensionless) of the blocks only some state sets estimate: the gyro error
+/// matrix's z column (18 states) and the gyro and accelerometer scale factors (21 states, or the
+/// scale-misalignment extra states).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BlockPriors {
+    /// Gyro z column.
+    pub gyro_z_column: f64,
+    /// Gyro scale factors.
+    pub gyro_scale: f64,
+    /// Accelerometer scale factors.
+    pub accel_scale: f64,
+}
+
+/// The block priors of configuration `c` run with `states` instead of its own `filter.states` (as
+/// `gins sweep --states` does): required for the blocks `states` estimates, an error naming the missing key
+/// otherwise, never a silent default; a block `states` does not estimate gets a valid unused value.
+pub fn block_priors(c: &RunConfig, states: StateSet) -> Result<BlockPriors, Error> {
+    let bad = |reason: String| Error::Config { file: c.source.clone(), reason };
+    let si = c.imu.noise.to_si_with(c.imu.preset, c.imu.noise_from_data).map_err(bad)?;
+    block_priors_of(c, &si, states)
+}
+
+fn block_priors_of(c: &RunConfig, si: &config::ImuNoiseSi, states: StateSet) -> Result<BlockPriors, Error> {
+    let bad = |reason: String| Error::Config { file: c.source.clone(), reason };
+    // The priors only some state sets use: required by those, never silently defaulted for them.
+    let need = |v: Option<f64>, key: &str, why: &str| {
+        v.ok_or_else(|| bad(format!("`imu.noise.{key}` is missing: {why} (or give an `imu.preset`)")))
+    };
+    let uses_matrix = c.extra(ExtraState::GyroScaleMisalignment) || c.extra(ExtraState::AccelScaleMisalignment);
+    // A prior for a block that is never in the layout: any valid value, unused.
+    const UNUSED: f64 = 1e-3;
+    let gyro_z_column = match states {
+        StateSet::Eighteen => need(
+            si.initial_gyro_z_column_sigma,
+            "initial_gyro_z_column_sigma_ppm",
+            "18 states estimate the gyro z column",
+        )?,
+        _ => si.initial_gyro_z_column_sigma.unwrap_or(UNUSED),
+    };
+    let (gyro_scale, accel_scale) = if matches!(states, StateSet::TwentyOne) || uses_matrix {
+        (
+            need(si.initial_gyro_scale_sigma, "initial_gyro_scale_sigma_ppm", "the scale-factor states need it")?,
+            need(si.initial_accel_scale_sigma, "initial_accel_scale_sigma_ppm", "the scale-factor states need it")?,
+        )
+    } else {
+        (UNUSED, UNUSED)
+    };
+    Ok(BlockPriors { gyro_z_column, gyro_scale, accel_scale })
 }
 
 /// Kingston raw observations as double-difference input (L1 ADR in the NovAtel sign; satellite clock
