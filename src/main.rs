@@ -94,7 +94,7 @@ Fails (exit 1) when a variant has no outage, saying why they were skipped.")]
 in the directory --data or GINS_DATA names) derive variants and run each with a minimal configuration (files and \
 formats, sensor rotation, antenna lever arm, an IMU preset: nothing tuned; configs/minimal/ in the repository): \
 moving starts, position-only fixes, a KF-GINS text round trip, the IMU rate halved and its intervals jittered, \
-wrong initial headings, 10x wrong IMU noise, a fix bias, an IMU gap, a GNSS gap; and the simulated drives' \
+wrong initial headings, 10x wrong IMU noise, a fix bias, a persistent 5 m fix step, an IMU gap, a GNSS gap; and the simulated drives' \
 pull-in from a 180 deg heading error.\n\n\
 Prints a markdown table to standard output: per variant the seconds from first motion to the first epoch with a \
 heading, the time to steady state (s), the 0 SV outage sweep's RMS horizontal end error of the full recording and \

@@ -179,6 +179,18 @@ fn gaps_lose_nothing_before_them_and_are_recovered() {
 }
 
 #[test]
+fn a_persistent_5_m_step_is_followed() {
+    let Some(rows) = rows() else { return };
+    for src in Source::ALL {
+        // The item 2: a real, persistent 5 m step (a receiver re-converging) is followed within 60 s.
+        // Measured: from 60 s after the step the solution is 5 m from the clean run's to 0.35 m (Kingston, 3 m
+        // fixes) and 0.01 m (drive_0708, RTK); bound 1 m.
+        let r = find(rows, src.name(), "a persistent 5 m step")[0];
+        assert!(r.passed(), "{}: {:?}", r.variant, r.checks);
+    }
+}
+
+#[test]
 fn a_fix_bias_is_reported_with_its_effect() {
     let Some(rows) = rows() else { return };
     for src in Source::ALL {

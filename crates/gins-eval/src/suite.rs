@@ -17,6 +17,7 @@
 //! | heading wrong | the initial heading given 90 deg and 180 deg off | steady state within 30 s of first motion |
 //! | noise 10x | the preset's angle and velocity random walks 10x smaller / larger | at least 90 % of fixes used; sweep at most 1.3x |
 //! | fix bias | 20 s of fixes 30 m north, mid-drive | the solution moves at most 2 m, the heading 1 deg |
+//! | fix step | every fix 5 m north from mid-drive on (a receiver re-converging) | from 60 s after, the solution within 1 m of 5 m from the clean run's |
 //! | IMU gap | 2 s of IMU samples removed, mid-drive | the gap reported; no row before it lost; full navigation again within 30 s |
 //! | GNSS gap | 20 s of fixes removed | no row lost; within 1 m of the clean run 10 s after the gap |
 //!
@@ -651,6 +652,7 @@ enum Spec {
     HeadingWrong(f64),
     Noise(f64),
     FixBias,
+    FixStep,
     ImuGap,
     GnssGap,
 }
@@ -675,6 +677,7 @@ impl Spec {
             Spec::Noise(f) if f < 1.0 => format!("IMU noise {:.0}x optimistic", 1.0 / f),
             Spec::Noise(f) => format!("IMU noise {f:.0}x pessimistic"),
             Spec::FixBias => "fixes 30 m off for 20 s".into(),
+            Spec::FixStep => "a persistent 5 m step in the fixes".into(),
             Spec::ImuGap => "2 s IMU gap".into(),
             Spec::GnssGap => "20 s GNSS gap".into(),
         }
@@ -859,6 +862,23 @@ fn evaluate_inner(base: &Base, spec: Spec, opts: &SuiteOptions, label: &str) -> 
             row.check_at_most("heading moved", dh, 1.0, "deg");
             Ok(row)
         }
+        Spec::FixStep => {
+            // A receiver re-converging: every fix from the middle on 5 m north. Followed: from 60 s after the
+            // step the solution is 5 m from the clean run's (the distance measured every 10 s to the end of
+            // the next 120 s; the largest departure from 5 m is the figure).
+            let mut rec = b.recording.clone();
+            faults::offset_fixes_north(&mut rec, base.mid, 1e6, 5.0);
+            let out = run(&rec, &b.nav, &b.policy)?;
+            out.check().map_err(|e| e.to_string())?;
+            let mut row = measured_row(base, label, &out, first_fix);
+            let off = (6..=18)
+                .filter_map(|k| faults::distance_at(&out.rows, &base.out.rows, base.mid.add_seconds(10.0 * k as f64)))
+                .map(|d| (d - 5.0).abs())
+                .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
+                .ok_or("no common epochs after the step")?;
+            row.check_at_most("off the stepped fixes from 60 s after", off, 1.0, "m");
+            Ok(row)
+        }
         Spec::ImuGap => {
             let mut rec = b.recording.clone();
             faults::remove_imu(&mut rec, base.mid, 2.0);
@@ -917,7 +937,7 @@ pub fn run_suite(opts: &SuiteOptions) -> Result<Vec<SuiteRow>, SuiteError> {
         let mut specs: Vec<Spec> = cut_points(b).into_iter().map(Spec::MovingStart).collect();
         specs.extend([Spec::PositionOnly, Spec::KfGinsText, Spec::HalfRate, Spec::Jitter]);
         specs.extend([Spec::HeadingWrong(90.0), Spec::HeadingWrong(-90.0), Spec::HeadingWrong(180.0)]);
-        specs.extend([Spec::Noise(0.1), Spec::Noise(10.0), Spec::FixBias, Spec::ImuGap, Spec::GnssGap]);
+        specs.extend([Spec::Noise(0.1), Spec::Noise(10.0), Spec::FixBias, Spec::FixStep, Spec::ImuGap, Spec::GnssGap]);
         jobs.extend(specs.into_iter().map(|s| (i, s)));
     }
     let rows: Vec<SuiteRow> = jobs.par_iter().map(|&(i, s)| evaluate(&bases[i], s, opts)).collect();
