@@ -691,6 +691,21 @@ const EXACT_POW10: [f64; 23] = [
     1e21, 1e22,
 ];
 
+/// Append the run of decimal digits at `b[i..]` to `mant` (wrapping: the caller bounds the digit count),
+/// and return the index after the run.
+#[inline(always)]
+fn push_digits(b: &[u8], mut i: usize, mant: &mut u64) -> usize {
+    while let Some(&c) = b.get(i) {
+        let d = c.wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        *mant = mant.wrapping_mul(10).wrapping_add(u64::from(d));
+        i += 1;
+    }
+    i
+}
+
 /// A plain decimal number (`[+-]digits[.digits][(e|E)[+-]digits]`) whose significand has at most 18 digits
 /// and is at most 2^53, and whose decimal exponent is within +-22, converted with one exact multiplication or division
 /// (Clinger 1990, "How to read floating point numbers accurately": both operands are exact in an f64, so
@@ -716,14 +731,7 @@ pub(crate) fn exact_decimal(s: &str) -> Option<f64> {
     // products wrap harmlessly before that, and 19 digits never overflow a u64 anyway).
     let mut mant: u64 = 0;
     let int_start = i;
-    while let Some(&c) = b.get(i) {
-        let d = c.wrapping_sub(b'0');
-        if d > 9 {
-            break;
-        }
-        mant = mant.wrapping_mul(10).wrapping_add(u64::from(d));
-        i += 1;
-    }
+    i = push_digits(b, i, &mut mant);
     let mut ndigits = i - int_start;
     if ndigits > 18 {
         return None;
@@ -732,14 +740,7 @@ pub(crate) fn exact_decimal(s: &str) -> Option<f64> {
     if b.get(i) == Some(&b'.') {
         i += 1;
         let frac_start = i;
-        while let Some(&c) = b.get(i) {
-            let d = c.wrapping_sub(b'0');
-            if d > 9 {
-                break;
-            }
-            mant = mant.wrapping_mul(10).wrapping_add(u64::from(d));
-            i += 1;
-        }
+        i = push_digits(b, i, &mut mant);
         frac = (i - frac_start) as i32;
         ndigits += i - frac_start;
         if ndigits > 18 {

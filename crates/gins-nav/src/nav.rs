@@ -1620,9 +1620,8 @@ impl Navigator {
         dz_ned: &Vector3<f64>,
         base_sigma: &Vector3<f64>,
     ) -> Result<(), NavError> {
-        let Some(Ok(after)) = self.measurement_of(model) else { return Ok(()) };
         let c_en = earth::c_ne(fix.position.lat_rad, fix.position.lon_rad).transpose();
-        let residual = c_en * Vector3::new(after.innovation[0], after.innovation[1], after.innovation[2]);
+        let Some(residual) = self.post_fit_residual_ned(model, &c_en) else { return Ok(()) };
         if let Some((t_prev, r_prev, s_prev)) = self.last_residual_ned
             && fix.time.seconds_since(t_prev) <= FIX_NOISE_MAX_INTERVAL_S
         {
@@ -1637,12 +1636,16 @@ impl Navigator {
         Ok(())
     }
 
+    /// A position fix's innovation against the state as it is now (after its update: the post-fit residual),
+    /// NED, m; `c_en` turns ECEF into NED at the fix.
+    fn post_fit_residual_ned(&self, model: &GnssPosition, c_en: &Matrix3<f64>) -> Option<Vector3<f64>> {
+        let after = self.measurement_of(model)?.ok()?;
+        Some(c_en * Vector3::new(after.innovation[0], after.innovation[1], after.innovation[2]))
+    }
+
     /// After a fix was used: its post-fit residual (NED, m), its sigmas and the position covariance (NED).
     fn record_post_fit(&mut self, model: &GnssPosition, sigma: &Vector3<f64>, c_en: &Matrix3<f64>) {
-        let residual = match self.measurement_of(model) {
-            Some(Ok(after)) => c_en * Vector3::new(after.innovation[0], after.innovation[1], after.innovation[2]),
-            _ => return,
-        };
+        let Some(residual) = self.post_fit_residual_ned(model, c_en) else { return };
         if let Some(p) = self.position_covariance_ned(c_en) {
             self.last_post_fit = Some((residual, *sigma, p));
         }
